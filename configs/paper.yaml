@@ -1,0 +1,44 @@
+# The full-scale study of Keishing & Hanley (2020): cluster work (tens of core-hours a run).
+#   snakemake -n --configfile configs/paper.yaml            # what would run
+#   snakemake --profile profiles/slurm --configfile configs/paper.yaml
+# Sample: 28,309 spheres, 0.1-1.0 mm, D50 = 0.516 mm, Cu = 3.004, Cc = 0.573.
+# [choice] The PSD through the paper's statistics gives about 60k spheres in a 10 mm
+# cube, so the particle count is fixed at the paper's 28,309 and the cell follows
+# (the generated cell size and grading are reported in results/paper/sample/).
+study: paper
+seed: 20200401
+lammps:
+  ranks: 4
+  neighbor: multi
+material:
+  density: 2675
+  poisson_ratio: 0.2
+  friction_prep: 0.0
+  friction_shear: 0.25
+  local_damping: 0.2
+sample:
+  psd_mm: [[0.1, 0], [0.2264, 10], [0.297, 30], [0.516, 50], [0.680, 60], [1.0, 100]]
+  n_particles: 28309
+  loose_solid_fraction: 0.30
+preparation:
+  confining_stress: 1.5e5
+  shear_modulus: 2.9e10
+shear:
+  strain_rate: 1.0
+  final_strain: 0.25
+  timestep_fraction: 0.2
+  output_strain: 0.001
+  cs_window: 0.05
+runs:
+  undrained:
+    methods: [CV, BM]
+    contacts: [smooth, rough]
+    shear_moduli: [2.9e10, 1.46e9]
+  drained:
+    sigma3: [1.5e5, 3.0e5, 5.0e5]
+  constant_p:
+    p: [4.0e7, 4.7e7]
+  crushing:
+    method: CV
+    contact: smooth
+    shear_modulus: 2.9e10

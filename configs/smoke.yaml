@@ -1,0 +1,46 @@
+# The default study: the same kinds of run as paper.yaml at reduced scale, so that
+# `snakemake --cores 2` finishes it in minutes on a 2-core laptop.
+# What it trades away (see README "The smoke study"):
+#   - N = 1000 particles instead of 28,309 (a cell about 5 d_max across);
+#   - sizes 0.3-1.0 mm instead of 0.1-1.0 mm (the fines below 0.3 mm are cut, so
+#     the smallest particle, and with it the time step, is 3x larger);
+#   - strain rate 50 /s instead of 1 /s (inertial number ~5e-3 at 150 kPa, ~5e-4 at 10 MPa,
+#     above the quasi-static limit 7.9e-5 the paper keeps to);
+#   - final axial strain 0.25 as in the paper.
+study: smoke
+seed: 20200401
+lammps:
+  ranks: 1
+  neighbor: bin
+material:
+  density: 2675          # kg/m3
+  poisson_ratio: 0.2
+  friction_prep: 0.0     # dense sample
+  friction_shear: 0.25
+  local_damping: 0.2
+sample:
+  # (diameter mm, % passing by mass): the curve through the paper's D10..D60, Cu, Cc
+  psd_mm: [[0.1, 0], [0.2264, 10], [0.297, 30], [0.516, 50], [0.680, 60], [1.0, 100]]
+  size_range_mm: [0.3, 1.0]
+  n_particles: 1000
+  loose_solid_fraction: 0.30
+preparation:
+  confining_stress: 1.5e5   # sigma'_0 [Pa]
+  shear_modulus: 2.9e10     # G of the preparation [Pa]
+  max_rate: 500.0
+  tolerance: 0.005
+shear:
+  strain_rate: 50.0
+  final_strain: 0.25
+  timestep_fraction: 0.2
+  output_strain: 0.0025
+  cs_window: 0.05
+runs:
+  undrained:
+    methods: [CV]
+    contacts: [smooth]
+    shear_moduli: [2.9e10, 1.46e9]
+  drained:
+    sigma3: [1.5e5, 3.0e5, 5.0e5]
+  constant_p:
+    p: [4.0e7, 4.7e7]

@@ -1,0 +1,464 @@
+/* fix triax: servo-controlled periodic triaxial cell.  See fix_triax.h. */
+
+#include "fix_triax.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "compute.h"
+#include "domain.h"
+#include "error.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static constexpr double PI = 3.14159265358979323846;
+static constexpr int NVECTOR = 21;
+
+// solve the 2x2 system a x = b; false if singular
+static bool solve2(const double a[2][2], const double b[2], double x[2])
+{
+  double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+  if (det == 0.0 || !std::isfinite(det)) return false;
+  x[0] = (b[0] * a[1][1] - a[0][1] * b[1]) / det;
+  x[1] = (a[0][0] * b[1] - a[1][0] * b[0]) / det;
+  return true;
+}
+
+// solve the 3x3 system a x = b by Cramer's rule; false if singular
+static bool solve3(const double a[3][3], const double b[3], double x[3])
+{
+  auto det3 = [](const double m[3][3]) {
+    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+        m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+        m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  };
+  double det = det3(a);
+  if (det == 0.0 || !std::isfinite(det)) return false;
+  for (int c = 0; c < 3; c++) {
+    double m[3][3];
+    for (int r = 0; r < 3; r++)
+      for (int k = 0; k < 3; k++) m[r][k] = (k == c) ? b[r] : a[r][k];
+    x[c] = det3(m) / det;
+  }
+  return true;
+}
+
+static double clip(double v, double cap)
+{
+  if (v > cap) return cap;
+  if (v < -cap) return -cap;
+  return v;
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), id_press(nullptr), pressure(nullptr), list(nullptr)
+{
+  if (narg < 5) utils::missing_cmd_args(FLERR, "fix triax", error);
+  if (igroup != 0) error->all(FLERR, "Fix triax must be applied to group all");
+
+  path = -1;
+  target = -1.0;
+  erate = -1.0;
+  alpha = 0.2;
+  maxrate = -1.0;
+  gmod = -1.0;
+  poisson = 0.0;
+  stiff_every = 20;
+
+  int iarg = 3;
+  while (iarg < narg) {
+    std::string key = arg[iarg];
+    auto need = [&](int n) {
+      if (iarg + n >= narg) utils::missing_cmd_args(FLERR, "fix triax " + key, error);
+    };
+    if (key == "path") {
+      need(1);
+      std::string p = arg[iarg + 1];
+      if (p == "iso") path = ISO;
+      else if (p == "drained") path = DRAINED;
+      else if (p == "cv") path = CV;
+      else if (p == "constp") path = CONSTP;
+      else
+        error->all(FLERR, "Fix triax path '{}' is unknown: valid paths are iso, drained, cv, constp",
+                   p);
+      iarg += 2;
+    } else if (key == "target") {
+      need(1);
+      target = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(target > 0.0)) error->all(FLERR, "Fix triax target must be > 0 Pa, got {}", target);
+      iarg += 2;
+    } else if (key == "erate") {
+      need(1);
+      erate = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(erate > 0.0))
+        error->all(FLERR, "Fix triax erate (axial compressive strain rate) must be > 0, got {}",
+                   erate);
+      iarg += 2;
+    } else if (key == "alpha") {
+      need(1);
+      alpha = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(alpha > 0.0 && alpha <= 1.0))
+        error->all(FLERR, "Fix triax alpha (servo gain) must be in (0, 1], got {}", alpha);
+      iarg += 2;
+    } else if (key == "maxrate") {
+      need(1);
+      maxrate = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(maxrate > 0.0))
+        error->all(FLERR, "Fix triax maxrate (servo strain-rate cap) must be > 0, got {}", maxrate);
+      iarg += 2;
+    } else if (key == "stiffness") {
+      need(2);
+      gmod = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      poisson = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      if (!(gmod > 0.0)) error->all(FLERR, "Fix triax stiffness G must be > 0 Pa, got {}", gmod);
+      if (!(poisson > -1.0 && poisson < 0.5))
+        error->all(FLERR, "Fix triax stiffness nu must be in (-1, 0.5), got {}", poisson);
+      iarg += 3;
+    } else if (key == "every") {
+      need(1);
+      stiff_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (stiff_every < 1) error->all(FLERR, "Fix triax every must be >= 1, got {}", stiff_every);
+      iarg += 2;
+    } else {
+      error->all(FLERR,
+                 "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
+                 "alpha, maxrate, stiffness, every",
+                 key);
+    }
+  }
+
+  if (path < 0) error->all(FLERR, "Fix triax needs 'path iso|drained|cv|constp'");
+  if (maxrate < 0.0) error->all(FLERR, "Fix triax needs 'maxrate <1/s>'");
+  if (gmod < 0.0) error->all(FLERR, "Fix triax needs 'stiffness <G> <nu>'");
+  static const char *path_names[] = {"iso", "drained", "cv", "constp"};
+  if ((path == ISO || path == DRAINED || path == CONSTP) && target < 0.0)
+    error->all(FLERR, "Fix triax path {} needs 'target <Pa>'", path_names[path]);
+  if (path != ISO && erate < 0.0)
+    error->all(FLERR, "Fix triax path {} needs 'erate <1/s>'", path_names[path]);
+  if (path == ISO && erate > 0.0)
+    error->all(FLERR, "Fix triax path iso servoes all three axes: erate is not allowed");
+  if (path == CV && target > 0.0)
+    error->all(FLERR, "Fix triax path cv holds the volume: target is not allowed");
+
+  estar = gmod / (1.0 - poisson);
+
+  vector_flag = 1;
+  size_vector = NVECTOR;
+  global_freq = 1;
+  extvector = 0;
+  restart_global = 1;
+  nevery = 1;
+  box_change = BOX_CHANGE_SIZE;
+
+  ref_set = 0;
+  len0[0] = len0[1] = len0[2] = 0.0;
+  vol0 = sig3_0 = vol_cv = 0.0;
+  for (double &s : sigma) s = 0.0;
+  for (auto &row : stiff)
+    for (double &c : row) c = 0.0;
+  stiff_step = -1;
+  rate[0] = rate[1] = rate[2] = 0.0;
+  servo_err = 0.0;
+  vsolid = 0.0;
+  vsolid_step = -1;
+
+  id_press = utils::strdup(std::string(id) + "_press");
+  pressure = modify->add_compute(fmt::format("{} all pressure NULL virial", id_press));
+}
+
+FixTriax::~FixTriax()
+{
+  if (modify->get_compute_by_id(id_press)) modify->delete_compute(id_press);
+  delete[] id_press;
+}
+
+int FixTriax::setmask()
+{
+  return END_OF_STEP;
+}
+
+void FixTriax::init()
+{
+  if (domain->triclinic) error->all(FLERR, "Fix triax needs an orthogonal box");
+  if (!domain->xperiodic || !domain->yperiodic || !domain->zperiodic)
+    error->all(FLERR, "Fix triax needs a box periodic in x, y and z");
+  if (!atom->radius_flag) error->all(FLERR, "Fix triax needs atom style sphere (per-atom radius)");
+  if (strcmp(update->unit_style, "si") != 0)
+    error->all(FLERR, "Fix triax needs units si (stresses in Pa), not {}", update->unit_style);
+  pressure = modify->get_compute_by_id(id_press);
+  if (!pressure) error->all(FLERR, "Fix triax lost its pressure compute {}", id_press);
+  for (const auto &ifix : modify->get_fix_list())
+    if (ifix != this && ifix->box_change)
+      error->all(FLERR, "Fix triax cannot be used with fix {} ({}), which also changes the box",
+                 ifix->id, ifix->style);
+  neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE | NeighConst::REQ_OCCASIONAL);
+}
+
+void FixTriax::init_list(int, NeighList *ptr)
+{
+  list = ptr;
+}
+
+void FixTriax::setup(int)
+{
+  measure_stress();
+  estimate_stiffness();
+  if (!ref_set) {
+    for (int i = 0; i < 3; i++) len0[i] = domain->prd[i];
+    vol0 = len0[0] * len0[1] * len0[2];
+    vol_cv = vol0;
+    sig3_0 = 0.5 * (sigma[0] + sigma[1]);
+    ref_set = 1;
+  }
+  pressure->addstep(update->ntimestep + 1);
+}
+
+/* ----------------------------------------------------------------------
+   the servo: measure, estimate stiffness now and then, move the box
+------------------------------------------------------------------------- */
+
+void FixTriax::end_of_step()
+{
+  measure_stress();
+  if (update->ntimestep - stiff_step >= stiff_every) estimate_stiffness();
+  double de[3];
+  strain_increments(de);
+  apply_box_change(de);
+  pressure->addstep(update->ntimestep + 1);
+}
+
+void FixTriax::measure_stress()
+{
+  pressure->compute_vector();
+  for (int k = 0; k < 6; k++) sigma[k] = pressure->vector[k];
+}
+
+/* affine normal-contact stiffness C_ab = (1/V) sum_c k_n |l|^2 n_a^2 n_b^2
+   with the Hertz tangent k_n = 2 E* sqrt(R* delta): the immediate stress
+   response to an affine strain increment, an upper bound of the relaxed one,
+   so a gain alpha based on it never overshoots. */
+
+void FixTriax::estimate_stiffness()
+{
+  neighbor->build_one(list);
+  double **x = atom->x;
+  double *radius = atom->radius;
+  double local[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // xx yy zz xy xz yz
+
+  for (int ii = 0; ii < list->inum; ii++) {
+    int i = list->ilist[ii];
+    int *jlist = list->firstneigh[i];
+    int jnum = list->numneigh[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      int j = jlist[jj] & NEIGHMASK;
+      double dx = x[i][0] - x[j][0];
+      double dy = x[i][1] - x[j][1];
+      double dz = x[i][2] - x[j][2];
+      double rsq = dx * dx + dy * dy + dz * dz;
+      double rsum = radius[i] + radius[j];
+      if (rsq >= rsum * rsum) continue;
+      double r = sqrt(rsq);
+      double delta = rsum - r;
+      double rstar = radius[i] * radius[j] / rsum;
+      double kn = 2.0 * estar * sqrt(rstar * delta);
+      double w = 0.5 * kn / rsq;    // full list: each pair twice; |l|^2 n_a^2 n_b^2 = l_a^2 l_b^2/|l|^2
+      double xx = dx * dx, yy = dy * dy, zz = dz * dz;
+      local[0] += w * xx * xx;
+      local[1] += w * yy * yy;
+      local[2] += w * zz * zz;
+      local[3] += w * xx * yy;
+      local[4] += w * xx * zz;
+      local[5] += w * yy * zz;
+    }
+  }
+  double global[6];
+  MPI_Allreduce(local, global, 6, MPI_DOUBLE, MPI_SUM, world);
+  double vol = domain->xprd * domain->yprd * domain->zprd;
+  for (double &g : global) g /= vol;
+  stiff[0][0] = global[0];
+  stiff[1][1] = global[1];
+  stiff[2][2] = global[2];
+  stiff[0][1] = stiff[1][0] = global[3];
+  stiff[0][2] = stiff[2][0] = global[4];
+  stiff[1][2] = stiff[2][1] = global[5];
+  stiff_step = update->ntimestep;
+}
+
+// a stress that makes a stiffness floor: with no contacts the servo then
+// asks for strains of order alpha and runs at its rate cap
+double FixTriax::stress_scale() const
+{
+  double p = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+  double s = (target > 0.0) ? target : fabs(p);
+  return (s > 1.0) ? s : 1.0;
+}
+
+/* compressive log-strain increments of x, y, z for this step */
+
+void FixTriax::strain_increments(double *de)
+{
+  const double dt = update->dt;
+  const double cap = maxrate * dt;
+  double k[3][3];
+  const double kfloor = stress_scale();
+  for (int a = 0; a < 3; a++)
+    for (int b = 0; b < 3; b++) k[a][b] = stiff[a][b] + (a == b ? kfloor : 0.0);
+  const double sx = sigma[0], sy = sigma[1], sz = sigma[2];
+  const double p = (sx + sy + sz) / 3.0;
+
+  if (path == ISO) {
+    double rhs[3] = {alpha * (target - sx), alpha * (target - sy), alpha * (target - sz)};
+    if (!solve3(k, rhs, de)) error->one(FLERR, "Fix triax: singular stiffness in the iso servo");
+    for (int a = 0; a < 3; a++) de[a] = clip(de[a], cap);
+    servo_err = fmax(fabs(sx - target), fmax(fabs(sy - target), fabs(sz - target))) / target;
+  } else {
+    de[2] = erate * dt;
+    if (path == DRAINED) {
+      double a[2][2] = {{k[0][0], k[0][1]}, {k[1][0], k[1][1]}};
+      double b[2] = {alpha * (target - sx) - k[0][2] * de[2], alpha * (target - sy) - k[1][2] * de[2]};
+      if (!solve2(a, b, de)) error->one(FLERR, "Fix triax: singular stiffness in the drained servo");
+      de[0] = clip(de[0], cap);
+      de[1] = clip(de[1], cap);
+      servo_err = fmax(fabs(sx - target), fabs(sy - target)) / target;
+    } else if (path == CONSTP) {
+      // rows: 3 dp = sum of all rows; sigma_xx - sigma_yy = 0
+      double a[2][2] = {{k[0][0] + k[1][0] + k[2][0], k[0][1] + k[1][1] + k[2][1]},
+                        {k[0][0] - k[1][0], k[0][1] - k[1][1]}};
+      double b[2] = {3.0 * alpha * (target - p) - (k[0][2] + k[1][2] + k[2][2]) * de[2],
+                     -alpha * (sx - sy) - (k[0][2] - k[1][2]) * de[2]};
+      if (!solve2(a, b, de)) error->one(FLERR, "Fix triax: singular stiffness in the constp servo");
+      de[0] = clip(de[0], cap);
+      de[1] = clip(de[1], cap);
+      servo_err = fabs(p - target) / target;
+    } else {
+      // CV: the lateral mean strain is kinematic (volume held), only the
+      // difference of the lateral strains is servoed to keep sxx = syy
+      double dev = 0.0;
+      double m = 0.5 * (dev - de[2]);
+      double kd = k[0][0] - k[1][0] - k[0][1] + k[1][1];
+      double rhs = -alpha * (sx - sy) - (k[0][2] - k[1][2]) * de[2] -
+          m * (k[0][0] - k[1][0] + k[0][1] - k[1][1]);
+      double d = clip(rhs / kd, cap);
+      de[0] = m + d;
+      de[1] = m - d;
+      servo_err = (fabs(p) > 0.0) ? fabs(sx - sy) / fabs(p) : 0.0;
+    }
+  }
+  for (int a = 0; a < 3; a++) rate[a] = de[a] / dt;
+}
+
+/* change the box by the compressive log strains de, centre fixed, remap x */
+
+void FixTriax::apply_box_change(const double *de)
+{
+  double len[3];
+  for (int a = 0; a < 3; a++) len[a] = domain->prd[a] * exp(-de[a]);
+  if (path == CV) {
+    // hold the volume to rounding: correct the lateral sides together
+    double s = sqrt(vol_cv / (len[0] * len[1] * len[2]));
+    len[0] *= s;
+    len[1] *= s;
+  }
+
+  const double dt = update->dt;
+  const int nlocal = atom->nlocal;
+  domain->x2lamda(nlocal);
+  for (int a = 0; a < 3; a++) {
+    double centre = 0.5 * (domain->boxlo[a] + domain->boxhi[a]);
+    domain->h_rate[a] = (len[a] - domain->prd[a]) / dt;
+    domain->h_ratelo[a] = -0.5 * domain->h_rate[a];
+    domain->boxlo[a] = centre - 0.5 * len[a];
+    domain->boxhi[a] = centre + 0.5 * len[a];
+  }
+  domain->set_global_box();
+  domain->set_local_box();
+  domain->lamda2x(nlocal);
+}
+
+double FixTriax::solid_volume()
+{
+  if (vsolid_step == update->ntimestep) return vsolid;
+  double *radius = atom->radius;
+  double local = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) local += radius[i] * radius[i] * radius[i];
+  MPI_Allreduce(&local, &vsolid, 1, MPI_DOUBLE, MPI_SUM, world);
+  vsolid *= 4.0 * PI / 3.0;
+  vsolid_step = update->ntimestep;
+  return vsolid;
+}
+
+double FixTriax::compute_vector(int n)
+{
+  const double *prd = domain->prd;
+  const double vol = prd[0] * prd[1] * prd[2];
+  const double eps_a = ref_set ? -log(prd[2] / len0[2]) : 0.0;
+  const double eps_r = ref_set ? -0.5 * log(prd[0] * prd[1] / (len0[0] * len0[1])) : 0.0;
+  const double sig3 = 0.5 * (sigma[0] + sigma[1]);
+  switch (n) {
+    case 0: case 1: case 2: case 3: case 4: case 5:
+      return sigma[n];
+    case 6:
+      return (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+    case 7:
+      return sigma[2] - sig3;
+    case 8:
+      return eps_a;
+    case 9:
+      return eps_r;
+    case 10:
+      return ref_set ? -log(vol / vol0) : 0.0;
+    case 11:
+      return 2.0 / 3.0 * (eps_a - eps_r);
+    case 12:
+      return vol;
+    case 13: {
+      double vs = solid_volume();
+      return (vol - vs) / vs;
+    }
+    case 14:
+      return (path == CV) ? sig3_0 - sig3 : 0.0;
+    case 15:
+      return servo_err;
+    case 16:
+      return solid_volume();
+    case 17: case 18: case 19:
+      return rate[n - 17];
+    case 20:
+      return (stiff[0][0] + stiff[1][1] + stiff[2][2]) / 3.0;
+    default:
+      return 0.0;
+  }
+}
+
+/* the reference state survives restarts, so strains stay relative to the
+   start of shearing */
+
+void FixTriax::write_restart(FILE *fp)
+{
+  if (comm->me != 0) return;
+  double buf[7] = {(double) ref_set, len0[0], len0[1], len0[2], vol0, sig3_0, vol_cv};
+  int size = sizeof(buf);
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(buf, sizeof(double), 7, fp);
+}
+
+void FixTriax::restart(char *buf)
+{
+  auto *vals = (double *) buf;
+  ref_set = (int) vals[0];
+  len0[0] = vals[1];
+  len0[1] = vals[2];
+  len0[2] = vals[3];
+  vol0 = vals[4];
+  sig3_0 = vals[5];
+  vol_cv = vals[6];
+}

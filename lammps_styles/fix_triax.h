@@ -1,0 +1,84 @@
+/* fix triax: servo-controlled periodic triaxial cell.
+
+   fix ID all triax path PATH keyword value ...
+
+   PATH = iso | drained | cv | constp
+   keywords:
+     target S      stress target [Pa]: sigma'_0 (iso), sigma'_3 (drained), p' (constp)
+     erate R       prescribed axial (z) compressive strain rate [1/s] (all paths but iso)
+     alpha A       fraction of the stress error removed per step, 0 < A <= 1 (default 0.2)
+     maxrate R     cap on the servo strain rate of any axis [1/s] (required)
+     stiffness G nu  particle shear modulus [Pa] and Poisson ratio, for the affine
+                   Hertz stiffness estimate that scales the servo gain (required)
+     every N       steps between stiffness estimates (default 20)
+
+   Stresses are computed from contact forces (the virial part of the pressure
+   tensor, Love-Weber), compression positive.  Strains are logarithmic,
+   compression positive, relative to the cell at the setup of the first run
+   of this fix.  The box is changed affinely every step with its centre fixed
+   and positions remapped (remap x); domain->h_rate holds the box rate.
+
+   Global vector (1-based indices as used in f_ID[i]):
+     1-6  sigma xx yy zz xy xz yz [Pa]     7 p' [Pa]     8 q [Pa]
+     9 eps_a   10 eps_r   11 eps_v   12 eps_q
+     13 V [m3]   14 void ratio e   15 excess pore pressure du [Pa]
+     16 servo error (relative)   17 solid volume V_s [m3]
+     18-20 applied compressive strain rates x y z [1/s]
+     21 mean affine stiffness estimate (C_xx+C_yy+C_zz)/3 [Pa]
+*/
+
+#ifndef TRIAXSTYLES_FIX_TRIAX_H
+#define TRIAXSTYLES_FIX_TRIAX_H
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixTriax : public Fix {
+ public:
+  enum Path { ISO, DRAINED, CV, CONSTP };
+
+  FixTriax(class LAMMPS *, int, char **);
+  ~FixTriax() override;
+  int setmask() override;
+  void init() override;
+  void init_list(int, class NeighList *) override;
+  void setup(int) override;
+  void end_of_step() override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+ private:
+  int path;
+  double target, erate, alpha, maxrate;
+  double gmod, poisson, estar;
+  int stiff_every;
+
+  char *id_press;
+  class Compute *pressure;
+  class NeighList *list;
+
+  // reference state (start of this fix's first run)
+  int ref_set;
+  double len0[3], vol0, sig3_0, vol_cv;
+
+  double sigma[6];     // current stress, compression positive
+  double stiff[3][3];  // affine stiffness d sigma_ii / d eps_jj [Pa]
+  bigint stiff_step;
+  double rate[3];      // last applied compressive strain rates
+  double servo_err;
+  double vsolid;
+  bigint vsolid_step;
+
+  void measure_stress();
+  void estimate_stiffness();
+  void strain_increments(double *);
+  void apply_box_change(const double *);
+  double solid_volume();
+  double stress_scale() const;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

@@ -1,0 +1,194 @@
+"""Tests of `fix triax` (lammps_styles/fix_triax.cpp) on scenes of a few hundred spheres.
+
+A loose random packing (demtriax.sample) is compressed by the iso servo; the
+dense state is then sheared along the cv, drained and constp paths.  A soft
+shear modulus keeps the time step large so that each scene runs in seconds.
+"""
+import numpy as np
+import pytest
+from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, lammps
+
+from demtriax.psd import PSD
+from demtriax.sample import make_loose_sample, write_lammps_data
+from demtriax.timestep import timestep
+
+G, NU, RHO = 1.0e8, 0.2, 2675.0
+SIGMA0 = 1.0e5
+E_HM = 2 * G * (1 + NU)                   # hertz/material E giving E* = G/(1-nu)
+PSD_POINTS = [(0.4e-3, 0.0), (0.8e-3, 100.0)]
+DT = timestep(0.2e-3, RHO, G, NU, 0.2)
+SERVO = f"alpha 0.2 maxrate 200 stiffness {G} {NU}"
+
+# 0-based positions in the fix's global vector
+SXX, SYY, SZZ, P, Q, EPS_A, EPS_V, VOL, VOID, DU, ERR = 0, 1, 2, 6, 7, 8, 10, 12, 13, 14, 15
+
+
+def new_lammps():
+    return lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+
+
+def setup_commands(plugin, data, mu):
+    return [
+        f"plugin load {plugin}",
+        "units si",
+        "atom_style sphere",
+        "boundary p p p",
+        "comm_modify vel yes",
+        f"read_data {data}",
+        "neighbor 6e-5 bin",
+        "pair_style granular",
+        f"pair_coeff * * hertz/material {E_HM} 0.0 {NU} tangential mindlin/force NULL 0.0 {mu} "
+        "damping viscoelastic",
+        "fix integrate all nve/sphere",
+        "fix damping all damping/cundall 0.2 0.2",
+        f"timestep {DT}",
+    ]
+
+
+def vector(lmp, fix_id, n=21):
+    return np.array([lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, i)
+                     for i in range(n)])
+
+
+@pytest.fixture(scope="module")
+def loose_data(tmp_path_factory):
+    path = tmp_path_factory.mktemp("triax") / "loose.data"
+    sample = make_loose_sample(PSD(PSD_POINTS), np.random.default_rng(7), n_particles=250,
+                               loose_solid_fraction=0.3)
+    write_lammps_data(path, sample, RHO)
+    return path
+
+
+@pytest.fixture(scope="module")
+def dense(triax_plugin, loose_data, tmp_path_factory):
+    """Iso servo to SIGMA0 from the loose packing; returns (data file, final vector)."""
+    out = tmp_path_factory.mktemp("triax") / "dense.data"
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    lmp.command(f"fix iso all triax path iso target {SIGMA0} {SERVO}")
+    lmp.command("run 20000")
+    vec = vector(lmp, "iso")
+    lmp.command(f"write_data {out} nocoeff nofix")
+    lmp.close()
+    return out, vec
+
+
+def test_iso_servo_reaches_its_target(dense):
+    _, vec = dense
+    for k in (SXX, SYY, SZZ):
+        assert vec[k] == pytest.approx(SIGMA0, rel=0.02)
+    assert vec[ERR] < 0.02
+    assert 0.3 < vec[VOID] < 1.0          # a packing, not a gas
+
+
+def test_stress_equals_stock_virial_pressure(triax_plugin, dense):
+    data, _ = dense
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, data, 0.25))
+    lmp.command(f"fix tx all triax path cv erate 1.0 {SERVO}")
+    lmp.command("compute pv all pressure NULL virial")
+    lmp.command("thermo_style custom step c_pv[1]")
+    lmp.command("run 0")
+    ours = vector(lmp, "tx")[:6]
+    stock = np.array([lmp.extract_compute("pv", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR)[i]
+                      for i in range(6)])
+    lmp.close()
+    assert np.all(ours[:3] > 0.5 * SIGMA0)          # compression positive
+    np.testing.assert_allclose(ours, stock, rtol=1e-12, atol=1e-9 * SIGMA0)
+
+
+def shear(plugin, data, path_args, steps=4000, every=200):
+    """Shear the dense sample; returns the fix vector sampled every `every` steps."""
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(plugin, data, 0.25))
+    lmp.command(f"fix tx all triax {path_args} {SERVO}")
+    rows = []
+    lmp.command("run 0")
+    rows.append(vector(lmp, "tx"))
+    for _ in range(steps // every):
+        lmp.command(f"run {every} pre no post no")
+        rows.append(vector(lmp, "tx"))
+    lmp.close()
+    return np.array(rows)
+
+
+ERATE = 5.0        # axial strain 4000 * DT * ERATE ~ 1.7 %
+
+
+def test_cv_holds_volume_and_equal_lateral_stresses(triax_plugin, dense):
+    rows = shear(triax_plugin, dense[0], f"path cv erate {ERATE}")
+    vol = rows[:, VOL]
+    assert np.max(np.abs(vol / vol[0] - 1.0)) < 1e-12
+    assert rows[-1, EPS_A] > 0.01
+    assert np.all(np.abs(rows[:, EPS_V]) < 1e-12)
+    # deviator builds up, sigma_xx = sigma_yy through the servo, du = sigma'_3,0 - sigma'_3
+    assert rows[-1, Q] > 0.2 * SIGMA0
+    late = rows[len(rows) // 2:]
+    assert np.all(np.abs(late[:, SXX] - late[:, SYY]) < 0.02 * late[:, P])
+    s3 = 0.5 * (rows[:, SXX] + rows[:, SYY])
+    np.testing.assert_allclose(rows[:, DU], s3[0] - s3, rtol=1e-9, atol=1e-9 * SIGMA0)
+
+
+def test_drained_holds_sigma3(triax_plugin, dense):
+    rows = shear(triax_plugin, dense[0], f"path drained target {SIGMA0} erate {ERATE}")
+    late = rows[rows[:, EPS_A] > 0.002]
+    assert len(late) > 5
+    for k in (SXX, SYY):
+        assert np.max(np.abs(late[:, k] / SIGMA0 - 1.0)) < 0.01
+    assert rows[-1, Q] > 0.2 * SIGMA0                  # it is being sheared
+    assert np.all(rows[:, DU] == 0.0)                   # drained: no excess pore pressure
+    assert abs(rows[-1, EPS_V]) > 1e-5                  # and the volume changes
+
+
+def test_constp_holds_mean_stress(triax_plugin, dense):
+    target = 1.2 * SIGMA0
+    rows = shear(triax_plugin, dense[0], f"path constp target {target} erate {ERATE}")
+    late = rows[rows[:, EPS_A] > 0.004]
+    assert np.max(np.abs(late[:, P] / target - 1.0)) < 0.01
+    assert np.all(np.abs(late[:, SXX] - late[:, SYY]) < 0.02 * target)
+    assert rows[-1, Q] > 0.2 * SIGMA0
+
+
+@pytest.mark.parametrize("args, message", [
+    ("path shear erate 1 maxrate 1 stiffness 1e9 0.2", "path 'shear' is unknown"),
+    ("path cv erate 1 alpha 1.5 maxrate 1 stiffness 1e9 0.2", "alpha (servo gain) must be in (0, 1]"),
+    ("path cv erate -1 maxrate 1 stiffness 1e9 0.2", "erate (axial compressive strain rate) must be > 0"),
+    ("path cv erate 1 stiffness 1e9 0.2", "needs 'maxrate"),
+    ("path cv erate 1 maxrate 1", "needs 'stiffness"),
+    ("path cv erate 1 maxrate 1 stiffness 1e9 0.7", "stiffness nu must be in (-1, 0.5)"),
+    ("path drained erate 1 maxrate 1 stiffness 1e9 0.2", "path drained needs 'target"),
+    ("path iso target 1e5 erate 1 maxrate 1 stiffness 1e9 0.2", "erate is not allowed"),
+    ("path cv erate 1 maxrate 1 stiffness 1e9 0.2 bogus 3", "keyword 'bogus' is unknown"),
+])
+def test_bad_arguments_name_the_argument(triax_plugin, loose_data, args, message):
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    with pytest.raises(Exception) as err:
+        lmp.command(f"fix tx all triax {args}")
+    lmp.close()
+    assert message in str(err.value)
+
+
+def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):
+    restart = tmp_path / "cv.restart"
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, dense[0], 0.25))
+    lmp.command(f"fix tx all triax path cv erate {ERATE} {SERVO}")
+    lmp.command("run 1000")
+    before = vector(lmp, "tx")
+    lmp.command(f"write_restart {restart}")
+    lmp.close()
+
+    lmp = new_lammps()
+    lmp.command(f"plugin load {triax_plugin}")
+    lmp.command(f"read_restart {restart}")
+    lmp.commands_list(["comm_modify vel yes", "neighbor 6e-5 bin",
+                       "fix integrate all nve/sphere", "fix damping all damping/cundall 0.2 0.2",
+                       f"timestep {DT}",
+                       f"fix tx all triax path cv erate {ERATE} {SERVO}", "run 0"])
+    after = vector(lmp, "tx")
+    lmp.close()
+    assert after[EPS_A] == pytest.approx(before[EPS_A], rel=1e-12)
+    # sigma'_3,0 = du + sigma'_3 is part of the reference state
+    s30 = [v[DU] + 0.5 * (v[SXX] + v[SYY]) for v in (before, after)]
+    assert s30[1] == pytest.approx(s30[0], rel=1e-12)

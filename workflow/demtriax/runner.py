@@ -1,0 +1,267 @@
+"""The stages of a study, as plain functions the Snakemake rules call.
+
+make_sample -> prepare (isotropic compression, mu_prep) -> shear (one run) ;
+each writes its outputs under a temporary name and renames them at the end,
+so a failed stage leaves nothing that looks finished.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import tempfile
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, env, netcdf_io
+from .psd import PSD, grading_stats
+from .sample import make_loose_sample, write_lammps_data
+from .study import REPO, config_hash, unsupported_reason
+from .timestep import steps_for_strain, timestep
+
+LMPDIR = REPO / "workflow" / "lammps"
+CONTACT_FILES = {"smooth": "hm_stock"}
+
+
+class RunFailed(RuntimeError):
+    """A LAMMPS stage ended with an error; the message gives the one-line cause."""
+
+
+# ----------------------------------------------------------------- helpers
+def young_modulus(shear_modulus: float, poisson_ratio: float) -> float:
+    """E = 2G(1+nu) [Pa]: what stock hertz/material takes so that E* = G/(1-nu)."""
+    return 2.0 * shear_modulus * (1.0 + poisson_ratio)
+
+
+def _tmp_beside(path: Path, suffix: str = "") -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
+    os.close(fd)
+    return Path(name)
+
+
+def write_json(path: Path, data: dict) -> None:
+    """Write JSON atomically."""
+    path = Path(path)
+    tmp = _tmp_beside(path)
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=float) + "\n")
+    os.replace(tmp, path)
+
+
+def git_commit() -> str:
+    """The commit of the project's checkout ('+dirty' if it has local changes), or 'unknown'."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return head + ("+dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def lammps_version(log: Path) -> str:
+    """The version line LAMMPS writes at the top of its log, e.g. '22 Jul 2025 - Update 4'."""
+    with open(log, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            m = re.match(r"LAMMPS \((.*)\)", line)
+            if m:
+                return m.group(1)
+    return "unknown"
+
+
+def failure_cause(log: Path) -> str:
+    """The first ERROR line of a LAMMPS log (ours or LAMMPS's own)."""
+    if not Path(log).exists():
+        return "LAMMPS wrote no log"
+    with open(log, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.startswith("ERROR"):
+                return line.strip()
+    return "no ERROR line in the log (crash or signal?)"
+
+
+def lammps_vars(variables: dict) -> list[str]:
+    """-var NAME VALUE arguments (floats at full precision)."""
+    out: list[str] = []
+    for k, v in variables.items():
+        s = repr(float(v)) if isinstance(v, float) else str(v)
+        out += ["-var", k, s]
+    return out
+
+
+def run_lammps(script: Path, variables: dict, log: Path, cfg: dict) -> float:
+    """Run a LAMMPS input script; returns the wall time [s]; raises RunFailed with the cause."""
+    lmp = env.lmp_executable(cfg["lammps"]["executable"])
+    ranks = int(cfg["lammps"]["ranks"])
+    cmd = [lmp, "-in", str(script), "-log", str(log), "-screen", "none", *lammps_vars(variables)]
+    if ranks > 1:
+        cmd = [env.mpirun_executable(), "-np", str(ranks), *cmd]
+    Path(log).parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, env=env.runtime_env(), capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        cause = failure_cause(log)
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
+        raise RunFailed(f"{script.name} failed (exit {proc.returncode}): {cause}"
+                        + (f" | {' '.join(tail)}" if tail else "") + f" | log: {log}")
+    return wall
+
+
+def sample_psd(cfg: dict) -> PSD:
+    """The study's PSD in metres, truncated to sample.size_range_mm if given."""
+    smp = cfg["sample"]
+    psd = PSD.from_mm(smp["psd_mm"])
+    if smp.get("size_range_mm"):
+        lo, hi = smp["size_range_mm"]
+        psd = psd.truncated(lo * 1e-3, hi * 1e-3)
+    return psd
+
+
+def _common_vars(cfg: dict, data: Path, plugin: Path, sample: dict, shear_modulus: float,
+                 contact: str, dt: float) -> dict:
+    mat = cfg["material"]
+    return {
+        "data": str(data),
+        "plugin": str(Path(plugin).resolve()),
+        "lmpdir": str(LMPDIR),
+        "skin": cfg["lammps"]["skin_fraction"] * sample["d_min"],
+        "neigh": cfg["lammps"]["neighbor"],
+        "E": young_modulus(shear_modulus, mat["poisson_ratio"]),
+        "nu": mat["poisson_ratio"],
+        "G": shear_modulus,
+        "mu_prep": mat["friction_prep"],
+        "contact": CONTACT_FILES[contact],
+        "damping": mat["local_damping"],
+        "dt": dt,
+    }
+
+
+def _convergence_vars(cfg: dict, sample: dict, sigma: float) -> dict:
+    prep = cfg["preparation"]
+    return {
+        "sigma_iso": sigma,
+        "alpha": prep["gain"],
+        "maxrate": prep["max_rate"],
+        "tol": prep["tolerance"],
+        # kinetic energy small against the elastic energy scale p' d50^3 per particle
+        "ke_max": prep["ke_tolerance"] * sample["n"] * sigma * sample["d50"] ** 3,
+        "check_every": prep["check_every"],
+        "max_checks": max(1, prep["max_steps"] // prep["check_every"]),
+    }
+
+
+def run_timestep(cfg: dict, sample: dict, shear_modulus: float) -> float:
+    """f * dt_Rayleigh for the sample's smallest particle and this G [s]."""
+    mat = cfg["material"]
+    return timestep(sample["d_min"] / 2.0, mat["density"], shear_modulus, mat["poisson_ratio"],
+                    cfg["shear"]["timestep_fraction"])
+
+
+# ----------------------------------------------------------------- stages
+def make_sample(cfg: dict, out_data: Path, out_json: Path) -> dict:
+    """Draw the PSD and place the loose packing; write the data file and its grading."""
+    smp = cfg["sample"]
+    psd = sample_psd(cfg)
+    rng = np.random.default_rng(cfg["seed"])
+    loose = make_loose_sample(psd, rng, n_particles=smp.get("n_particles"),
+                              cell_size=smp.get("cell_size"),
+                              loose_solid_fraction=smp["loose_solid_fraction"])
+    write_lammps_data(out_data, loose, cfg["material"]["density"])
+    stats = asdict(grading_stats(loose.diameters))
+    info = {**stats, "n": loose.n, "loose_cell_size": loose.cell_size,
+            "solid_volume": loose.solid_volume,
+            "loose_void_ratio": loose.cell_size**3 / loose.solid_volume - 1.0,
+            "seed": cfg["seed"], "config_hash": config_hash(cfg),
+            "psd_points_m": [list(p) for p in psd.points]}
+    write_json(out_json, info)
+    return info
+
+
+def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_data: Path,
+            out_json: Path, log: Path) -> dict:
+    """Isotropic compression to sigma'_0 with mu_prep; writes the dense sample."""
+    sample = json.loads(Path(sample_json).read_text())
+    g = cfg["preparation"]["shear_modulus"]
+    dt = run_timestep(cfg, sample, g)
+    sigma0 = cfg["preparation"]["confining_stress"]
+    tmp = _tmp_beside(Path(out_data), ".data")
+    variables = {**_common_vars(cfg, loose_data, plugin, sample, g, "smooth", dt),
+                 **_convergence_vars(cfg, sample, sigma0),
+                 "out_data": str(tmp), "thermo_every": cfg["preparation"]["check_every"]}
+    try:
+        wall = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg)
+    except RunFailed:
+        tmp.unlink(missing_ok=True)
+        raise
+    m = None
+    for line in Path(log).read_text().splitlines():
+        m = re.match(r"PREPARED e=(\S+) p=(\S+) Z=(\S+) V=(\S+)", line) or m
+    if m is None:
+        tmp.unlink(missing_ok=True)
+        raise RunFailed(f"prepare.lmp ended without its PREPARED line | log: {log}")
+    info = {**sample, "dense_void_ratio": float(m.group(1)), "p_eff": float(m.group(2)),
+            "coordination": float(m.group(3)), "dense_volume": float(m.group(4)),
+            "confining_stress": sigma0, "prep_shear_modulus": g, "timestep_s": dt,
+            "wall_time_s": wall, "lammps_version": lammps_version(log)}
+    os.replace(tmp, out_data)
+    write_json(out_json, info)
+    return info
+
+
+def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
+          out_series: Path, log: Path) -> dict:
+    """One triaxial run: consolidate to its stress, then shear along its path."""
+    reason = unsupported_reason(run)
+    if reason:
+        raise RunFailed(reason)
+    sample = json.loads(Path(prep_json).read_text())
+    sh = cfg["shear"]
+    g = run["shear_modulus"]
+    dt = run_timestep(cfg, sample, g)
+    rate = sh["strain_rate"]
+    nsteps = steps_for_strain(sh["final_strain"], rate, dt)
+    tmp_series = _tmp_beside(Path(out_series), ".txt")
+    variables = {
+        **_common_vars(cfg, dense_data, plugin, sample, g, run["contact"], dt),
+        **_convergence_vars(cfg, sample, run["consolidation_stress"]),
+        "path": run["path"],
+        "target": run["target"] if run["target"] is not None else 0.0,
+        "erate": rate,
+        "maxrate": sh["max_rate"] or 10.0 * rate,
+        "alpha": sh["gain"],
+        "mu_shear": cfg["material"]["friction_shear"],
+        "nsteps": nsteps,
+        "out_every": steps_for_strain(sh["output_strain"], rate, dt),
+        "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
+        "series": str(tmp_series),
+    }
+    try:
+        wall = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg)
+    except RunFailed:
+        tmp_series.unlink(missing_ok=True)
+        raise
+    meta = {
+        **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
+                               "confining_stress", "crushing")},
+        "path": run["path"], "strain_rate": rate, "d50": sample["d50"],
+        "density": cfg["material"]["density"], "timestep_s": dt, "n_steps": nsteps,
+        "wall_time_s": wall, "seed": cfg["seed"], "config_hash": config_hash(cfg),
+        "lammps_version": lammps_version(log), "package_version": __version__,
+        "git_commit": git_commit(), "study": cfg["study"], "final_strain": sh["final_strain"],
+        "n_particles": sample["n"], "d_min": sample["d_min"], "d_max": sample["d_max"],
+        "ranks": cfg["lammps"]["ranks"], "contact_law": CONTACT_FILES[run["contact"]],
+        "affine_contact_loading": "none (stock pair granular, remap x)",
+        "cs_window": sh["cs_window"],
+    }
+    meta_path = Path(out_nc).with_suffix(".json")
+    write_json(meta_path, meta)
+    netcdf_io.write_run(tmp_series, meta_path, out_nc, window=sh["cs_window"])
+    os.replace(tmp_series, out_series)
+    return meta

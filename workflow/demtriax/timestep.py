@@ -1,0 +1,106 @@
+"""Time step, inertial number and step counts (SI units throughout).
+
+- Rayleigh critical step: dt_R = pi R_min sqrt(rho/G) / (0.1631 nu + 0.8766)
+  [s], with R_min [m], rho [kg/m^3], G [Pa], nu [-].
+- Time step used: dt = f * dt_R with 0 < f <= 1 (physics.md suggests 0.1-0.3,
+  to be set by a stability benchmark).
+- Inertial number: I = eps_dot * d50 * sqrt(rho / p') [-], with eps_dot
+  [1/s], d50 [m], rho [kg/m^3], p' [Pa].
+- Steps to reach a strain: ceil(eps / (eps_dot * dt)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _positive(name: str, value) -> float:
+    """Return ``value`` as a float if it is finite and > 0, else raise ValueError."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"timestep: {name} must be a number > 0 (got {value!r})") from None
+    if not (math.isfinite(x) and x > 0):
+        raise ValueError(f"timestep: {name} must be finite and > 0 (got {value!r})")
+    return x
+
+
+def rayleigh_timestep(
+    r_min: float, density: float, shear_modulus: float, poisson_ratio: float
+) -> float:
+    """Rayleigh critical time step [s].
+
+    dt_R = pi * R_min * sqrt(rho / G) / (0.1631 * nu + 0.8766), for the
+    smallest radius R_min [m], density rho [kg/m^3], shear modulus G [Pa] and
+    Poisson's ratio nu (-1 < nu < 0.5).
+    """
+    r = _positive("r_min", r_min)
+    rho = _positive("density", density)
+    g = _positive("shear_modulus", shear_modulus)
+    nu = float(poisson_ratio)
+    if not (-1.0 < nu < 0.5):
+        raise ValueError(
+            f"timestep: poisson_ratio must be in (-1, 0.5) (got {poisson_ratio!r})"
+        )
+    return math.pi * r * math.sqrt(rho / g) / (0.1631 * nu + 0.8766)
+
+
+def timestep(
+    r_min: float,
+    density: float,
+    shear_modulus: float,
+    poisson_ratio: float,
+    fraction: float,
+) -> float:
+    """Time step [s] = fraction * Rayleigh step, with 0 < fraction <= 1."""
+    f = float(fraction)
+    if not (0.0 < f <= 1.0):
+        raise ValueError(
+            f"timestep: fraction of the Rayleigh step must be in (0, 1], typically "
+            f"0.1-0.3 (got {fraction!r})"
+        )
+    return f * rayleigh_timestep(r_min, density, shear_modulus, poisson_ratio)
+
+
+def inertial_number(strain_rate, d50, density, p_eff):
+    """Inertial number I = |eps_dot| * d50 * sqrt(rho / p') [-].
+
+    ``strain_rate`` [1/s] (its magnitude is used, so either sign convention
+    works), ``d50`` [m], ``density`` [kg/m^3] and ``p_eff`` [Pa] may be
+    scalars or numpy arrays (broadcast together). Where p' <= 0 (or is nan)
+    the inertial number is undefined and nan is returned there, not an error,
+    because this is applied to whole time series that may start unloaded.
+    Returns a float for scalar inputs, else an array.
+    """
+    rate = np.abs(np.asarray(strain_rate, dtype=float))
+    d = np.asarray(d50, dtype=float)
+    rho = np.asarray(density, dtype=float)
+    p = np.asarray(p_eff, dtype=float)
+    if np.any(d <= 0) or np.any(rho <= 0):
+        raise ValueError(
+            f"timestep: inertial_number needs d50 > 0 m and density > 0 kg/m^3 "
+            f"(got d50={d50!r}, density={density!r})"
+        )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        safe_p = np.where(p > 0, p, np.nan)
+        out = rate * d * np.sqrt(rho / safe_p)
+    return float(out) if out.ndim == 0 else out
+
+
+def steps_for_strain(strain: float, strain_rate: float, dt: float) -> int:
+    """Number of time steps to reach ``strain`` [-] at ``strain_rate`` [1/s] with step ``dt`` [s].
+
+    ceil(strain / (strain_rate * dt)). A quotient within 1e-9 (relative) of an
+    integer is taken as that integer, so float round-off (e.g. 0.1/(1*0.001)
+    = 100.00000000000001) does not add a step.
+    """
+    eps = _positive("strain", strain)
+    rate = _positive("strain_rate", strain_rate)
+    h = _positive("dt", dt)
+    q = eps / (rate * h)
+    nearest = round(q)
+    if nearest >= 1 and abs(q - nearest) <= 1e-9 * q:
+        return int(nearest)
+    return int(math.ceil(q))

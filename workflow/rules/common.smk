@@ -1,0 +1,30 @@
+# Configuration, the run table and the paths every rule shares.
+
+import os
+import re
+
+from demtriax import env as dtx_env
+from demtriax import study as dtx_study
+
+# The default study is configs/smoke.yaml.  (Not a `configfile:` directive: that
+# would be merged key by key under a --configfile given on the command line.)
+if not config:
+    config.update(dtx_study.read_yaml(Path(workflow.basedir) / "configs" / "smoke.yaml"))
+
+dtx_env.ensure_runtime_env()
+# shell rules run `python -m demtriax...`: make the package importable there too
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [str(Path(workflow.basedir) / "workflow")] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+CFG = dtx_study.load_config(config)      # defaults filled, validated; stops on bad input
+RUNS = dtx_study.run_table(CFG)
+STUDY = CFG["study"]
+
+RES = f"results/{STUDY}"
+REPORTS = f"reports/{STUDY}"
+PLUGIN = "build/styles/triaxstyles.so"
+STUDY_NC = f"{RES}/study.nc"
+CS_CSV = f"{RES}/cs_summary.csv"
+REPORT_INDEX = f"{REPORTS}/index.html"
+
+wildcard_constraints:
+    run="|".join(re.escape(r) for r in RUNS) if RUNS else "^$",

@@ -1,0 +1,24 @@
+# The fan-out: every run of the run table starts from the one prepared sample.
+
+rule shear:
+    input:
+        data=rules.prepare.output.data,
+        info=rules.prepare.output.info,
+        plugin=PLUGIN,
+    output:
+        nc=f"{RES}/runs/{{run}}.nc",
+        meta=f"{RES}/runs/{{run}}.json",
+        series=f"{RES}/runs/{{run}}.series.txt",
+    params:
+        run=lambda wc: RUNS[wc.run],
+        shear=CFG["shear"],
+        material=CFG["material"],
+    log:
+        f"{RES}/logs/{{run}}.log",
+    threads: CFG["lammps"]["ranks"]
+    resources:
+        tasks=CFG["lammps"]["ranks"],
+    run:
+        from demtriax import runner
+        runner.shear(CFG, RUNS[wildcards.run], Path(input.data), Path(input.info),
+                     Path(input.plugin), Path(output.nc), Path(output.series), Path(log[0]))

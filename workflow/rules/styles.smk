@@ -1,0 +1,17 @@
+# The project's LAMMPS plugin, compiled against the installed LAMMPS.
+
+rule build_styles:
+    input:
+        sources=sorted(str(p) for p in (Path(workflow.basedir) / "lammps_styles").iterdir()
+                       if p.is_file()),
+    output:
+        PLUGIN,
+    params:
+        prefix=CFG["lammps"]["prefix"] or "",
+        lmp=CFG["lammps"]["executable"] or "",
+    log:
+        "build/styles/build.log",
+    shell:
+        "{sys.executable} -m demtriax.styles --out {output}"
+        " $( [ -n '{params.prefix}' ] && echo --lammps-dir '{params.prefix}' )"
+        " $( [ -n '{params.lmp}' ] && echo --lmp '{params.lmp}' ) > {log} 2>&1"

@@ -1,0 +1,144 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: demtriax study configuration
+description: >
+  One study = one config file. SI units throughout: Pa, m, s, kg/m3.
+  Semantic checks that a schema cannot express (PSD shape, cell size against
+  d_max, ...) are made by demtriax.study.validate_config.
+type: object
+additionalProperties: false
+required: [study, seed, material, sample, preparation, shear, runs]
+properties:
+  study:
+    type: string
+    pattern: "^[A-Za-z0-9_.-]+$"
+    description: name of the study; outputs go to results/<study>/ and reports/<study>/
+  seed:
+    type: integer
+    minimum: 1
+    description: random seed of the sample (placement and size draw)
+  lammps:
+    type: object
+    additionalProperties: false
+    properties:
+      executable:
+        type: [string, "null"]
+        description: LAMMPS executable; null = lmp of the project's virtual environment
+      prefix:
+        type: [string, "null"]
+        description: install prefix of your own LAMMPS build to compile the plugin against; null = the PyPI wheel
+      ranks:
+        type: integer
+        minimum: 1
+        description: MPI ranks per LAMMPS run
+      neighbor:
+        enum: [bin, multi]
+        description: neighbour-list style; multi pays off for wide size ranges
+      skin_fraction:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        description: neighbour skin as a fraction of d_min
+  material:
+    type: object
+    additionalProperties: false
+    required: [density, poisson_ratio, friction_prep, friction_shear, local_damping]
+    properties:
+      density: {type: number, exclusiveMinimum: 0, maximum: 30000, description: "particle density [kg/m3]"}
+      poisson_ratio: {type: number, minimum: 0, exclusiveMaximum: 0.5}
+      friction_prep: {type: number, minimum: 0, maximum: 2, description: "mu during isotropic preparation"}
+      friction_shear: {type: number, minimum: 0, maximum: 2, description: "mu during shearing"}
+      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping coefficient"}
+  sample:
+    type: object
+    additionalProperties: false
+    required: [psd_mm, loose_solid_fraction]
+    properties:
+      psd_mm:
+        type: array
+        minItems: 2
+        items:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items: {type: number}
+        description: "(diameter [mm], percent passing by mass) points, log-linear between them"
+      size_range_mm:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, exclusiveMinimum: 0}
+        description: "truncate the PSD to [d_lo, d_hi] mm for a reduced-scale scene"
+      n_particles: {type: integer, minimum: 10}
+      cell_size: {type: number, exclusiveMinimum: 0, description: "dense cell side [m] (instead of n_particles)"}
+      loose_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.45}
+  preparation:
+    type: object
+    additionalProperties: false
+    required: [confining_stress, shear_modulus]
+    properties:
+      confining_stress: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: "sigma'_0 [Pa]"}
+      shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, description: "G of the preparation [Pa]"}
+      max_rate: {type: number, exclusiveMinimum: 0, description: "servo strain-rate cap [1/s]"}
+      gain: {type: number, exclusiveMinimum: 0, maximum: 1}
+      tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.2, description: "relative stress error to accept"}
+      ke_tolerance: {type: number, exclusiveMinimum: 0, description: "kinetic energy / (N p' d50^3) to accept"}
+      check_every: {type: integer, minimum: 1}
+      max_steps: {type: integer, minimum: 1}
+  shear:
+    type: object
+    additionalProperties: false
+    required: [strain_rate, final_strain]
+    properties:
+      strain_rate: {type: number, exclusiveMinimum: 0, description: "axial compressive strain rate [1/s]"}
+      final_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, description: "f in dt = f dt_Rayleigh"}
+      gain: {type: number, exclusiveMinimum: 0, maximum: 1}
+      max_rate: {type: number, exclusiveMinimum: 0}
+      output_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between outputs"}
+      thermo_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between log lines"}
+      cs_window: {type: number, exclusiveMinimum: 0, description: "final axial-strain window for critical state"}
+  runs:
+    type: object
+    additionalProperties: false
+    properties:
+      undrained:
+        type: object
+        additionalProperties: false
+        required: [methods, contacts, shear_moduli]
+        properties:
+          methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}}
+          contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}}
+          shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
+      drained:
+        type: object
+        additionalProperties: false
+        required: [sigma3]
+        properties:
+          sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
+          shear_modulus: {type: number, exclusiveMinimum: 0}
+          contact: {enum: [smooth, rough]}
+      constant_p:
+        type: object
+        additionalProperties: false
+        required: [p]
+        properties:
+          p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
+          shear_modulus: {type: number, exclusiveMinimum: 0}
+          contact: {enum: [smooth, rough]}
+      crushing:
+        type: object
+        additionalProperties: false
+        required: [method, contact, shear_modulus]
+        properties:
+          method: {enum: [CV, BM]}
+          contact: {enum: [smooth, rough]}
+          shear_modulus: {type: number, exclusiveMinimum: 0}
+  bm:
+    type: object
+    description: bulk-modulus method constants (the BM stress path)
+  rough:
+    type: object
+    description: rough-surface contact constants
+  crushing:
+    type: object
+    description: crushing model constants
