@@ -29,6 +29,7 @@ shear:
   timestep_fraction: 0.2
   output_strain: 0.001
   cs_window: 0.05
+bm: {}   # the paper's constants, per time step (see workflow/schemas/config.schema.yaml)
 runs:
   undrained:
     methods: [CV, BM]

@@ -35,9 +35,15 @@ shear:
   timestep_fraction: 0.2
   output_strain: 0.0025
   cs_window: 0.05
+bm:
+  # the paper's constants (K_w 2.2 GPa, S_r 0.95, P_atm 100 kPa, P_a >= 0.25 P_atm,
+  # cap 2.3e-9 per step, dissipation 0.9999 per step, the 1/2 of Appendix A), with the
+  # per-step cap and dissipation taken per step of the paper's scene (1 /s, R_min
+  # 0.05 mm): this scene's steps cover 150 times more axial strain
+  reference_scene: {strain_rate: 1.0, r_min: 5.0e-5}
 runs:
   undrained:
-    methods: [CV]
+    methods: [CV, BM]
     contacts: [smooth]
     shear_moduli: [2.9e10, 1.46e9]
   drained:

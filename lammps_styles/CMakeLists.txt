@@ -31,11 +31,10 @@ if(NOT LAMMPS_INCLUDE_DIR)
 endif()
 message(STATUS "LAMMPS headers: ${LAMMPS_INCLUDE_DIR}")
 
-add_library(triaxstyles MODULE
-  plugin.cpp
-  fix_triax.cpp
-  compute_contact_stats.cpp
-)
+# every .cpp here is part of the plugin: the styles, the registration file
+# (plugin.cpp) and the C entry points of the laws (*_api.cpp)
+file(GLOB TRIAX_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+add_library(triaxstyles MODULE ${TRIAX_SOURCES})
 set_target_properties(triaxstyles PROPERTIES PREFIX "" SUFFIX ".so")
 target_include_directories(triaxstyles PRIVATE "${LAMMPS_INCLUDE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_definitions(triaxstyles PRIVATE LAMMPS_${LAMMPS_SIZES})

@@ -19,7 +19,9 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
-static constexpr int NVECTOR = 21;
+static constexpr int NVECTOR = 26;
+static constexpr int NRESTART = 12;
+static const char *path_names[] = {"iso", "drained", "cv", "constp", "bm"};
 
 // solve the 2x2 system a x = b; false if singular
 static bool solve2(const double a[2][2], const double b[2], double x[2])
@@ -73,6 +75,8 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   gmod = -1.0;
   poisson = 0.0;
   stiff_every = 20;
+  bm = TriaxBM::Params{2.2e9, 0.95, 1.0e5, 0.25, 0.0, 2.3e-9, 0.9999, 0.5};
+  bool bm_keyword = false;
 
   int iarg = 3;
   while (iarg < narg) {
@@ -87,9 +91,10 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
       else if (p == "drained") path = DRAINED;
       else if (p == "cv") path = CV;
       else if (p == "constp") path = CONSTP;
+      else if (p == "bm") path = BM;
       else
-        error->all(FLERR, "Fix triax path '{}' is unknown: valid paths are iso, drained, cv, constp",
-                   p);
+        error->all(FLERR,
+                   "Fix triax path '{}' is unknown: valid paths are iso, drained, cv, constp, bm", p);
       iarg += 2;
     } else if (key == "target") {
       need(1);
@@ -128,26 +133,61 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
       stiff_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       if (stiff_every < 1) error->all(FLERR, "Fix triax every must be >= 1, got {}", stiff_every);
       iarg += 2;
+    } else if (key == "kw" || key == "sr" || key == "patm" || key == "pmin" || key == "cap" ||
+               key == "dissipation" || key == "ctf") {
+      need(1);
+      double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      bm_keyword = true;
+      if (key == "kw") {
+        if (!(v > 0.0)) error->all(FLERR, "Fix triax kw (bulk modulus of water) must be > 0 Pa, got {}", v);
+        bm.kw = v;
+      } else if (key == "sr") {
+        if (!(v > 0.0 && v <= 1.0))
+          error->all(FLERR, "Fix triax sr (degree of saturation) must be in (0, 1], got {}", v);
+        bm.sr = v;
+      } else if (key == "patm") {
+        if (!(v > 0.0)) error->all(FLERR, "Fix triax patm (atmospheric pressure) must be > 0 Pa, got {}", v);
+        bm.patm = v;
+      } else if (key == "pmin") {
+        if (!(v > 0.0 && v <= 1.0))
+          error->all(FLERR, "Fix triax pmin (lower bound of P_a / P_atm) must be in (0, 1], got {}", v);
+        bm.pmin_factor = v;
+      } else if (key == "cap") {
+        if (!(v > 0.0))
+          error->all(FLERR, "Fix triax cap (volumetric strain per step) must be > 0, got {}", v);
+        bm.cap = v;
+      } else if (key == "dissipation") {
+        if (!(v > 0.0 && v <= 1.0))
+          error->all(FLERR, "Fix triax dissipation (factor on the stored strain) must be in (0, 1], got {}", v);
+        bm.dissipation = v;
+      } else {
+        if (!(v > 0.0 && v <= 1.0))
+          error->all(FLERR, "Fix triax ctf (continuous-time factor) must be in (0, 1], got {}", v);
+        bm.ctf = v;
+      }
+      iarg += 2;
     } else {
       error->all(FLERR,
                  "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
-                 "alpha, maxrate, stiffness, every",
+                 "alpha, maxrate, stiffness, every, and for path bm: kw, sr, patm, pmin, cap, "
+                 "dissipation, ctf",
                  key);
     }
   }
 
-  if (path < 0) error->all(FLERR, "Fix triax needs 'path iso|drained|cv|constp'");
+  if (path < 0) error->all(FLERR, "Fix triax needs 'path iso|drained|cv|constp|bm'");
   if (maxrate < 0.0) error->all(FLERR, "Fix triax needs 'maxrate <1/s>'");
   if (gmod < 0.0) error->all(FLERR, "Fix triax needs 'stiffness <G> <nu>'");
-  static const char *path_names[] = {"iso", "drained", "cv", "constp"};
   if ((path == ISO || path == DRAINED || path == CONSTP) && target < 0.0)
     error->all(FLERR, "Fix triax path {} needs 'target <Pa>'", path_names[path]);
   if (path != ISO && erate < 0.0)
     error->all(FLERR, "Fix triax path {} needs 'erate <1/s>'", path_names[path]);
   if (path == ISO && erate > 0.0)
     error->all(FLERR, "Fix triax path iso servoes all three axes: erate is not allowed");
-  if (path == CV && target > 0.0)
-    error->all(FLERR, "Fix triax path cv holds the volume: target is not allowed");
+  if ((path == CV || path == BM) && target > 0.0)
+    error->all(FLERR, "Fix triax path {} sets the volume: target is not allowed", path_names[path]);
+  if (bm_keyword && path != BM)
+    error->all(FLERR, "Fix triax keywords kw, sr, patm, pmin, cap, dissipation, ctf are for path bm only");
 
   estar = gmod / (1.0 - poisson);
 
@@ -168,6 +208,9 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   stiff_step = -1;
   rate[0] = rate[1] = rate[2] = 0.0;
   servo_err = 0.0;
+  vol_target = 0.0;
+  bms = TriaxBM::State{0.0, bm.patm, TriaxBM::fluid_bulk_modulus(bm.patm, bm.sr, bm.kw), 0.0, 0};
+  sig3_prev = 0.0;
   vsolid = 0.0;
   vsolid_step = -1;
 
@@ -217,6 +260,8 @@ void FixTriax::setup(int)
     vol0 = len0[0] * len0[1] * len0[2];
     vol_cv = vol0;
     sig3_0 = 0.5 * (sigma[0] + sigma[1]);
+    sig3_prev = sig3_0;
+    bm.p_max = sig3_0 + bm.patm;    // [choice] sigma_3 = sigma'_3,0 + P_atm
     ref_set = 1;
   }
   pressure->addstep(update->ntimestep + 1);
@@ -340,9 +385,20 @@ void FixTriax::strain_increments(double *de)
       de[1] = clip(de[1], cap);
       servo_err = fabs(p - target) / target;
     } else {
-      // CV: the lateral mean strain is kinematic (volume held), only the
-      // difference of the lateral strains is servoed to keep sxx = syy
+      // CV, BM: the lateral mean strain is kinematic (the volume is set: held
+      // for CV, changed by the pore-fluid law for BM); only the difference of
+      // the lateral strains is servoed, to keep sxx = syy
+      const double vol = domain->xprd * domain->yprd * domain->zprd;
       double dev = 0.0;
+      if (path == BM) {
+        const double sig3 = 0.5 * (sx + sy);
+        const double vs = solid_volume();
+        dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol);
+        sig3_prev = sig3;
+        vol_target = vol * exp(-dev);
+      } else {
+        vol_target = vol_cv;
+      }
       double m = 0.5 * (dev - de[2]);
       double kd = k[0][0] - k[1][0] - k[0][1] + k[1][1];
       double rhs = -alpha * (sx - sy) - (k[0][2] - k[1][2]) * de[2] -
@@ -362,9 +418,9 @@ void FixTriax::apply_box_change(const double *de)
 {
   double len[3];
   for (int a = 0; a < 3; a++) len[a] = domain->prd[a] * exp(-de[a]);
-  if (path == CV) {
-    // hold the volume to rounding: correct the lateral sides together
-    double s = sqrt(vol_cv / (len[0] * len[1] * len[2]));
+  if (path == CV || path == BM) {
+    // set the volume to rounding: correct the lateral sides together
+    double s = sqrt(vol_target / (len[0] * len[1] * len[2]));
     len[0] *= s;
     len[1] *= s;
   }
@@ -425,7 +481,8 @@ double FixTriax::compute_vector(int n)
       return (vol - vs) / vs;
     }
     case 14:
-      return (path == CV) ? sig3_0 - sig3 : 0.0;
+      if (path == CV) return sig3_0 - sig3;
+      return (path == BM) ? bms.u : 0.0;
     case 15:
       return servo_err;
     case 16:
@@ -434,6 +491,16 @@ double FixTriax::compute_vector(int n)
       return rate[n - 17];
     case 20:
       return (stiff[0][0] + stiff[1][1] + stiff[2][2]) / 3.0;
+    case 21:
+      return (path == BM) ? bms.p_abs : std::nan("");
+    case 22:
+      return (path == BM) ? bms.kf : std::nan("");
+    case 23:
+      return bms.stored;
+    case 24:
+      return bms.capped;
+    case 25:
+      return vol - solid_volume();
     default:
       return 0.0;
   }
@@ -445,10 +512,11 @@ double FixTriax::compute_vector(int n)
 void FixTriax::write_restart(FILE *fp)
 {
   if (comm->me != 0) return;
-  double buf[7] = {(double) ref_set, len0[0], len0[1], len0[2], vol0, sig3_0, vol_cv};
+  double buf[NRESTART] = {(double) ref_set, len0[0], len0[1], len0[2], vol0,   sig3_0,
+                          vol_cv,          sig3_prev, bms.u, bms.p_abs, bms.kf, bms.stored};
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
-  fwrite(buf, sizeof(double), 7, fp);
+  fwrite(buf, sizeof(double), NRESTART, fp);
 }
 
 void FixTriax::restart(char *buf)
@@ -461,4 +529,10 @@ void FixTriax::restart(char *buf)
   vol0 = vals[4];
   sig3_0 = vals[5];
   vol_cv = vals[6];
+  sig3_prev = vals[7];
+  bms.u = vals[8];
+  bms.p_abs = vals[9];
+  bms.kf = vals[10];
+  bms.stored = vals[11];
+  bm.p_max = sig3_0 + bm.patm;
 }

@@ -2,7 +2,7 @@
 
    fix ID all triax path PATH keyword value ...
 
-   PATH = iso | drained | cv | constp
+   PATH = iso | drained | cv | constp | bm
    keywords:
      target S      stress target [Pa]: sigma'_0 (iso), sigma'_3 (drained), p' (constp)
      erate R       prescribed axial (z) compressive strain rate [1/s] (all paths but iso)
@@ -11,6 +11,14 @@
      stiffness G nu  particle shear modulus [Pa] and Poisson ratio, for the affine
                    Hertz stiffness estimate that scales the servo gain (required)
      every N       steps between stiffness estimates (default 20)
+   bm only (the bulk-modulus method, air in the pore fluid; defaults from the paper):
+     kw K          bulk modulus of water [Pa] (2.2e9)
+     sr S          degree of saturation, 0 < S <= 1 (0.95)
+     patm P        atmospheric pressure [Pa] (1e5)
+     pmin F        lower bound of P_a as a fraction of P_atm, 0 < F <= 1 (0.25)
+     cap C         largest |volumetric strain| per step, > 0 (2.3e-9)
+     dissipation D factor on the stored excess strain per step, 0 < D <= 1 (0.9999)
+     ctf X         continuous-time factor on Eq. 6, 0 < X <= 1 (0.5, Appendix A)
 
    Stresses are computed from contact forces (the virial part of the pressure
    tensor, Love-Weber), compression positive.  Strains are logarithmic,
@@ -25,18 +33,23 @@
      16 servo error (relative)   17 solid volume V_s [m3]
      18-20 applied compressive strain rates x y z [1/s]
      21 mean affine stiffness estimate (C_xx+C_yy+C_zz)/3 [Pa]
+     22 absolute fluid pressure P_a [Pa]   23 pore-fluid bulk modulus K_f [Pa]
+     24 stored excess volumetric strain   25 cap active this step (0/1)
+     26 pore-fluid volume V - V_s [m3]
+   (22, 23 are NaN on paths other than bm; 15 is the accumulated u on bm.)
 */
 
 #ifndef TRIAXSTYLES_FIX_TRIAX_H
 #define TRIAXSTYLES_FIX_TRIAX_H
 
 #include "fix.h"
+#include "bm_law.h"
 
 namespace LAMMPS_NS {
 
 class FixTriax : public Fix {
  public:
-  enum Path { ISO, DRAINED, CV, CONSTP };
+  enum Path { ISO, DRAINED, CV, CONSTP, BM };
 
   FixTriax(class LAMMPS *, int, char **);
   ~FixTriax() override;
@@ -68,6 +81,12 @@ class FixTriax : public Fix {
   bigint stiff_step;
   double rate[3];      // last applied compressive strain rates
   double servo_err;
+  double vol_target;   // cv, bm: the volume the box is set to this step
+
+  // bm: constants, state, sigma'_3 of the previous step
+  TriaxBM::Params bm;
+  TriaxBM::State bms;
+  double sig3_prev;
   double vsolid;
   bigint vsolid_step;
 

@@ -45,7 +45,7 @@ def setup_commands(plugin, data, mu):
     ]
 
 
-def vector(lmp, fix_id, n=21):
+def vector(lmp, fix_id, n=26):
     return np.array([lmp.extract_fix(fix_id, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, i)
                      for i in range(n)])
 
@@ -192,3 +192,104 @@ def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):
     # sigma'_3,0 = du + sigma'_3 is part of the reference state
     s30 = [v[DU] + 0.5 * (v[SXX] + v[SYY]) for v in (before, after)]
     assert s30[1] == pytest.approx(s30[0], rel=1e-12)
+
+
+# ------------------------------------------------------------------ BM path
+PA, KF, STORED, CAPPED, VFLUID, VS = 21, 22, 23, 24, 25, 16
+
+
+def test_bm_fix_applies_the_update_rule_step_by_step(triax_plugin, dense):
+    """The fix's volume follows bm.steps() fed with the fix's own sigma'_3 sequence."""
+    from demtriax import bm
+
+    sr, cap, dissipation = 0.95, 2.0e-6, 0.999
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, dense[0], 0.25))
+    lmp.command(f"fix tx all triax path bm erate {ERATE} {SERVO} sr {sr} cap {cap} "
+                f"dissipation {dissipation}")
+    lmp.command("run 0")
+    rows = [vector(lmp, "tx", 26)]
+    for _ in range(300):
+        lmp.command("run 1 pre no post no")
+        rows.append(vector(lmp, "tx", 26))
+    lmp.close()
+    rows = np.array(rows)
+    s3 = 0.5 * (rows[:, SXX] + rows[:, SYY])
+    vol, vs = rows[:, VOL], rows[0, VS]
+    params = bm.Params(sr=sr, cap=cap, dissipation=dissipation, p_max=s3[0] + 1.0e5)
+    applied, state = bm.steps(params, np.diff(s3), (vol[:-1] - vs) / vol[:-1])
+    np.testing.assert_allclose(vol[1:], vol[:-1] * np.exp(-applied), rtol=1e-13)
+    np.testing.assert_allclose(rows[1:, DU], state[:, 0], rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(rows[1:, PA], state[:, 1], rtol=1e-12)
+    np.testing.assert_allclose(rows[1:, STORED], state[:, 3], rtol=1e-9, atol=1e-18)
+    assert np.all(np.abs(np.diff(rows[:, EPS_V])) <= cap * (1 + 1e-9))
+    np.testing.assert_allclose(rows[:, VFLUID], vol - vs, rtol=1e-12)
+    # sigma_xx = sigma_yy is kept while the volume changes
+    assert np.all(np.abs(rows[50:, SXX] - rows[50:, SYY]) < 0.02 * rows[50:, P])
+
+
+def test_bm_full_saturation_is_near_cv(triax_plugin, dense):
+    rows = shear(triax_plugin, dense[0], f"path bm erate {ERATE} sr 1.0 cap 1e-6")
+    assert rows[-1, EPS_A] > 0.01
+    assert np.max(np.abs(rows[:, EPS_V])) < 1e-4
+    assert np.all(rows[:, KF] == pytest.approx(2.2e9))
+
+
+@pytest.mark.parametrize("arg, message", [
+    ("sr 0", "sr (degree of saturation) must be in (0, 1]"),
+    ("sr 1.2", "sr (degree of saturation) must be in (0, 1]"),
+    ("kw 0", "kw (bulk modulus of water) must be > 0"),
+    ("cap -1e-9", "cap (volumetric strain per step) must be > 0"),
+    ("dissipation 1.5", "dissipation (factor on the stored strain) must be in (0, 1]"),
+    ("dissipation 0", "dissipation (factor on the stored strain) must be in (0, 1]"),
+])
+def test_bm_bad_arguments(triax_plugin, loose_data, arg, message):
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    with pytest.raises(Exception) as err:
+        lmp.command(f"fix tx all triax path bm erate 1 maxrate 1 stiffness 1e9 0.2 {arg}")
+    lmp.close()
+    assert message in str(err.value)
+
+
+def test_bm_keywords_only_on_the_bm_path(triax_plugin, loose_data):
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    with pytest.raises(Exception) as err:
+        lmp.command("fix tx all triax path cv erate 1 maxrate 1 stiffness 1e9 0.2 sr 0.9")
+    lmp.close()
+    assert "for path bm only" in str(err.value)
+
+
+@pytest.mark.parametrize("gmod", [1.46e9, 2.9e10])
+def test_bm_servo_is_stable(triax_plugin, dense, gmod):
+    """No oscillation grows: S_r 0.9, 0.95, 1.0 at both shear moduli of the paper."""
+    dt = timestep(0.2e-3, RHO, gmod, NU, 0.2)
+    e_hm = 2 * gmod * (1 + NU)
+    servo = f"alpha 0.2 maxrate 500 stiffness {gmod} {NU}"
+    cap = 1e-7
+    for sr in (0.9, 0.95, 1.0):
+        lmp = new_lammps()
+        cmds = setup_commands(triax_plugin, dense[0], 0.0)
+        cmds = [c.replace(f"hertz/material {E_HM}", f"hertz/material {e_hm}") for c in cmds]
+        cmds = [f"timestep {dt}" if c.startswith("timestep") else c for c in cmds]
+        lmp.commands_list(cmds)
+        lmp.command(f"fix iso all triax path iso target {SIGMA0} {servo}")
+        lmp.command("run 3000")
+        lmp.command("unfix iso")
+        lmp.command(f"pair_coeff * * hertz/material {e_hm} 0.0 {NU} tangential mindlin/force "
+                    "NULL 0.0 0.25 damping viscoelastic")
+        lmp.command(f"fix tx all triax path bm erate 100 {servo} sr {sr} cap {cap}")
+        lmp.command("run 0")
+        rows = []
+        for _ in range(30):
+            lmp.command("run 150 pre no post no")
+            rows.append(vector(lmp, "tx", 26))
+        lmp.close()
+        rows = np.array(rows)
+        assert np.all(np.isfinite(rows)), (gmod, sr)
+        assert np.all(np.abs(np.diff(rows[:, EPS_V])) <= 150 * cap * (1 + 1e-9)), (gmod, sr)
+        imbalance = np.abs(rows[:, SXX] - rows[:, SYY]) / rows[:, P]
+        assert imbalance[10:].max() < 0.05, (gmod, sr, imbalance.max())
+        assert imbalance[20:].max() <= max(2 * imbalance[10:20].max(), 0.01), (gmod, sr)
+        assert rows[-1, Q] > 0, (gmod, sr)

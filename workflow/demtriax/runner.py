@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, env, netcdf_io
-from .psd import PSD, grading_stats
+from . import __version__, bm, env, netcdf_io
+from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
-from .study import REPO, config_hash, unsupported_reason
+from .study import REPO, config_hash, sample_psd, unsupported_reason
 from .timestep import steps_for_strain, timestep
 
 LMPDIR = REPO / "workflow" / "lammps"
@@ -112,16 +112,6 @@ def run_lammps(script: Path, variables: dict, log: Path, cfg: dict) -> float:
         raise RunFailed(f"{script.name} failed (exit {proc.returncode}): {cause}"
                         + (f" | {' '.join(tail)}" if tail else "") + f" | log: {log}")
     return wall
-
-
-def sample_psd(cfg: dict) -> PSD:
-    """The study's PSD in metres, truncated to sample.size_range_mm if given."""
-    smp = cfg["sample"]
-    psd = PSD.from_mm(smp["psd_mm"])
-    if smp.get("size_range_mm"):
-        lo, hi = smp["size_range_mm"]
-        psd = psd.truncated(lo * 1e-3, hi * 1e-3)
-    return psd
 
 
 def _common_vars(cfg: dict, data: Path, plugin: Path, sample: dict, shear_modulus: float,
@@ -242,6 +232,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
         "series": str(tmp_series),
     }
+    if run["path"] == "bm":
+        variables.update(bm.fix_values(cfg["bm"], rate, sample["d_min"] / 2.0))
     try:
         wall = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg)
     except RunFailed:
@@ -260,6 +252,9 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "affine_contact_loading": "none (stock pair granular, remap x)",
         "cs_window": sh["cs_window"],
     }
+    if run["path"] == "bm":
+        meta["bm_constants"] = json.dumps(
+            {k: variables[k] for k in variables if k.startswith("bm_")}, sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
     netcdf_io.write_run(tmp_series, meta_path, out_nc, window=sh["cs_window"])

@@ -31,10 +31,11 @@ DEFAULTS: dict = {
     "shear": {"timestep_fraction": 0.2, "gain": 0.2, "max_rate": None, "output_strain": 0.0025,
               "thermo_strain": 0.01, "cs_window": 0.05},
     "runs": {},
+    "bm": {},
 }
 
 METHOD_PATH = {"CV": "cv", "BM": "bm", "drained": "drained", "constant_p": "constp"}
-IMPLEMENTED_PATHS = {"cv", "drained", "constp"}
+IMPLEMENTED_PATHS = {"cv", "bm", "drained", "constp"}
 IMPLEMENTED_CONTACTS = {"smooth"}
 
 
@@ -71,23 +72,32 @@ def validate_schema(cfg: dict) -> None:
         raise ConfigError("config is not valid:\n  " + "\n  ".join(lines))
 
 
-def validate_semantics(cfg: dict) -> None:
-    """Checks the schema cannot express."""
+def sample_psd(cfg: dict):
+    """The study's PSD in metres, truncated to sample.size_range_mm if given."""
     from .psd import PSD  # noqa: PLC0415
 
     smp = cfg["sample"]
-    pts = [(d * 1e-3, pct) for d, pct in smp["psd_mm"]]
+    psd = PSD.from_mm(smp["psd_mm"])
+    if smp.get("size_range_mm"):
+        lo, hi = smp["size_range_mm"]
+        psd = psd.truncated(lo * 1e-3, hi * 1e-3)
+    return psd
+
+
+def validate_semantics(cfg: dict) -> None:
+    """Checks the schema cannot express."""
+    smp = cfg["sample"]
+    rng = smp.get("size_range_mm")
+    if rng is not None and not rng[0] < rng[1]:
+        raise ConfigError(f"sample.size_range_mm: d_lo must be < d_hi (got {rng})")
     try:
-        psd = PSD(pts)
-        rng = smp.get("size_range_mm")
-        if rng is not None:
-            if not rng[0] < rng[1]:
-                raise ConfigError(f"sample.size_range_mm: d_lo must be < d_hi (got {rng})")
-            psd = psd.truncated(rng[0] * 1e-3, rng[1] * 1e-3)
+        sample_psd({"sample": {**smp, "size_range_mm": None}})
     except ValueError as exc:
-        if isinstance(exc, ConfigError):
-            raise
         raise ConfigError(f"sample.psd_mm: {exc}") from exc
+    try:
+        psd = sample_psd(cfg)
+    except ValueError as exc:
+        raise ConfigError(f"sample.size_range_mm: {exc}") from exc
     if (smp.get("n_particles") is None) == (smp.get("cell_size") is None):
         raise ConfigError("sample: give exactly one of n_particles or cell_size")
     if smp.get("cell_size") is not None and smp["cell_size"] < 4 * psd.d_max:

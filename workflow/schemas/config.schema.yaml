@@ -135,7 +135,27 @@ properties:
           shear_modulus: {type: number, exclusiveMinimum: 0}
   bm:
     type: object
-    description: bulk-modulus method constants (the BM stress path)
+    additionalProperties: false
+    description: >
+      Bulk-modulus (BM) method constants, the paper's values by default. The cap and the
+      dissipation act per time step; with reference_scene they are taken as per step of
+      that scene and scaled to the run's step (see README).
+    properties:
+      K_w: {type: number, exclusiveMinimum: 0, description: "bulk modulus of water [Pa]"}
+      S_r: {type: number, exclusiveMinimum: 0, maximum: 1, description: "degree of saturation, (0, 1]"}
+      P_atm: {type: number, exclusiveMinimum: 0, description: "atmospheric pressure [Pa]"}
+      min_pressure_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "P_a >= factor * P_atm"}
+      max_vol_strain_per_step: {type: number, exclusiveMinimum: 0, description: "cap on |volumetric strain| per step"}
+      stored_strain_dissipation: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor on the stored excess per step"}
+      continuous_time_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor on Eq. 6 (Appendix A: 0.5)"}
+      reference_scene:
+        type: [object, "null"]
+        additionalProperties: false
+        required: [strain_rate, r_min]
+        description: "the scene the per-step constants were set for (the paper's: 1 /s, 5e-5 m)"
+        properties:
+          strain_rate: {type: number, exclusiveMinimum: 0}
+          r_min: {type: number, exclusiveMinimum: 0}
   rough:
     type: object
     description: rough-surface contact constants

@@ -1,0 +1,110 @@
+"""Config loading, validation and the run table (demtriax.study)."""
+import copy
+
+import pytest
+import yaml
+
+from demtriax import study
+from demtriax.study import ConfigError, REPO
+
+
+def smoke():
+    return yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
+
+
+def test_shipped_configs_load_and_fan_out():
+    s = study.run_table(study.load_config(REPO / "configs" / "smoke.yaml"))
+    assert {"cv-smooth-G2.9e10", "cv-smooth-G1.46e9", "bm-smooth-G2.9e10", "bm-smooth-G1.46e9",
+            "drained-s3_1.5e5", "drained-s3_3e5", "drained-s3_5e5", "constp-p4e7",
+            "constp-p4.7e7"} <= set(s)
+    p = study.run_table(study.load_config(REPO / "configs" / "paper.yaml"))
+    assert len(p) == 14           # CV/BM x smooth/rough x 2 G, 3 drained, 2 constant p', crushing
+    assert p["crush-cv-smooth-G2.9e10"]["crushing"] == 1
+    assert p["bm-rough-G1.46e9"] == {
+        "run_id": "bm-rough-G1.46e9", "method": "BM", "path": "bm", "contact": "rough",
+        "shear_modulus": 1.46e9, "confining_stress": 1.5e5, "consolidation_stress": 1.5e5,
+        "target": None, "crushing": 0}
+    assert p["drained-s3_3e5"]["target"] == 3e5
+
+
+@pytest.mark.parametrize("x, text", [(2.9e10, "2.9e10"), (1.46e9, "1.46e9"), (1.5e5, "1.5e5"),
+                                     (3e5, "3e5"), (4.7e7, "4.7e7")])
+def test_run_ids_spell_the_values(x, text):
+    assert study.fmt_value(x) == text
+
+
+def test_scientific_notation_strings_are_numbers():
+    assert study.coerce_numbers({"a": ["1.5e5", "x1e5", "abc"], "b": "2E-3"}) == {
+        "a": [1.5e5, "x1e5", "abc"], "b": 2e-3}
+
+
+def test_defaults_are_filled():
+    cfg = study.load_config(smoke())
+    assert cfg["lammps"]["ranks"] == 1 and cfg["shear"]["gain"] == 0.2
+
+
+def broken(path, value):
+    cfg = smoke()
+    node = cfg
+    *parents, last = path
+    for k in parents:
+        node = node.setdefault(k, {})
+    if value is KeyError:
+        del node[last]
+    else:
+        node[last] = value
+    return cfg
+
+
+@pytest.mark.parametrize("path, value, message", [
+    (["sample", "bogus"], 1, "sample: Additional properties are not allowed ('bogus'"),
+    (["material", "density"], -1.0, "material.density: -1.0 is less than or equal to the minimum"),
+    (["material", "poisson_ratio"], 0.6, "material.poisson_ratio: 0.6 is greater than or equal to"),
+    (["bm", "S_r"], 1.2, "bm.S_r: 1.2 is greater than the maximum of 1"),
+    (["bm", "S_r"], 0.0, "bm.S_r: 0.0 is less than or equal to the minimum of 0"),
+    (["bm", "K_w"], 0.0, "bm.K_w: 0.0 is less than or equal to the minimum of 0"),
+    (["bm", "max_vol_strain_per_step"], -1e-9, "bm.max_vol_strain_per_step"),
+    (["bm", "stored_strain_dissipation"], 1.5, "bm.stored_strain_dissipation: 1.5 is greater"),
+    (["shear", "strain_rate"], 0.0, "shear.strain_rate: 0.0 is less than or equal"),
+    (["shear", "final_strain"], 0.6, "shear.final_strain: 0.6 is greater than the maximum of 0.5"),
+    (["runs", "undrained", "methods"], ["XX"], "runs.undrained.methods.0: 'XX' is not one of"),
+    (["runs", "undrained", "contacts"], ["velvet"], "runs.undrained.contacts.0: 'velvet' is not one of"),
+    (["preparation", "confining_stress"], "high", "preparation.confining_stress: 'high' is not of type 'number'"),
+    (["seed"], KeyError, "'seed' is a required property"),
+])
+def test_bad_values_name_the_field(path, value, message):
+    with pytest.raises(ConfigError) as err:
+        study.load_config(broken(path, value))
+    assert message in str(err.value)
+
+
+def test_semantic_checks():
+    cfg = smoke()
+    cfg["sample"]["psd_mm"] = [[0.1, 0], [0.5, 60], [0.4, 100]]
+    with pytest.raises(ConfigError, match="sample.psd_mm: psd: diameters must be strictly increasing"):
+        study.load_config(cfg)
+    cfg = smoke()
+    cfg["sample"]["psd_mm"] = [[0.1, 5], [1.0, 100]]
+    with pytest.raises(ConfigError, match="sample.psd_mm: psd: percent passing must start at 0"):
+        study.load_config(cfg)
+    cfg = smoke()
+    cfg["sample"]["size_range_mm"] = [1.0, 0.3]
+    with pytest.raises(ConfigError, match="size_range_mm: d_lo must be < d_hi"):
+        study.load_config(cfg)
+    cfg = smoke()
+    del cfg["sample"]["n_particles"]
+    cfg["sample"]["cell_size"] = 0.003
+    with pytest.raises(ConfigError, match="sample.cell_size: 0.003 m is smaller than 4 d_max"):
+        study.load_config(cfg)
+    cfg = smoke()
+    cfg["runs"] = {}
+    with pytest.raises(ConfigError, match="runs: the study has no runs"):
+        study.load_config(cfg)
+
+
+def test_unimplemented_runs_say_so():
+    p = study.run_table(study.load_config(REPO / "configs" / "paper.yaml"))
+    assert study.unsupported_reason(p["cv-smooth-G2.9e10"]) is None
+    assert study.unsupported_reason(p["bm-smooth-G2.9e10"]) is None
+    assert "contact law is not implemented" in study.unsupported_reason(p["cv-rough-G2.9e10"])
+    assert "crushing is not implemented" in study.unsupported_reason(p["crush-cv-smooth-G2.9e10"])
