@@ -33,13 +33,49 @@ plugin: $(STAMP)
 	$(BIN)/snakemake $(PLUGIN) --cores $(CORES) --configfile $(CONFIG)
 
 smoke: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile configs/smoke.yaml
+	$(BIN)/snakemake --cores $(CORES) --keep-going --configfile configs/smoke.yaml
 
 study: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG)
+	$(BIN)/snakemake --cores $(CORES) --keep-going --configfile $(CONFIG)
 
-test: plugin
+test: plugin system-deps
 	$(BIN)/pytest
+
+# System packages the tests need: headless Chromium (tests/workflow/test_report_html.py opens
+# report.html in it).  Installed with apt-get (Debian package chromium) when missing, as root
+# or through sudo; stops with an error if it cannot.  CHROMIUM=/path/to/chromium to use another.
+.PHONY: system-deps
+CHROMIUM ?= chromium
+export CHROMIUM
+system-deps:
+	@command -v "$(CHROMIUM)" >/dev/null 2>&1 || { \
+	  echo "system-deps: $(CHROMIUM) not found: installing the Debian package chromium"; \
+	  command -v apt-get >/dev/null 2>&1 || { echo "system-deps: no apt-get here: install Chromium and run make test CHROMIUM=/path/to/chromium" >&2; exit 1; }; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; elif command -v sudo >/dev/null 2>&1; then SUDO=sudo; \
+	  else echo "system-deps: apt-get install chromium needs root or sudo" >&2; exit 1; fi; \
+	  $$SUDO apt-get update && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y chromium || { echo "system-deps: apt-get install chromium failed" >&2; exit 1; }; \
+	  command -v "$(CHROMIUM)" >/dev/null 2>&1 || { echo "system-deps: $(CHROMIUM) still not found after the install" >&2; exit 1; }; }
+
+# Debian packages of the cluster test (tests/cluster brings up a real single-node SLURM:
+# munged, mariadbd, slurmdbd, slurmctld, slurmd).  Installed with apt-get when missing, as
+# root or through sudo (apt-get update only if the install fails without it); stops with
+# an error if they cannot be installed.
+CLUSTER_PKGS := slurm-wlm slurmdbd mariadb-server munge
+.PHONY: cluster-deps
+test: cluster-deps
+cluster-deps:
+	@missing=; for p in $(CLUSTER_PKGS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "cluster-deps: installing the Debian packages$$missing (tests/cluster runs a real SLURM)"; \
+	  command -v apt-get >/dev/null 2>&1 || { echo "cluster-deps: no apt-get here: install$$missing by hand" >&2; exit 1; }; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; elif command -v sudo >/dev/null 2>&1; then SUDO=sudo; \
+	  else echo "cluster-deps: apt-get install$$missing needs root or sudo" >&2; exit 1; fi; \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q$$missing \
+	  || { $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q$$missing; } \
+	  || { echo "cluster-deps: apt-get install$$missing failed" >&2; exit 1; }; \
+	fi
 
 clean:
 	rm -rf build .snakemake

@@ -18,9 +18,27 @@ include: "workflow/rules/shear.smk"
 include: "workflow/rules/gather.smk"
 include: "workflow/rules/report.smk"
 
+# Under a cluster executor (profiles/slurm) these cheap steps run on the submitting
+# host; only the LAMMPS jobs (prepare, shear) are submitted.
+localrules: all, build_styles, make_sample, gather, report
+
 
 rule all:
     default_target: True
     input:
         STUDY_NC,
         REPORT_INDEX,
+
+
+onerror:
+    # the runs that finished are still gathered: study.nc lists the others as
+    # missing, with the cause from each one's log
+    from demtriax import runner
+    try:
+        nc = runner.gather_available(sorted(RUNS), Path(RES), {
+            **_study_attrs(), "incomplete": "yes: some runs failed or did not run"})
+        if nc:
+            print(f"gathered the finished runs into {nc}; missing runs and causes are in its "
+                  "attributes missing_runs and missing_run_causes")
+    except Exception as exc:  # never hide the original failure
+        print(f"could not gather the finished runs: {exc}")

@@ -20,7 +20,7 @@ using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
 static constexpr int NVECTOR = 26;
-static constexpr int NRESTART = 12;
+static constexpr int NRESTART = 28;    // 15-24 unused
 static const char *path_names[] = {"iso", "drained", "cv", "constp", "bm"};
 
 // solve the 2x2 system a x = b; false if singular
@@ -75,6 +75,10 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   gmod = -1.0;
   poisson = 0.0;
   stiff_every = 20;
+  overlap_limit = 0.3;
+  ke_limit = 1.0;
+  servo_limit = 0.5;
+  servo_patience = 5000;
   bm = TriaxBM::Params{2.2e9, 0.95, 1.0e5, 0.25, 0.0, 2.3e-9, 0.9999, 0.5};
   bool bm_keyword = false;
 
@@ -128,6 +132,27 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
       if (!(poisson > -1.0 && poisson < 0.5))
         error->all(FLERR, "Fix triax stiffness nu must be in (-1, 0.5), got {}", poisson);
       iarg += 3;
+    } else if (key == "overlap_limit") {
+      need(1);
+      overlap_limit = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(overlap_limit >= 0.0))
+        error->all(FLERR, "Fix triax overlap_limit must be >= 0 (0 = off), got {}", overlap_limit);
+      iarg += 2;
+    } else if (key == "ke_limit") {
+      need(1);
+      ke_limit = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(ke_limit >= 0.0))
+        error->all(FLERR, "Fix triax ke_limit must be >= 0 (0 = off), got {}", ke_limit);
+      iarg += 2;
+    } else if (key == "servo_limit") {
+      need(2);
+      servo_limit = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      servo_patience = utils::bnumeric(FLERR, arg[iarg + 2], false, lmp);
+      if (!(servo_limit >= 0.0))
+        error->all(FLERR, "Fix triax servo_limit error must be >= 0 (0 = off), got {}", servo_limit);
+      if (servo_patience < 1)
+        error->all(FLERR, "Fix triax servo_limit steps must be >= 1, got {}", servo_patience);
+      iarg += 3;
     } else if (key == "every") {
       need(1);
       stiff_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
@@ -169,7 +194,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     } else {
       error->all(FLERR,
                  "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
-                 "alpha, maxrate, stiffness, every, and for path bm: kw, sr, patm, pmin, cap, "
+                 "alpha, maxrate, stiffness, every, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, cap, "
                  "dissipation, ctf",
                  key);
     }
@@ -208,6 +233,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   stiff_step = -1;
   rate[0] = rate[1] = rate[2] = 0.0;
   servo_err = 0.0;
+  servo_bad_steps = 0;
   vol_target = 0.0;
   bms = TriaxBM::State{0.0, bm.patm, TriaxBM::fluid_bulk_modulus(bm.patm, bm.sr, bm.kw), 0.0, 0};
   sig3_prev = 0.0;
@@ -277,6 +303,7 @@ void FixTriax::end_of_step()
   if (update->ntimestep - stiff_step >= stiff_every) estimate_stiffness();
   double de[3];
   strain_increments(de);
+  check_servo();
   apply_box_change(de);
   pressure->addstep(update->ntimestep + 1);
 }
@@ -285,6 +312,28 @@ void FixTriax::measure_stress()
 {
   pressure->compute_vector();
   for (int k = 0; k < 6; k++) sigma[k] = pressure->vector[k];
+  for (int k = 0; k < 6; k++)
+    if (!std::isfinite(sigma[k]))
+      error->all(FLERR,
+                 "Fix triax: the stress is not finite (NaN or inf) at step {}: the run is "
+                 "unstable (time step too large for G, or particles lost their contacts' history)",
+                 update->ntimestep);
+}
+
+/* a servo that cannot hold its target ends the run (not on the iso path,
+   whose settling is judged by the input script's step budget) */
+
+void FixTriax::check_servo()
+{
+  if (path == ISO || servo_limit <= 0.0) return;
+  const double p = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+  const bool meaningful = (path == DRAINED || path == CONSTP) || p > 0.01 * fabs(sig3_0);
+  servo_bad_steps = (meaningful && servo_err > servo_limit) ? servo_bad_steps + 1 : 0;
+  if (servo_bad_steps >= servo_patience)
+    error->all(FLERR,
+               "Fix triax: the servo cannot hold its target: relative error {:.3g} above {} for {} "
+               "steps at step {} (raise maxrate or alpha, or lower erate)",
+               servo_err, servo_limit, servo_patience, update->ntimestep);
 }
 
 /* affine normal-contact stiffness C_ab = (1/V) sum_c k_n |l|^2 n_a^2 n_b^2
@@ -296,8 +345,11 @@ void FixTriax::estimate_stiffness()
 {
   neighbor->build_one(list);
   double **x = atom->x;
+  double **v = atom->v;
   double *radius = atom->radius;
-  double local[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // xx yy zz xy xz yz
+  double *rmass = atom->rmass;
+  double local[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // xx yy zz xy xz yz ke sum d^3
+  double ovl_local = 0.0;    // largest overlap / smaller radius
 
   for (int ii = 0; ii < list->inum; ii++) {
     int i = list->ilist[ii];
@@ -313,6 +365,8 @@ void FixTriax::estimate_stiffness()
       if (rsq >= rsum * rsum) continue;
       double r = sqrt(rsq);
       double delta = rsum - r;
+      double rsmall = (radius[i] < radius[j]) ? radius[i] : radius[j];
+      if (delta > ovl_local * rsmall) ovl_local = delta / rsmall;
       double rstar = radius[i] * radius[j] / rsum;
       double kn = 2.0 * estar * sqrt(rstar * delta);
       double w = 0.5 * kn / rsq;    // full list: each pair twice; |l|^2 n_a^2 n_b^2 = l_a^2 l_b^2/|l|^2
@@ -325,10 +379,26 @@ void FixTriax::estimate_stiffness()
       local[5] += w * yy * zz;
     }
   }
-  double global[6];
-  MPI_Allreduce(local, global, 6, MPI_DOUBLE, MPI_SUM, world);
+  for (int i = 0; i < atom->nlocal; i++) {
+    local[6] += 0.5 * rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    local[7] += 8.0 * radius[i] * radius[i] * radius[i];
+  }
+  double global[8], ovl_max;
+  MPI_Allreduce(local, global, 8, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&ovl_local, &ovl_max, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (overlap_limit > 0.0 && ovl_max > overlap_limit)
+    error->all(FLERR,
+               "Fix triax: an overlap of {:.1f}% of the smaller radius exceeds the limit of {:.0f}% "
+               "at step {}: the run is unstable (time step too large) or the stress too high for G",
+               100.0 * ovl_max, 100.0 * overlap_limit, update->ntimestep);
+  const double ke_scale = ke_limit * stress_scale() * global[7];
+  if (ke_limit > 0.0 && global[6] > ke_scale)
+    error->all(FLERR,
+               "Fix triax: the kinetic energy {:.4g} J exceeds ke_limit x p' x sum(d^3) = {:.4g} J "
+               "at step {}: the run is unstable (time step too large, or a servo too fast)",
+               global[6], ke_scale, update->ntimestep);
   double vol = domain->xprd * domain->yprd * domain->zprd;
-  for (double &g : global) g /= vol;
+  for (int k = 0; k < 6; k++) global[k] /= vol;
   stiff[0][0] = global[0];
   stiff[1][1] = global[1];
   stiff[2][2] = global[2];
@@ -512,8 +582,11 @@ double FixTriax::compute_vector(int n)
 void FixTriax::write_restart(FILE *fp)
 {
   if (comm->me != 0) return;
-  double buf[NRESTART] = {(double) ref_set, len0[0], len0[1], len0[2], vol0,   sig3_0,
-                          vol_cv,          sig3_prev, bms.u, bms.p_abs, bms.kf, bms.stored};
+  double buf[NRESTART] = {(double) ref_set, len0[0],   len0[1],    len0[2], vol0,
+                          sig3_0,          vol_cv,    sig3_prev,  bms.u,   bms.p_abs,
+                          bms.kf,          bms.stored, (double) bms.capped, servo_err,
+                          (double) servo_bad_steps};
+  for (int k = 0; k < 3; k++) buf[25 + k] = rate[k];
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf, sizeof(double), NRESTART, fp);
@@ -534,5 +607,9 @@ void FixTriax::restart(char *buf)
   bms.p_abs = vals[9];
   bms.kf = vals[10];
   bms.stored = vals[11];
+  bms.capped = (int) vals[12];
+  servo_err = vals[13];
+  servo_bad_steps = (bigint) vals[14];
+  for (int k = 0; k < 3; k++) rate[k] = vals[25 + k];
   bm.p_max = sig3_0 + bm.patm;
 }

@@ -11,6 +11,12 @@
      stiffness G nu  particle shear modulus [Pa] and Poisson ratio, for the affine
                    Hertz stiffness estimate that scales the servo gain (required)
      every N       steps between stiffness estimates (default 20)
+   failure detection (each ends the run with an ERROR line naming the cause):
+     overlap_limit X  largest overlap / smaller radius allowed (0.3; 0 = off), checked
+                   at every stiffness estimate
+     ke_limit X    kinetic energy allowed, in units of p' sum(d^3) (1.0; 0 = off)
+     servo_limit E N  relative servo error above E for N steps running (0.5 5000; not on iso)
+   a non-finite stress always ends the run.
    bm only (the bulk-modulus method, air in the pore fluid; defaults from the paper):
      kw K          bulk modulus of water [Pa] (2.2e9)
      sr S          degree of saturation, 0 < S <= 1 (0.95)
@@ -25,6 +31,9 @@
    compression positive, relative to the cell at the setup of the first run
    of this fix.  The box is changed affinely every step with its centre fixed
    and positions remapped (remap x); domain->h_rate holds the box rate.
+   The state (reference, BM state, servo counters) is in restart files; the
+   stiffness is estimated again at every setup, so a run split into `run`
+   segments takes the same steps whether or not it was resumed from a restart.
 
    Global vector (1-based indices as used in f_ID[i]):
      1-6  sigma xx yy zz xy xz yz [Pa]     7 p' [Pa]     8 q [Pa]
@@ -67,6 +76,8 @@ class FixTriax : public Fix {
   double target, erate, alpha, maxrate;
   double gmod, poisson, estar;
   int stiff_every;
+  double overlap_limit, ke_limit, servo_limit;
+  bigint servo_patience, servo_bad_steps;
 
   char *id_press;
   class Compute *pressure;
@@ -91,6 +102,7 @@ class FixTriax : public Fix {
   bigint vsolid_step;
 
   void measure_stress();
+  void check_servo();
   void estimate_stiffness();
   void strain_increments(double *);
   void apply_box_change(const double *);

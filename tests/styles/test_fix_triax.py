@@ -293,3 +293,42 @@ def test_bm_servo_is_stable(triax_plugin, dense, gmod):
         assert imbalance[10:].max() < 0.05, (gmod, sr, imbalance.max())
         assert imbalance[20:].max() <= max(2 * imbalance[10:20].max(), 0.01), (gmod, sr)
         assert rows[-1, Q] > 0, (gmod, sr)
+
+
+# -------------------------------------------------------- failure detection
+def failing_run(plugin, data, commands):
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(plugin, data, 0.25))
+    with pytest.raises(Exception) as err:
+        lmp.commands_list(commands)
+    step = lmp.get_thermo("step")
+    lmp.close()
+    return str(err.value), step
+
+
+def test_too_large_a_time_step_fails_fast_naming_the_cause(triax_plugin, dense):
+    msg, step = failing_run(triax_plugin, dense[0], [
+        f"timestep {50 * DT}", f"fix tx all triax path cv erate {ERATE} {SERVO}", "run 20000"])
+    assert "the run is unstable" in msg
+    assert ("overlap" in msg) or ("kinetic energy" in msg) or ("not finite" in msg)
+    assert step < 2000                                   # fails fast, not at the end
+
+
+def test_overlap_limit_names_the_overlap(triax_plugin, dense):
+    msg, _ = failing_run(triax_plugin, dense[0], [
+        f"fix tx all triax path cv erate {ERATE} {SERVO} overlap_limit 0.001", "run 100"])
+    assert "an overlap of" in msg and "exceeds the limit of 0%" in msg
+
+
+def test_a_servo_that_cannot_follow_is_reported(triax_plugin, dense):
+    msg, _ = failing_run(triax_plugin, dense[0], [
+        f"fix tx all triax path constp target {3 * SIGMA0} erate {ERATE} alpha 0.2 "
+        f"maxrate 1e-3 stiffness {G} {NU} servo_limit 0.1 200", "run 5000"])
+    assert "the servo cannot hold its target" in msg and "for 200 steps" in msg
+
+
+def test_lost_atoms_end_the_run(triax_plugin, dense):
+    msg, _ = failing_run(triax_plugin, dense[0], [
+        f"fix tx all triax path cv erate {ERATE} {SERVO} ke_limit 0 overlap_limit 0",
+        "velocity all set 1e4 -1e4 1e4", "thermo 1", "run 10"])
+    assert "Lost atoms" in msg

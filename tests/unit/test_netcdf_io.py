@@ -318,3 +318,97 @@ def test_cli_run_and_gather(tmp_path):
                          cwd=tmp_path, env=env, capture_output=True, text=True)
     assert bad.returncode == 2 and "--expected took file name(s) cli.nc" in bad.stderr
     assert not (tmp_path / "s2.nc").exists()
+
+
+# --------------------------------------------------------------------------- #
+# optional series, per-run statistics and the CSL attributes of gather
+# --------------------------------------------------------------------------- #
+BM_COLUMNS = {"fluid_pressure_abs": "Pa", "fluid_bulk_modulus": "Pa", "bm_stored_strain": "1",
+              "bm_cap_active": "1", "pore_volume": "m3"}
+
+
+def test_gather_optional_bm_series(tmp_path):
+    a, _ = make_run(tmp_path, "cv")
+    df = synthetic_frame(extra=False)
+    n = len(df)
+    df["fluid_pressure_abs"] = np.linspace(1e5, 2.5e4, n)
+    df["fluid_bulk_modulus"] = 1.0 / (1 / 2.2e9 + 0.05 / df["fluid_pressure_abs"])
+    df["bm_stored_strain"] = np.full(n, 1e-6)
+    df["bm_cap_active"] = (np.arange(n) % 2).astype(float)
+    df["pore_volume"] = np.full(n, 3.8e-8)
+    write_series(tmp_path / "bm.txt", df)
+    (tmp_path / "bm.json").write_text(json.dumps(metadata("bm", method="BM")))
+    nio.write_run(tmp_path / "bm.txt", tmp_path / "bm.json", tmp_path / "bm.nc")
+    out = nio.gather([a, tmp_path / "bm.nc"], tmp_path / "s.nc", tmp_path / "s.csv",
+                     axial_grid_points=31)
+    for name, units in BM_COLUMNS.items():
+        assert name in nio.OPTIONAL_STUDY_VARIABLES
+        assert out[name].dims == ("run", "axial_strain")
+        assert out[name].attrs["units"] == units
+        assert np.isnan(out[name].sel(run="cv")).all()
+        grid = out["axial_strain"].values
+        np.testing.assert_allclose(out[name].sel(run="bm").values,
+                                   np.interp(grid, df["axial_strain"], df[name]), rtol=1e-12)
+    # every run without them: the variables are there, all NaN
+    only = nio.gather([a], tmp_path / "o.nc", tmp_path / "o.csv", axial_grid_points=11)
+    assert all(np.isnan(only[name]).all() for name in BM_COLUMNS)
+
+
+def test_gather_per_run_statistics_and_sample(tmp_path):
+    a, df = make_run(tmp_path, "a", n_particles=10000, d_min=1e-4, d_max=1e-3)
+    b, _ = make_run(tmp_path, "b")   # metadata without the sample's N and sizes
+    out = nio.gather([a, b], tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=31)
+    ra = out.sel(run="a")
+    assert int(ra["sample_n_particles"]) == 10000 and float(ra["sample_d_min"]) == 1e-4
+    assert np.isnan(out["sample_n_particles"].sel(run="b"))
+    assert float(ra["sample_d50"]) == 2.5e-4 and float(ra["strain_rate"]) == 0.1
+    with xr.open_dataset(a) as run:
+        start = run.attrs["cs_strain_start"]
+    win = df["axial_strain"] >= start
+    for name in ("coordination", "mech_coordination", "fabric_dev", "overlap_mean", "overlap_max",
+                 "vol_strain"):
+        assert float(ra[f"{name}_cs"]) == pytest.approx(df.loc[win, name].mean(), rel=1e-12)
+    assert float(ra["fabric_dev_peak"]) == pytest.approx(df["fabric_dev"].max(), rel=1e-12)
+    assert float(ra["overlap_max_peak"]) == pytest.approx(1e-2)
+    g = (df["q"][1] - df["q"][0]) / (df["shear_strain"][1] - df["shear_strain"][0]) / 3
+    assert float(ra["G_sec_initial"]) == pytest.approx(g, rel=1e-12)
+    assert float(ra["G_sec_initial_strain"]) == pytest.approx(df["shear_strain"][1])
+    assert float(ra["series_strain_step"]) == pytest.approx(0.001, rel=1e-9)
+    assert float(ra["inertial_number_max"]) == pytest.approx(
+        inertial_number(0.1, 2.5e-4, 2650.0, df["p_eff"].min()), rel=1e-12)
+    for name in ("coordination_cs", "G_sec_initial", "sample_d_max", "series_strain_step"):
+        assert out[name].attrs["units"], name
+
+
+def test_gather_writes_the_csl_fit(tmp_path):
+    paths = []
+    for rid, method, p0 in (("d1", "drained", 1e5), ("d2", "drained", 3e5), ("c1", "CV", 2e5)):
+        paths.append(make_run(tmp_path, rid, method=method, confining_stress=p0)[0])
+    out = nio.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=31)
+    for key in ("csl_M", "csl_M_ci_low", "csl_M_ci_high", "csl_lambda", "csl_Gamma",
+                "csl_status", "csl_M_runs", "csl_e_runs"):
+        assert key in out.attrs, key
+    assert out.attrs["csl_M"] == pytest.approx(float(out["M_cs"].mean()), rel=1e-12)
+    with xr.open_dataset(tmp_path / "s.nc") as ds:
+        assert ds.attrs["csl_M"] == out.attrs["csl_M"]
+
+
+def test_gather_psd_variables(tmp_path):
+    a, _ = make_run(tmp_path, "a")
+    b, _ = make_run(tmp_path, "b")
+    with xr.open_dataset(a) as ds:
+        ds = ds.load()
+    ds["psd_diameter"] = ("psd_point", np.array([1e-4, 5e-4, 1e-3]))
+    ds["psd_passing"] = (("psd_stage", "psd_point"), np.array([[0, 40, 100], [10, 60, 100.0]]))
+    ds["psd_stage_strain"] = ("psd_stage", np.array([0.0, 0.15]))
+    ds.to_netcdf(tmp_path / "a2.nc")
+    out = nio.gather([tmp_path / "a2.nc", b], tmp_path / "s.nc", tmp_path / "s.csv",
+                     axial_grid_points=11)
+    assert out["psd_passing"].dims == ("run", "psd_stage", "psd_point")
+    np.testing.assert_array_equal(out["psd_passing"].sel(run="a").values[1], [10, 60, 100])
+    assert np.isnan(out["psd_passing"].sel(run="b")).all()
+    assert out["psd_diameter"].attrs["units"] == "m"
+    ds = ds.drop_vars("psd_stage_strain")
+    ds.to_netcdf(tmp_path / "a3.nc")
+    with pytest.raises(ValueError, match=r"a3\.nc: PSD variables incomplete.*psd_stage_strain"):
+        nio.gather([tmp_path / "a3.nc"], tmp_path / "t.nc", tmp_path / "t.csv")

@@ -20,7 +20,7 @@ TINY = {
     "seed": 11,
     "material": {"density": 2675, "poisson_ratio": 0.2, "friction_prep": 0.0,
                  "friction_shear": 0.25, "local_damping": 0.2},
-    "sample": {"psd_mm": [[0.4, 0], [0.6, 100]], "n_particles": 150,
+    "sample": {"psd_mm": [[0.4, 0], [0.6, 100]], "n_particles": 180,
                "loose_solid_fraction": 0.3},
     "preparation": {"confining_stress": 1.0e5, "shear_modulus": 1.0e8, "max_rate": 200.0,
                     "tolerance": 0.01, "check_every": 1000},

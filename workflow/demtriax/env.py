@@ -75,3 +75,38 @@ def tool(name: str) -> str:
 def mpirun_executable() -> str:
     """mpirun of the MPICH wheel beside this Python, else the one on PATH."""
     return tool("mpirun")
+
+
+def in_slurm_job(environ: dict | None = None) -> bool:
+    """True inside a SLURM allocation (a batch job or salloc): SLURM_JOB_ID is set."""
+    return bool((os.environ if environ is None else environ).get("SLURM_JOB_ID"))
+
+
+def mpi_launcher(ranks: int, slurm: dict | None = None, environ: dict | None = None) -> list[str]:
+    """The command that starts `ranks` MPI ranks of a program; [] for one rank.
+
+    `slurm` is the config's `slurm` section (launcher: auto|srun|mpirun, srun_mpi).
+    auto = `srun --mpi=pmi2 -n N` inside a SLURM job (SLURM_JOB_ID set), else the
+    MPICH wheel's `mpirun -np N`.  srun makes the ranks a job step SLURM accounts
+    for and places in the allocation; `--mpi=pmi2` is given because the MPICH
+    wheel's libmpi speaks PMI-2 and clusters often default to none or pmix (with
+    MpiDefault=none, plain `srun -n 2` starts two separate 1-rank runs).  The
+    wheel's mpirun also works inside a job (hydra starts its proxies with srun),
+    as `launcher: mpirun`.
+    """
+    ranks = int(ranks)
+    if ranks <= 1:
+        return []
+    slurm = slurm or {}
+    launcher = slurm.get("launcher") or "auto"
+    if launcher == "auto":
+        launcher = "srun" if in_slurm_job(environ) else "mpirun"
+    if launcher == "srun":
+        srun = shutil.which("srun")
+        if not srun:
+            raise FileNotFoundError("slurm.launcher is srun, but no 'srun' is on PATH")
+        return [srun, f"--mpi={slurm.get('srun_mpi') or 'pmi2'}", "--kill-on-bad-exit=1",
+                "-n", str(ranks)]
+    if launcher == "mpirun":
+        return [mpirun_executable(), "-np", str(ranks)]
+    raise ValueError(f"slurm.launcher: unknown launcher {launcher!r} (auto, srun, mpirun)")

@@ -6,7 +6,19 @@
   resolution along dimension ``step``, with units, the run metadata and the
   critical-state summary as global attributes.
 * ``gather(run_nc_paths, out_nc, out_csv, ...)``: all runs of a study on a
-  common axial-strain grid (``study.nc``) plus ``cs_summary.csv``.
+  common axial-strain grid (``study.nc``) plus ``cs_summary.csv``.  Besides the
+  data contract (``STUDY_VARIABLES`` and the per-run summaries) study.nc holds:
+
+  - the optional series ``OPTIONAL_STUDY_VARIABLES`` (the BM method's P_a, K_f,
+    stored strain, cap flag and the pore volume) on (run, axial_strain), NaN for
+    runs whose series lacks them;
+  - per run, the sample (``sample_n_particles``, ``sample_d_min``/``_d_max``/
+    ``_d50``, ``strain_rate``, from the run metadata) and statistics of the
+    full-resolution series (``_RUN_STATS``: Z, Z_m, phi_d, overlaps and e_v
+    averaged over the critical-state window, peaks, the initial secant shear
+    modulus, the largest inertial number, the series' strain step);
+  - optional particle-size distributions (``PSD_VARIABLES``) when runs have them;
+  - the critical-state-line fit as global attributes ``csl_*`` (``csl.study_csl``).
 
 Every output is written atomically: to a temporary name in the destination
 directory, then ``os.replace``-d into place, so an interrupted run never leaves
@@ -49,6 +61,8 @@ __all__ = [
     "REQUIRED_COLUMNS",
     "VARIABLE_ATTRS",
     "STUDY_VARIABLES",
+    "OPTIONAL_STUDY_VARIABLES",
+    "PSD_VARIABLES",
     "METADATA_FIELDS",
     "METHODS",
     "CONTACTS",
@@ -96,7 +110,29 @@ VARIABLE_ATTRS = {
     "n_particles": ("1", "number of particles"),
     "ke": ("J", "kinetic energy"),
     "inertial_number": ("1", "inertial number I = strain_rate * d50 * sqrt(density / p')"),
+    # BM stress path (fix triax path bm); NaN in runs of other paths
+    "fluid_pressure_abs": ("Pa", "absolute pore-fluid pressure P_a (BM method)"),
+    "fluid_bulk_modulus": ("Pa", "pore-fluid bulk modulus K_f (BM method, Eq. 7)"),
+    "bm_stored_strain": ("1", "stored excess volumetric strain carried to the next step (BM method)"),
+    "bm_cap_active": ("1", "per-step volumetric-strain cap active (1) or not (0) (BM method; "
+                           "interpolated values in between are fractions)"),
+    "pore_volume": ("m3", "pore volume V - V_s"),
+    # particle-size distributions (optional, e.g. with crushing)
+    "psd_diameter": ("m", "particle diameter of the PSD points"),
+    "psd_passing": ("%", "percentage passing by number at psd_diameter"),
+    "psd_stage_strain": ("1", "axial strain at which the PSD was taken"),
 }
+
+# Optional series on (run, axial_strain): NaN for runs whose series lacks them.
+OPTIONAL_STUDY_VARIABLES = (
+    "fluid_pressure_abs fluid_bulk_modulus bm_stored_strain bm_cap_active pore_volume"
+).split()
+
+# Optional per-run particle-size distributions (see ``_psd_of``): a run file may
+# hold ``psd_diameter`` [m] on dimension ``psd_point`` and ``psd_passing`` [%] on
+# (``psd_stage``, ``psd_point``) with ``psd_stage_strain`` on ``psd_stage`` (the
+# axial strain of each PSD; 0 = before shearing).
+PSD_VARIABLES = ("psd_diameter", "psd_passing", "psd_stage_strain")
 
 # Data variables of study.nc on (run, axial_strain) -- the data contract.
 STUDY_VARIABLES = (
@@ -171,6 +207,41 @@ _RUN_COORDS = {
     "crushing": ("1", "particle crushing enabled (1) or not (0)"),
 }
 _RUN_PROVENANCE = ("seed", "config_hash", "lammps_version", "package_version", "git_commit")
+
+# Per-run variables of study.nc from the run's metadata (attribute -> name, units, long_name);
+# NaN when a run's metadata lacks them.
+_RUN_SAMPLE = {
+    "n_particles": ("sample_n_particles", "1", "number of particles of the prepared sample"),
+    "d_min": ("sample_d_min", "m", "smallest particle diameter of the sample"),
+    "d_max": ("sample_d_max", "m", "largest particle diameter of the sample"),
+    "d50": ("sample_d50", "m", "median particle diameter D50 of the sample"),
+    "strain_rate": ("strain_rate", "1/s", "axial strain rate of shearing"),
+}
+
+# Per-run end-state and peak statistics from the full-resolution series (see
+# ``_run_statistics``): name -> (units, long_name).
+_RUN_STATS = {
+    "coordination_cs": ("1", "coordination number Z, mean over the critical-state window"),
+    "mech_coordination_cs": ("1", "mechanical coordination number Z_m, mean over the "
+                                  "critical-state window"),
+    "fabric_dev_cs": ("1", "deviatoric fabric, mean over the critical-state window"),
+    "overlap_mean_cs": (_OVERLAP_UNITS, "mean overlap / mean radius, mean over the "
+                                        "critical-state window"),
+    "overlap_max_cs": (_OVERLAP_UNITS, "maximum overlap / mean radius, mean over the "
+                                       "critical-state window"),
+    "vol_strain_cs": ("1", "volumetric strain, mean over the critical-state window"),
+    "fabric_dev_peak": ("1", "largest deviatoric fabric of the run"),
+    "fabric_dev_peak_strain": ("1", "axial strain of the largest deviatoric fabric"),
+    "overlap_max_peak": (_OVERLAP_UNITS, "largest maximum overlap / mean radius of the run"),
+    "stress_ratio_peak": ("1", "largest stress ratio q/p' of the run"),
+    "stress_ratio_peak_strain": ("1", "axial strain of the largest stress ratio"),
+    "q_peak": ("Pa", "largest deviatoric stress of the run"),
+    "G_sec_initial": ("Pa", "secant shear modulus (1/3) dq/deps_q at the first sample "
+                            "after the start of shearing"),
+    "G_sec_initial_strain": ("1", "triaxial shear strain of G_sec_initial"),
+    "inertial_number_max": ("1", "largest inertial number during shearing"),
+    "series_strain_step": ("1", "median axial-strain step between samples of the run's series"),
+}
 
 CS_SUMMARY_COLUMNS = (
     "run method contact shear_modulus confining_stress "
@@ -500,7 +571,10 @@ def _interp_run(ds, grid):
     keep[:-1] = np.diff(x) > 0  # keep the last of each run of equal strains
     xk = x[keep]
     out = {}
-    for name in STUDY_VARIABLES:
+    for name in (*STUDY_VARIABLES, *OPTIONAL_STUDY_VARIABLES):
+        if name not in ds.variables:  # an optional series this run lacks
+            out[name] = np.full(grid.size, np.nan)
+            continue
         y = ds[name].to_numpy().astype(float)[keep]
         if xk.size == 1:
             vals = np.where(grid == xk[0], y[0], np.nan)
@@ -508,6 +582,89 @@ def _interp_run(ds, grid):
             vals = np.interp(grid, xk, y, left=np.nan, right=np.nan)
         out[name] = vals
     return out
+
+
+def _nan_stat(fn, values):
+    values = np.asarray(values, dtype=float)
+    if not np.isfinite(values).any():
+        return math.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(fn(values))
+
+
+def _run_statistics(ds) -> dict:
+    """End-state means, peaks and the initial secant modulus of one run file.
+
+    The end-state means are over the run's critical-state window, the samples
+    with axial strain >= ``cs_strain_start`` (the window ``critical_state``
+    used for p_cs, q_cs, e_cs); NaN when the run has no critical-state window.
+    """
+    from .critical_state import secant_shear_modulus, stress_ratio
+
+    ea = ds["axial_strain"].to_numpy().astype(float)
+    start = float(ds.attrs.get("cs_strain_start", math.nan))
+    in_window = ea >= start if math.isfinite(start) else np.zeros(ea.size, dtype=bool)
+
+    def series(name):
+        return ds[name].to_numpy().astype(float)
+
+    out = {}
+    for name in ("coordination", "mech_coordination", "fabric_dev", "overlap_mean",
+                 "overlap_max", "vol_strain"):
+        out[f"{name}_cs"] = _nan_stat(np.nanmean, series(name)[in_window]) if in_window.any() \
+            else math.nan
+
+    def peak(values):
+        if not np.isfinite(values).any():
+            return math.nan, math.nan
+        i = int(np.nanargmax(values))
+        return float(values[i]), float(ea[i])
+
+    out["fabric_dev_peak"], out["fabric_dev_peak_strain"] = peak(series("fabric_dev"))
+    out["overlap_max_peak"] = _nan_stat(np.nanmax, series("overlap_max"))
+    q, p = series("q"), series("p_eff")
+    out["stress_ratio_peak"], out["stress_ratio_peak_strain"] = peak(
+        np.asarray(stress_ratio(q, p), dtype=float))
+    out["q_peak"] = _nan_stat(np.nanmax, q)
+    eq = series("shear_strain")
+    g = secant_shear_modulus(q, eq) if q.size else np.array([])
+    ok = np.flatnonzero(np.isfinite(g))
+    out["G_sec_initial"] = float(g[ok[0]]) if ok.size else math.nan
+    out["G_sec_initial_strain"] = float(eq[ok[0]] - eq[0]) if ok.size else math.nan
+    out["inertial_number_max"] = _nan_stat(np.nanmax, series("inertial_number"))
+    steps = np.diff(ea)
+    steps = steps[steps > 0]
+    out["series_strain_step"] = float(np.median(steps)) if steps.size else math.nan
+    return out
+
+
+def _psd_of(ds, path):
+    """(diameter [m], passing [%] (stage, point), stage strain) of a run file, or None."""
+    present = [name for name in PSD_VARIABLES if name in ds.variables]
+    if not present:
+        return None
+    if len(present) < len(PSD_VARIABLES):
+        missing = sorted(set(PSD_VARIABLES) - set(present))
+        raise ValueError(f"{path}: PSD variables incomplete: missing {', '.join(missing)}")
+    d = ds["psd_diameter"]
+    passing = ds["psd_passing"]
+    stage = ds["psd_stage_strain"]
+    if d.dims != ("psd_point",) or passing.dims != ("psd_stage", "psd_point") \
+            or stage.dims != ("psd_stage",):
+        raise ValueError(f"{path}: psd_diameter must be on (psd_point,), psd_passing on "
+                         f"(psd_stage, psd_point) and psd_stage_strain on (psd_stage,)")
+    return (d.to_numpy().astype(float), passing.to_numpy().astype(float),
+            stage.to_numpy().astype(float))
+
+
+def _csl_attrs(ds) -> dict:
+    """The critical-state-line fit (``csl.study_csl``) of the gathered runs."""
+    from .csl import study_csl
+
+    return study_csl(ds["run"].values, ds["method"].values, ds["contact"].values,
+                     ds["shear_modulus"].values, ds["crushing"].values, ds["p_cs"].values,
+                     ds["q_cs"].values, ds["e_cs"].values, ds["cs_reached"].values)
 
 
 def _unique_attr(values):
@@ -588,10 +745,12 @@ def gather(
     grid = np.linspace(0.0, final_strain, int(axial_grid_points))
 
     n = len(order)
-    data = {name: np.full((n, grid.size), np.nan) for name in STUDY_VARIABLES}
+    series_names = (*STUDY_VARIABLES, *OPTIONAL_STUDY_VARIABLES)
+    data = {name: np.full((n, grid.size), np.nan) for name in series_names}
     for i, rid in enumerate(order):
         for name, vals in _interp_run(runs[rid][1], grid).items():
             data[name][i] = vals
+    stats = [_run_statistics(runs[r][1]) for r in order]
 
     def per_run(attr, dtype):
         return np.array([runs[r][1].attrs[attr] for r in order], dtype=dtype)
@@ -605,10 +764,32 @@ def gather(
         "confining_stress": ("run", per_run("confining_stress", float)),
         "crushing": ("run", per_run("crushing", np.int8)),
     }
-    data_vars = {name: (("run", "axial_strain"), data[name]) for name in STUDY_VARIABLES}
+    data_vars = {name: (("run", "axial_strain"), data[name]) for name in series_names}
     for name, (_, _, attr) in _SUMMARY_VARS.items():
         dtype = {"cs_reached": np.int8, "n_steps": np.int64}.get(name, float)
         data_vars[name] = ("run", per_run(attr, dtype))
+    for attr, (name, _, _) in _RUN_SAMPLE.items():
+        data_vars[name] = ("run", np.array([float(runs[r][1].attrs.get(attr, math.nan))
+                                            for r in order], dtype=float))
+    for name in _RUN_STATS:
+        data_vars[name] = ("run", np.array([st[name] for st in stats], dtype=float))
+    psds = {r: _psd_of(runs[r][1], runs[r][0]) for r in order}
+    if any(v is not None for v in psds.values()):
+        n_pt = max(v[0].size for v in psds.values() if v is not None)
+        n_st = max(v[2].size for v in psds.values() if v is not None)
+        diam = np.full((n, n_pt), np.nan)
+        passing = np.full((n, n_st, n_pt), np.nan)
+        stage = np.full((n, n_st), np.nan)
+        for i, r in enumerate(order):
+            if psds[r] is None:
+                continue
+            d, pp, st = psds[r]
+            diam[i, :d.size] = d
+            passing[i, :st.size, :d.size] = pp
+            stage[i, :st.size] = st
+        data_vars["psd_diameter"] = (("run", "psd_point"), diam)
+        data_vars["psd_passing"] = (("run", "psd_stage", "psd_point"), passing)
+        data_vars["psd_stage_strain"] = (("run", "psd_stage"), stage)
     for name in _RUN_PROVENANCE:
         present = [r for r in order if name in runs[r][1].attrs]
         if len(present) == n:
@@ -621,10 +802,14 @@ def gather(
     out["run"].attrs.update(units="1", long_name="run id")
     for name, (units, long_name) in _RUN_COORDS.items():
         out[name].attrs.update(units=units, long_name=long_name)
-    for name in STUDY_VARIABLES:
+    for name in (*series_names, *(v for v in PSD_VARIABLES if v in out)):
         units, long_name = VARIABLE_ATTRS[name]
         out[name].attrs.update(units=units, long_name=long_name)
     for name, (units, long_name, _) in _SUMMARY_VARS.items():
+        out[name].attrs.update(units=units, long_name=long_name)
+    for name, units, long_name in _RUN_SAMPLE.values():
+        out[name].attrs.update(units=units, long_name=long_name)
+    for name, (units, long_name) in _RUN_STATS.items():
         out[name].attrs.update(units=units, long_name=long_name)
     for name in _RUN_PROVENANCE:
         if name in out:
@@ -649,6 +834,7 @@ def gather(
         "unexpected_runs": ",".join(unexpected),
         "interpolation": "linear in axial strain; NaN outside each run's strain range (no extrapolation)",
     }
+    attrs.update(_csl_attrs(out))
     for key, value in study_attrs.items():
         attrs[key] = _attr_value(value)
     out.attrs = attrs

@@ -1,61 +1,65 @@
-"""Figures and a markdown index for a study file (``study.nc``).
+"""The study report: the paper's figure set, the CSL fit and the paper comparison.
 
-    python -m demtriax.report STUDY_NC OUT_DIR
+    python -m demtriax.report STUDY_NC OUT_DIR [--reference YAML]
 
-Writes (150 dpi PNG, Agg backend):
+Built from ``study.nc`` alone (and the paper's values, from the reference file
+configs/reference/keishing2020.yaml).  Writes into OUT_DIR:
 
-* ``fig_a_q_p_axial.png``      q and p' against axial strain (two panels)
-* ``fig_b_stress_path.png``    stress paths q-p' (critical states marked)
-* ``fig_c_coordination.png``   Z and Z_m against axial strain (two panels)
-* ``fig_d_stress_ratio.png``   q/p' against axial strain
+* ``<stem>.png`` (150 dpi, for viewing) and ``<stem>.svg`` (for papers) for
+  every figure of ``figures.FIGURES`` -- the paper's Figs 1 and 5-14 and a
+  stress-path figure S1.  A figure whose runs or variables are absent is not
+  an error: its files are a placeholder image that states the reason, and the
+  page says it was skipped and why;
+* ``table_<key>.csv`` for every table of ``tables.all_tables``;
+* ``report.html``: one self-contained page (figures embedded as data URIs,
+  CSS inline) with the figures, the tables, the config used and provenance;
+* ``report.md`` (the same, linking the PNG files) and ``index.html`` (a link
+  to report.html), written last.
 
-and ``report.md`` plus ``index.html`` (same content) listing the figures and
-the critical-state summary per run. A figure whose data is absent (no runs,
-variable missing or all NaN) is skipped with a note in both; a stale copy of
-it from an earlier report is removed so that nothing out of date looks
-current. ``index.html`` is written last. All files are written atomically.
+The critical-state-line fit comes from the study file's ``csl_*`` attributes
+(written by gather); a study file without them gets the fit computed here.
+All files are written atomically.
 """
 
 from __future__ import annotations
 
 import argparse
+import base64
+import datetime as _dt
 import html
+import io
+import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from .critical_state import stress_ratio
+from . import __version__
+from . import csl as csl_mod
+from . import figures as figs
+from . import tables as tabs
 from .netcdf_io import atomic_output
+from .reference import bm_constants, load_reference
 
-__all__ = ["FIGURES", "make_report", "run_labels", "format_stress", "format_modulus", "main"]
+__all__ = ["FIGURES", "TABLE_KEYS", "PAGES", "output_names", "make_report", "build_context",
+           "run_labels", "format_stress", "format_modulus", "study_csl_attrs", "main"]
 
 DPI = 150
-STYLE = {
-    "font.size": 9,
-    "axes.titlesize": 9,
-    "axes.labelsize": 9,
-    "legend.fontsize": 7,
-    "lines.linewidth": 1.2,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-}
-_LINESTYLE = {"smooth": "-", "rough": "--"}
+FIGURES = figs.FIGURES
+TABLE_KEYS = ("csl", "cs_comparison", "ratios", "scale", "provenance")
+PAGES = ("report.html", "report.md", "index.html")
+_REQUIRED = ("axial_strain", "method", "contact", "shear_modulus", "confining_stress", "crushing")
 
-# file name -> (title, variables it needs)
-FIGURES = {
-    "fig_a_q_p_axial.png": ("(a) q and p' against axial strain", ("q", "p_eff")),
-    "fig_b_stress_path.png": ("(b) stress paths q-p'", ("q", "p_eff")),
-    "fig_c_coordination.png": (
-        "(c) coordination numbers Z and Z_m against axial strain",
-        ("coordination", "mech_coordination"),
-    ),
-    "fig_d_stress_ratio.png": ("(d) stress ratio q/p' against axial strain", ("q", "p_eff")),
-}
+
+def output_names(svg: bool = True) -> list[str]:
+    """Every file make_report writes (the Snakemake rule's outputs), in writing order."""
+    names = []
+    for spec in FIGURES:
+        names += [f"{spec.stem}.png"] + ([f"{spec.stem}.svg"] if svg else [])
+    names += [f"table_{k}.csv" for k in TABLE_KEYS]
+    return names + list(PAGES)
 
 
 # --------------------------------------------------------------------------- #
@@ -82,8 +86,8 @@ def format_modulus(value_pa) -> str:
 
 
 def run_labels(ds: xr.Dataset) -> list[str]:
-    """Human-readable labels, one per run, e.g. "CV smooth G=29 GPa",
-    "drained σ'3=300 kPa", "constant p'=40 MPa".
+    """Human-readable labels, one per run, by method / contact / G as in the paper:
+    "CV smooth G=29 GPa", "drained σ'3=300 kPa", "constant p'=40 MPa".
 
     Runs whose base labels coincide get the attributes that differ between
     them appended (contact, G, σ'0, crushing); remaining duplicates get the
@@ -133,275 +137,321 @@ def run_labels(ds: xr.Dataset) -> list[str]:
     return [f"{lab} [{rid}]" if counts[lab] > 1 else lab for lab, rid in zip(labels, run_ids)]
 
 
-def _stress_unit(ds, names=("p_eff", "q")):
-    vals = [np.abs(ds[n].values[np.isfinite(ds[n].values)]) for n in names if n in ds]
-    vals = [v for v in vals if v.size]
-    peak = max((float(v.max()) for v in vals), default=0.0)
-    return (1e6, "MPa") if peak >= 1e6 else (1e3, "kPa")
-
-
 # --------------------------------------------------------------------------- #
-# figures
+# the CSL fit: from the study file, else computed here
 # --------------------------------------------------------------------------- #
-def _missing_reason(ds, names):
+def study_csl_attrs(ds: xr.Dataset) -> tuple[dict, str]:
+    """(csl_* attributes, where they came from)."""
+    stored = {k: v for k, v in ds.attrs.items() if k.startswith("csl_")}
+    if "csl_M" in stored and "csl_status" in stored:
+        return stored, "study file attributes (fitted at gather)"
     if ds.sizes.get("run", 0) == 0:
-        return "no runs in the study"
-    for name in names:
+        return {"csl_status": "not determined: no runs"}, "no runs"
+    for name in ("p_cs", "q_cs", "e_cs"):
         if name not in ds:
-            return f"variable '{name}' absent from the study file"
-        if not np.isfinite(ds[name].values).any():
-            return f"variable '{name}' has no finite values"
-    return None
-
-
-def _new_figure(ncols):
-    fig = Figure(figsize=(3.6 * ncols + 0.6, 3.4), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
-    return fig, axes
-
-
-def _styles(ds):
-    n = ds.sizes["run"]
-    cmap_name = "tab10" if n <= 10 else "tab20"
-    import matplotlib
-
-    cmap = matplotlib.colormaps[cmap_name]
-    colours = [cmap(i % cmap.N) for i in range(n)]
-    contacts = [str(c) for c in ds["contact"].values]
-    return [dict(color=colours[i], linestyle=_LINESTYLE.get(contacts[i], "-")) for i in range(n)]
-
-
-def _legend(ax, n):
-    ax.legend(loc="best", ncol=1 if n <= 8 else 2, frameon=False)
-
-
-def _fig_q_p(ds, labels, styles):
-    scale, unit = _stress_unit(ds)
-    ea = ds["axial_strain"].values * 100.0
-    fig, (ax_q, ax_p) = _new_figure(2)
-    for i in range(ds.sizes["run"]):
-        ax_q.plot(ea, ds["q"].values[i] / scale, label=labels[i], **styles[i])
-        ax_p.plot(ea, ds["p_eff"].values[i] / scale, label=labels[i], **styles[i])
-    ax_q.set(xlabel="axial strain ε_a [%]", ylabel=f"deviatoric stress q [{unit}]")
-    ax_p.set(xlabel="axial strain ε_a [%]", ylabel=f"mean effective stress p' [{unit}]")
-    _legend(ax_q, len(labels))
-    return fig
-
-
-def _fig_stress_path(ds, labels, styles):
-    scale, unit = _stress_unit(ds)
-    fig, (ax,) = _new_figure(1)
-    fig.set_size_inches(4.8, 4.0)
-    p_cs = ds["p_cs"].values if "p_cs" in ds else np.full(ds.sizes["run"], np.nan)
-    q_cs = ds["q_cs"].values if "q_cs" in ds else np.full(ds.sizes["run"], np.nan)
-    reached = ds["cs_reached"].values if "cs_reached" in ds else np.zeros(ds.sizes["run"])
-    for i in range(ds.sizes["run"]):
-        ax.plot(ds["p_eff"].values[i] / scale, ds["q"].values[i] / scale, label=labels[i], **styles[i])
-        if np.isfinite(p_cs[i]) and np.isfinite(q_cs[i]):
-            ax.plot(p_cs[i] / scale, q_cs[i] / scale, marker="o", linestyle="none",
-                    color=styles[i]["color"],
-                    markerfacecolor=styles[i]["color"] if reached[i] else "none")
-    ax.set(xlabel=f"mean effective stress p' [{unit}]", ylabel=f"deviatoric stress q [{unit}]")
-    if np.nanmin(ds["p_eff"].values) >= 0:
-        ax.set_xlim(left=0.0)  # stress paths conventionally shown from the origin
-    ax.set_title("markers: critical state (filled = reached)", fontsize=7)
-    _legend(ax, len(labels))
-    return fig
-
-
-def _fig_coordination(ds, labels, styles):
-    ea = ds["axial_strain"].values * 100.0
-    fig, (ax_z, ax_zm) = _new_figure(2)
-    for i in range(ds.sizes["run"]):
-        ax_z.plot(ea, ds["coordination"].values[i], label=labels[i], **styles[i])
-        ax_zm.plot(ea, ds["mech_coordination"].values[i], label=labels[i], **styles[i])
-    ax_z.set(xlabel="axial strain ε_a [%]", ylabel="coordination number Z")
-    ax_zm.set(xlabel="axial strain ε_a [%]", ylabel="mechanical coordination number Z_m")
-    _legend(ax_z, len(labels))
-    return fig
-
-
-def _fig_stress_ratio(ds, labels, styles):
-    ea = ds["axial_strain"].values * 100.0
-    fig, (ax,) = _new_figure(1)
-    fig.set_size_inches(4.8, 3.6)
-    for i in range(ds.sizes["run"]):
-        eta = stress_ratio(ds["q"].values[i], ds["p_eff"].values[i])
-        ax.plot(ea, eta, label=labels[i], **styles[i])
-    ax.set(xlabel="axial strain ε_a [%]", ylabel="stress ratio q/p' [-]")
-    _legend(ax, len(labels))
-    return fig
-
-
-_BUILDERS = {
-    "fig_a_q_p_axial.png": _fig_q_p,
-    "fig_b_stress_path.png": _fig_stress_path,
-    "fig_c_coordination.png": _fig_coordination,
-    "fig_d_stress_ratio.png": _fig_stress_ratio,
-}
+            return {"csl_status": f"not determined: variable '{name}' absent"}, "not fitted"
+    attrs = csl_mod.study_csl(
+        ds["run"].values, ds["method"].values, ds["contact"].values, ds["shear_modulus"].values,
+        ds["crushing"].values, ds["p_cs"].values, ds["q_cs"].values, ds["e_cs"].values,
+        ds["cs_reached"].values if "cs_reached" in ds else None)
+    return attrs, "computed at report time (the study file has no csl_* attributes)"
 
 
 # --------------------------------------------------------------------------- #
-# report
+# rendering
 # --------------------------------------------------------------------------- #
-def _fmt(value, scale=1.0, digits=4):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return str(value)
-    if not math.isfinite(v):
-        return "n/a"
-    return f"{v / scale:.{digits}g}"
+_CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1320px;
+margin:1.2em auto;padding:0 1em;color:#222;line-height:1.4}
+h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;
+margin-top:1.6em}h3{margin:.3em 0}
+nav ul{columns:3;font-size:90%}
+table{border-collapse:collapse;font-size:82%;margin:.5em 0}
+td,th{border:1px solid #c8c8c8;padding:2px 6px;text-align:right;vertical-align:top}
+th{background:#f1f1f1}td:first-child,th:first-child{text-align:left}
+tr:nth-child(even) td{background:#fafafa}
+td.paper{background:#eef5ff!important;color:#124}
+.figure{margin:1.2em 0;padding:.6em;border:1px solid #e3e3e3;border-radius:4px}
+.figure img{max-width:100%;height:auto;display:block}
+figcaption{font-size:90%;margin-top:.4em}.notes{color:#555;font-size:88%;margin:.2em 0 0 1em}
+.skipped{margin:1em 0;padding:.6em;border-left:4px solid #c33;background:#fff4f4}
+.summary td{text-align:left}.small{font-size:85%;color:#555}
+pre{background:#f6f6f6;padding:.6em;overflow-x:auto;font-size:82%}
+.tablewrap{overflow-x:auto}
+"""
+
+_SCRIPT = """
+window.addEventListener('load', function () {
+  var figs = document.querySelectorAll('figure.figure img');
+  var ok = 0;
+  figs.forEach(function (im) { if (im.complete && im.naturalWidth > 0) { ok += 1; } });
+  document.body.setAttribute('data-figures-loaded', ok + '/' + figs.length);
+});
+"""
 
 
-def _summary_rows(ds, labels):
-    """(header, rows) of the critical-state table; rows empty when no runs."""
-    n = ds.sizes.get("run", 0)
-    scale, unit = _stress_unit(ds, ("p_cs", "q_cs"))
-    header = ["run", "label", "method", "contact", "G", "σ'0", f"p'_cs [{unit}]",
-              f"q_cs [{unit}]", "M_cs", "e_cs", "reached", "window [%]"]
-
-    def col(name):
-        return ds[name].values if name in ds else np.full(n, np.nan)
-
-    window, reached = col("cs_window"), col("cs_reached")
-    rows = []
-    for i in range(n):
-        r = float(reached[i])
-        rows.append([
-            str(ds["run"].values[i]),
-            labels[i],
-            str(ds["method"].values[i]),
-            str(ds["contact"].values[i]),
-            format_modulus(ds["shear_modulus"].values[i]),
-            format_stress(ds["confining_stress"].values[i]),
-            _fmt(col("p_cs")[i], scale),
-            _fmt(col("q_cs")[i], scale),
-            _fmt(col("M_cs")[i]),
-            _fmt(col("e_cs")[i]),
-            "n/a" if not math.isfinite(r) else ("yes" if int(r) else "no"),
-            _fmt(window[i], 0.01),
-        ])
-    return header, rows
+def _esc(x) -> str:
+    return html.escape(str(x))
 
 
-_NO_RUNS = "No runs in the study: no critical-state summary."
-
-
-def _render_md(provenance, sections, header, rows):
-    lines = ["# DEM triaxial study report", ""]
-    lines += [f"- {key}: {value}" for key, value in provenance] + ["", "## Figures", ""]
-    for title, fname, note in sections:
-        lines += [f"### {title}", ""]
-        lines += [f"![{title}]({fname})" if fname else f"*Skipped: {note}.*", ""]
-    lines += ["## Critical-state summary", ""]
-    if rows:
-        lines.append("| " + " | ".join(header) + " |")
-        lines.append("|" + "---|" * len(header))
-        lines += ["| " + " | ".join(r) + " |" for r in rows]
-    else:
-        lines.append(f"*{_NO_RUNS}*")
-    return "\n".join(lines) + "\n"
-
-
-def _render_html(provenance, sections, header, rows):
-    e = html.escape
-    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-           "<title>DEM triaxial study report</title>",
-           "<style>body{font-family:sans-serif;max-width:1100px;margin:1em auto;}"
-           "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #bbb;"
-           "padding:2px 6px}img{max-width:100%}.skip{color:#a00;font-style:italic}</style>",
-           "</head><body>", "<h1>DEM triaxial study report</h1>", "<ul>"]
-    out += [f"<li>{e(key)}: {e(str(value))}</li>" for key, value in provenance]
-    out += ["</ul>", "<h2>Figures</h2>"]
-    for title, fname, note in sections:
-        out.append(f"<h3>{e(title)}</h3>")
-        if fname:
-            out.append(f'<p><img src="{e(fname)}" alt="{e(title)}"></p>')
-        else:
-            out.append(f'<p class="skip">Skipped: {e(note)}.</p>')
-    out.append("<h2>Critical-state summary</h2>")
-    if rows:
-        out.append("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in header) + "</tr>")
-        out += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in rows]
-        out.append("</table>")
-    else:
-        out.append(f'<p class="skip">{e(_NO_RUNS)}</p>')
-    out += ["</body></html>", ""]
+def _html_table(table: tabs.Table, paper_cols=()) -> str:
+    out = ['<div class="tablewrap"><table>']
+    if table.groups:
+        out.append("<tr>" + "".join(f'<th colspan="{span}">{_esc(label)}</th>'
+                                    for label, span in table.groups) + "</tr>")
+    out.append("<tr>" + "".join(f"<th>{_esc(h)}</th>" for h in table.header) + "</tr>")
+    for row in table.rows:
+        cells = []
+        for j, c in enumerate(row):
+            cls = ' class="paper"' if table.header[j] == "paper" else ""
+            cells.append(f"<td{cls}>{_esc(c)}</td>")
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</table></div>")
+    if not table.rows:
+        out.append('<p class="small">(no rows)</p>')
+    out += [f'<p class="notes">{_esc(n)}</p>' for n in table.notes]
     return "\n".join(out)
 
 
-def make_report(study_nc, out_dir) -> list[Path]:
-    """Write the figures, ``report.md`` and ``index.html`` for ``study_nc``.
+def _md_table(table: tabs.Table) -> list[str]:
+    header = list(table.header)
+    if table.groups:  # fold the group labels into the column names
+        names, k = [], 0
+        for label, span in table.groups:
+            for j in range(span):
+                names.append(f"{label} {header[k]}".strip() if label else header[k])
+                k += 1
+        header = names
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in table.rows]
+    if not table.rows:
+        lines = ["*(no rows)*"]
+    return lines + [""] + [f"*{n}*" for n in table.notes] + [""]
 
-    Returns the list of files written: the figures, then ``report.md``, then
-    ``index.html`` (written last, so its presence means the report is complete).
-    """
-    import matplotlib
 
-    study_nc = Path(study_nc)
-    out_dir = Path(out_dir)
+def _render_html(title, summary, sections, tables, config_text, provenance) -> str:
+    e = _esc
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           '<meta name="viewport" content="width=device-width, initial-scale=1">',
+           f"<title>{e(title)}</title>", f"<style>{_CSS}</style>", "</head><body>",
+           f"<h1>{e(title)}</h1>",
+           '<p class="small">Keishing &amp; Hanley (2020), "Improving constant-volume '
+           'simulations of undrained behaviour in DEM", Acta Geotechnica: the paper\'s analysis '
+           'for this study\'s parameters. Paper values are for its full-scale study.</p>']
+    out += ["<nav><h2>Contents</h2><ul>", '<li><a href="#summary">Summary</a></li>']
+    for sec in sections:
+        out.append(f'<li><a href="#{sec["key"]}">Fig. {e(sec["number"])} {e(sec["title"])}'
+                   f'{" (skipped)" if sec["skip"] else ""}</a></li>')
+    for t in tables:
+        out.append(f'<li><a href="#table-{t.key}">{e(t.title)}</a></li>')
+    out += ['<li><a href="#config">Config used</a></li>',
+            '<li><a href="#provenance">Provenance</a></li>', "</ul></nav>"]
+    out += ['<h2 id="summary">Summary</h2>', '<table class="summary">']
+    out += [f"<tr><th>{e(k)}</th><td>{e(v)}</td></tr>" for k, v in summary]
+    out.append("</table>")
+    out.append('<h2 id="figures">Figures</h2>')
+    for sec in sections:
+        head = f'<b>Fig. {e(sec["number"])}</b> {e(sec["title"])}.'
+        if sec["skip"]:
+            out.append(f'<div class="skipped" id="{sec["key"]}" data-figure="{sec["key"]}" '
+                       f'data-skipped="{e(sec["skip"])}"><h3>Fig. {e(sec["number"])} '
+                       f'{e(sec["title"])}</h3><p>Skipped: {e(sec["skip"])}.</p>'
+                       f'<p class="small">{e(sec["caption"])}</p></div>')
+            continue
+        notes = "".join(f'<p class="notes">{e(n)}</p>' for n in sec["notes"])
+        out.append(
+            f'<figure class="figure" id="{sec["key"]}" data-figure="{sec["key"]}">'
+            f'<img alt="Fig. {e(sec["number"])}: {e(sec["title"])}" '
+            f'src="data:image/png;base64,{sec["png_b64"]}">'
+            f'<figcaption>{head} {e(sec["caption"])} '
+            f'<span class="small">Files: <a href="{e(sec["stem"])}.png">PNG</a>, '
+            f'<a href="{e(sec["stem"])}.svg">SVG</a>.</span>{notes}</figcaption></figure>')
+    out.append('<h2 id="tables">Tables</h2>')
+    for t in tables:
+        out.append(f'<h3 id="table-{t.key}">{e(t.title)}</h3>')
+        out.append(_html_table(t))
+        out.append(f'<p class="small">CSV: <a href="table_{t.key}.csv">table_{t.key}.csv</a></p>')
+    out += ['<h2 id="config">Config used</h2>', f"<pre>{e(config_text)}</pre>"]
+    out += ['<h2 id="provenance">Provenance</h2>', '<table class="summary">']
+    out += [f"<tr><th>{e(k)}</th><td>{e(v)}</td></tr>" for k, v in provenance]
+    out += ["</table>", f"<script>{_SCRIPT}</script>", "</body></html>", ""]
+    return "\n".join(out)
+
+
+def _render_md(title, summary, sections, tables, config_text, provenance) -> str:
+    lines = [f"# {title}", ""]
+    lines += [f"- {k}: {v}" for k, v in summary] + ["", "## Figures", ""]
+    for sec in sections:
+        lines += [f"### Fig. {sec['number']} {sec['title']}", ""]
+        if sec["skip"]:
+            lines += [f"*Skipped: {sec['skip']}.*", ""]
+            continue
+        lines += [f"![Fig. {sec['number']}]({sec['stem']}.png)", "", sec["caption"], ""]
+        lines += [f"- {n}" for n in sec["notes"]] + ([""] if sec["notes"] else [])
+    lines += ["## Tables", ""]
+    for t in tables:
+        lines += [f"### {t.title}", ""] + _md_table(t)
+    lines += ["## Config used", "", "```yaml", config_text.rstrip(), "```", "", "## Provenance", ""]
+    lines += [f"- {k}: {v}" for k, v in provenance]
+    return "\n".join(lines) + "\n"
+
+
+_INDEX = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
+<meta http-equiv="refresh" content="0; url=report.html"></head>
+<body><p>The report is <a href="report.html">report.html</a>.</p></body></html>
+"""
+
+
+# --------------------------------------------------------------------------- #
+# the report
+# --------------------------------------------------------------------------- #
+def _load_study(study_nc: Path) -> xr.Dataset:
     if not study_nc.exists():
         raise FileNotFoundError(f"study file not found: {study_nc}")
     with xr.open_dataset(study_nc, engine="netcdf4") as ds:
         ds = ds.load()
     if "run" not in ds.dims:
         raise ValueError(f"{study_nc}: no 'run' dimension; not a study file")
-    for name in ("axial_strain", "method", "contact", "shear_modulus", "confining_stress", "crushing"):
+    for name in _REQUIRED:
         if name not in ds.variables:
             raise ValueError(f"{study_nc}: missing variable {name!r}")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    return ds
 
+
+def build_context(ds: xr.Dataset, reference=None) -> tuple[figs.Context, str]:
+    """(the figures' Context for a loaded study dataset, where its CSL fit came from)."""
+    ref = reference if isinstance(reference, dict) else load_reference(reference)
     labels = run_labels(ds)
-    styles = _styles(ds) if ds.sizes["run"] else []
+    csl, csl_source = study_csl_attrs(ds)
+    ctx = figs.Context(ds=ds, labels=labels, styles=figs.run_styles(ds) if labels else [],
+                       csl=csl, ref=ref, bm=bm_constants(dict(ds.attrs), ref))
+    return ctx, csl_source
+
+
+def _save(fig, target: Path, fmt: str):
+    with atomic_output(target) as tmp:
+        fig.savefig(tmp, format=fmt, dpi=DPI, metadata={"Date": None} if fmt == "svg" else None)
+
+
+def make_report(study_nc, out_dir, reference=None, svg: bool = True) -> list[Path]:
+    """Write the report of ``study_nc`` into ``out_dir``; return the files written
+    (``output_names()`` order: figures, tables, report.html, report.md, index.html).
+
+    ``reference``: the paper's values (default configs/reference/keishing2020.yaml);
+    ``svg=False`` writes the PNG figures only (quicker; the workflow wants both).
+    """
+    import matplotlib
+
+    study_nc, out_dir = Path(study_nc), Path(out_dir)
+    ds = _load_study(study_nc)
+    ctx, csl_source = build_context(ds, reference)
+    ref, labels, csl = ctx.ref, ctx.labels, ctx.csl
+    out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    sections = []  # (title, file name or None, skip note)
-    with matplotlib.rc_context(STYLE):
-        for fname, (title, needs) in FIGURES.items():
-            target = out_dir / fname
-            reason = _missing_reason(ds, needs)
-            if reason is not None:
-                if target.exists():
-                    target.unlink()  # stale figure of an earlier report
-                sections.append((title, None, reason))
-                continue
-            fig = _BUILDERS[fname](ds, labels, styles)
-            with atomic_output(target) as tmp:
-                fig.savefig(tmp, format="png", dpi=DPI)
-            written.append(target)
-            sections.append((title, fname, None))
+    sections = []
+    with matplotlib.rc_context(figs.STYLE):
+        for spec in FIGURES:
+            try:
+                fig, notes = figs.build(spec, ctx)
+                skip = None
+            except figs.Skip as exc:
+                fig, notes, skip = figs.placeholder(spec, str(exc)), [], str(exc)
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=DPI)
+            png = buf.getvalue()
+            with atomic_output(out_dir / f"{spec.stem}.png") as tmp:
+                tmp.write_bytes(png)
+            written.append(out_dir / f"{spec.stem}.png")
+            if svg:
+                fig.set_layout_engine("none")  # keep the layout of the PNG: no second solve
+                _save(fig, out_dir / f"{spec.stem}.svg", "svg")
+                written.append(out_dir / f"{spec.stem}.svg")
+            sections.append({"key": spec.key, "number": spec.number, "stem": spec.stem,
+                             "title": spec.title, "caption": spec.caption, "skip": skip,
+                             "notes": notes,
+                             "png_b64": None if skip else base64.b64encode(png).decode("ascii")})
+
+    tables = tabs.all_tables(ds, labels, ref, csl)
+    assert tuple(t.key for t in tables) == TABLE_KEYS
+    for t in tables:
+        target = out_dir / f"table_{t.key}.csv"
+        with atomic_output(target) as tmp:
+            t.data.to_csv(tmp, index=False)
+        written.append(target)
 
     attrs = ds.attrs
+    study = attrs.get("study", "n/a")
+    title = f"DEM triaxial study report: {study}"
+    drawn = [s for s in sections if not s["skip"]]
+    g = lambda k: float(csl.get(k, math.nan))  # noqa: E731
+    wall = ds["wall_time_s"].values.astype(float) if "wall_time_s" in ds else np.array([])
+    summary = [
+        ("study", study),
+        ("runs", f"{ds.sizes['run']}: " + (", ".join(labels) if labels else "none")),
+        ("missing runs", attrs.get("missing_runs") or "none"),
+        ("critical-state line",
+         f"M = {tabs.fmt(g('csl_M'))} ({g('csl_confidence'):.0%} interval "
+         f"[{tabs.fmt(g('csl_M_ci_low'))}, {tabs.fmt(g('csl_M_ci_high'))}]), "
+         f"λ = {tabs.fmt(g('csl_lambda'))}, Γ = {tabs.fmt(g('csl_Gamma'))} "
+         f"(p_ref = {tabs.fmt(g('csl_p_ref'), 1e3)} kPa); paper M = "
+         f"{tabs.fmt(ref['trends']['stress_ratio_cs_M'])}" if csl.get("csl_status") else "n/a"),
+        ("CSL fit source", csl_source),
+        ("figures", f"{len(drawn)} of {len(sections)} drawn"
+         + ("; skipped: " + "; ".join(f"Fig. {s['number']} ({s['skip']})"
+                                      for s in sections if s["skip"]) if len(drawn) < len(sections)
+            else "")),
+    ]
     provenance = [
         ("study file", study_nc.name),
-        ("study", attrs.get("study", "n/a")),
-        ("created", attrs.get("creation_time", "n/a")),
-        ("package version", attrs.get("package_version", "n/a")),
+        ("study file created", attrs.get("creation_time", "n/a")),
+        ("created by", attrs.get("created_by", "n/a")),
+        ("package version (gather)", attrs.get("package_version", "n/a")),
+        ("package version (runs)", attrs.get("runs_package_version", "n/a")),
         ("LAMMPS version", attrs.get("lammps_version", "n/a")),
         ("git commit", attrs.get("git_commit", "n/a")),
         ("config hash", attrs.get("config_hash", "n/a")),
-        ("runs", ds.sizes["run"]),
-        ("missing runs", attrs.get("missing_runs") or "none"),
+        ("final axial strain", attrs.get("final_strain", "n/a")),
+        ("interpolation", attrs.get("interpolation", "n/a")),
+        ("unexpected runs", attrs.get("unexpected_runs") or "none"),
+        ("total wall time of the runs [s]", tabs.fmt(float(np.nansum(wall)) if wall.size else 0)),
+        ("reference file", tabs._shown_path(ref.get("_path"))),
+        ("report written by", f"demtriax.report {__version__}"),
+        ("report created", _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")),
     ]
-    header, rows = _summary_rows(ds, labels)
-    for name, render in (("report.md", _render_md), ("index.html", _render_html)):
+    config_text = attrs.get("config_yaml")
+    if not config_text:
+        config_text = "(the study file records no config; gather it with the workflow to keep it)"
+    elif not isinstance(config_text, str):
+        config_text = json.dumps(config_text)
+
+    args = (title, summary, sections, tables, str(config_text), provenance)
+    for name, render in (("report.html", _render_html), ("report.md", _render_md)):
         target = out_dir / name
         with atomic_output(target) as tmp:
-            tmp.write_text(render(provenance, sections, header, rows), encoding="utf-8")
+            tmp.write_text(render(*args), encoding="utf-8")
         written.append(target)
+    target = out_dir / "index.html"
+    with atomic_output(target) as tmp:
+        tmp.write_text(_INDEX.format(title=_esc(title)), encoding="utf-8")
+    written.append(target)
     return written
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m demtriax.report",
-        description="Figures, report.md and index.html for a DEM triaxial study file.",
+        description="The paper's figure set, the critical-state line and the paper comparison "
+                    "for a DEM triaxial study file (report.html, figures, tables).",
     )
     parser.add_argument("study_nc", metavar="STUDY_NC", help="study netCDF file (from gather)")
     parser.add_argument("out_dir", metavar="OUT_DIR", help="output directory")
+    parser.add_argument("--reference", default=None, metavar="YAML",
+                        help="the paper's values (default configs/reference/keishing2020.yaml)")
+    parser.add_argument("--no-svg", action="store_true", help="PNG figures only")
     args = parser.parse_args(argv)
-    for path in make_report(args.study_nc, args.out_dir):
+    for path in make_report(args.study_nc, args.out_dir, reference=args.reference,
+                            svg=not args.no_svg):
         print(path)
     return 0
 

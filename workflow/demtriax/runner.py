@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
 import tempfile
 import time
@@ -95,13 +96,16 @@ def lammps_vars(variables: dict) -> list[str]:
     return out
 
 
-def run_lammps(script: Path, variables: dict, log: Path, cfg: dict) -> float:
-    """Run a LAMMPS input script; returns the wall time [s]; raises RunFailed with the cause."""
+def run_lammps(script: Path, variables: dict, log: Path, cfg: dict, ranks: int | None = None) -> float:
+    """Run a LAMMPS input script on `ranks` MPI ranks (default: the config's lammps.ranks).
+
+    Returns the wall time [s]; raises RunFailed with the cause.
+    """
     lmp = env.lmp_executable(cfg["lammps"]["executable"])
-    ranks = int(cfg["lammps"]["ranks"])
+    ranks = int(ranks or cfg["lammps"]["ranks"])
     cmd = [lmp, "-in", str(script), "-log", str(log), "-screen", "none", *lammps_vars(variables)]
     if ranks > 1:
-        cmd = [env.mpirun_executable(), "-np", str(ranks), *cmd]
+        cmd = [*env.mpi_launcher(ranks, cfg.get("slurm")), *cmd]
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, env=env.runtime_env(), capture_output=True, text=True)
@@ -109,8 +113,10 @@ def run_lammps(script: Path, variables: dict, log: Path, cfg: dict) -> float:
     if proc.returncode != 0:
         cause = failure_cause(log)
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-        raise RunFailed(f"{script.name} failed (exit {proc.returncode}): {cause}"
+        exc = RunFailed(f"{script.name} failed (exit {proc.returncode}): {cause}"
                         + (f" | {' '.join(tail)}" if tail else "") + f" | log: {log}")
+        exc.wall_time_s = wall
+        raise exc
     return wall
 
 
@@ -175,7 +181,7 @@ def make_sample(cfg: dict, out_data: Path, out_json: Path) -> dict:
 
 
 def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_data: Path,
-            out_json: Path, log: Path) -> dict:
+            out_json: Path, log: Path, ranks: int | None = None) -> dict:
     """Isotropic compression to sigma'_0 with mu_prep; writes the dense sample."""
     sample = json.loads(Path(sample_json).read_text())
     g = cfg["preparation"]["shear_modulus"]
@@ -186,7 +192,7 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
                  **_convergence_vars(cfg, sample, sigma0),
                  "out_data": str(tmp), "thermo_every": cfg["preparation"]["check_every"]}
     try:
-        wall = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg)
+        wall = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg, ranks)
     except RunFailed:
         tmp.unlink(missing_ok=True)
         raise
@@ -205,9 +211,52 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
     return info
 
 
+def _latest_checkpoint(workdir: Path) -> tuple[Path, int] | None:
+    """The newest complete checkpoint ckpt.<step>.restart of a run's work folder."""
+    found = []
+    for f in workdir.glob("ckpt.*.restart"):
+        m = re.fullmatch(r"ckpt\.(\d+)\.restart", f.name)
+        if m:
+            found.append((int(m.group(1)), f))
+    if not found:
+        return None
+    step, path = max(found)
+    return path, step
+
+
+def clean_series(path: Path, up_to_step: int | None = None) -> None:
+    """Keep one header, rows in order of step with no repeats, and none after `up_to_step`.
+
+    A resumed run appends to the series of the killed one: the rows the killed
+    run wrote after its last checkpoint are dropped (the resumed run writes
+    them again), and the row printed again at each segment start is dropped.
+    """
+    lines = Path(path).read_text().splitlines()
+    header = next((ln for ln in lines if ln.startswith("#")), None)
+    rows, seen = [], set()
+    for ln in lines:
+        if not ln.strip() or ln.startswith("#"):
+            continue
+        step = int(float(ln.split()[0]))
+        if (up_to_step is not None and step > up_to_step) or step in seen:
+            continue
+        seen.add(step)
+        rows.append((step, ln))
+    rows.sort()
+    tmp = _tmp_beside(Path(path))
+    tmp.write_text("\n".join(([header] if header else []) + [r for _, r in rows]) + "\n")
+    os.replace(tmp, path)
+
+
 def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
-          out_series: Path, log: Path) -> dict:
-    """One triaxial run: consolidate to its stress, then shear along its path."""
+          out_series: Path, log: Path, ranks: int | None = None) -> dict:
+    """One triaxial run: consolidate to its stress, then shear along its path.
+
+    The run works in `<run>.work/` beside its outputs: the series grows there and
+    a checkpoint is written every `shear.checkpoint_strain`.  If a run with the
+    same parameters was killed, it continues from its last checkpoint.  The
+    outputs appear (atomically) only when the run has finished.
+    """
     reason = unsupported_reason(run)
     if reason:
         raise RunFailed(reason)
@@ -217,7 +266,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     dt = run_timestep(cfg, sample, g)
     rate = sh["strain_rate"]
     nsteps = steps_for_strain(sh["final_strain"], rate, dt)
-    tmp_series = _tmp_beside(Path(out_series), ".txt")
+    workdir = Path(out_nc).with_suffix(".work")
+    series = workdir / "series.txt"
     variables = {
         **_common_vars(cfg, dense_data, plugin, sample, g, run["contact"], dt),
         **_convergence_vars(cfg, sample, run["consolidation_stress"]),
@@ -230,25 +280,51 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "nsteps": nsteps,
         "out_every": steps_for_strain(sh["output_strain"], rate, dt),
         "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
-        "series": str(tmp_series),
+        "ckpt_every": steps_for_strain(sh["checkpoint_strain"], rate, dt),
+        "series": str(series),
+        "workdir": str(workdir),
     }
     if run["path"] == "bm":
         variables.update(bm.fix_values(cfg["bm"], rate, sample["d_min"] / 2.0))
+
+    # the same run (parameters and inputs) may continue from a checkpoint
+    fingerprint = {"variables": {k: v for k, v in variables.items()},
+                   "dense_data_mtime": Path(dense_data).stat().st_mtime_ns,
+                   "plugin_mtime": Path(plugin).stat().st_mtime_ns}
+    stamp = workdir / "run.json"
+    previous = json.loads(stamp.read_text()) if stamp.exists() else None
+    checkpoint = _latest_checkpoint(workdir) if previous and previous["fingerprint"] == fingerprint else None
+    if checkpoint is None or not series.exists():
+        shutil.rmtree(workdir, ignore_errors=True)
+        workdir.mkdir(parents=True)
+        previous, checkpoint = None, None
+    past_wall = previous["wall_time_s"] if previous else 0.0
+    write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall})
+
     try:
-        wall = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg)
-    except RunFailed:
-        tmp_series.unlink(missing_ok=True)
+        if checkpoint is None:
+            wall = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg, ranks)
+        else:
+            ckpt, step = checkpoint
+            clean_series(series, up_to_step=step)
+            wall = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)}, log,
+                              cfg, ranks)
+    except RunFailed as exc:
+        write_json(stamp, {"fingerprint": fingerprint,
+                           "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0)})
         raise
+    clean_series(series)
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
                                "confining_stress", "crushing")},
         "path": run["path"], "strain_rate": rate, "d50": sample["d50"],
         "density": cfg["material"]["density"], "timestep_s": dt, "n_steps": nsteps,
-        "wall_time_s": wall, "seed": cfg["seed"], "config_hash": config_hash(cfg),
+        "wall_time_s": past_wall + wall, "resumed": int(checkpoint is not None),
+        "seed": cfg["seed"], "config_hash": config_hash(cfg),
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": cfg["study"], "final_strain": sh["final_strain"],
         "n_particles": sample["n"], "d_min": sample["d_min"], "d_max": sample["d_max"],
-        "ranks": cfg["lammps"]["ranks"], "contact_law": CONTACT_FILES[run["contact"]],
+        "ranks": int(ranks or cfg["lammps"]["ranks"]), "contact_law": CONTACT_FILES[run["contact"]],
         "affine_contact_loading": "none (stock pair granular, remap x)",
         "cs_window": sh["cs_window"],
     }
@@ -257,6 +333,29 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
             {k: variables[k] for k in variables if k.startswith("bm_")}, sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
-    netcdf_io.write_run(tmp_series, meta_path, out_nc, window=sh["cs_window"])
-    os.replace(tmp_series, out_series)
+    netcdf_io.write_run(series, meta_path, out_nc, window=sh["cs_window"])
+    os.replace(series, out_series)
+    shutil.rmtree(workdir, ignore_errors=True)
     return meta
+
+
+def gather_available(runs: list[str], res_dir: Path, study_attrs: dict) -> Path | None:
+    """After a failed study: gather the runs that finished into study.nc.
+
+    The failed or unfinished runs are listed as missing, each with the cause
+    from its log.  Returns the study.nc path, or None if no run finished.
+    """
+    res_dir = Path(res_dir)
+    done = [res_dir / "runs" / f"{r}.nc" for r in runs if (res_dir / "runs" / f"{r}.nc").exists()]
+    if not done:
+        return None
+    causes = {}
+    for r in runs:
+        if not (res_dir / "runs" / f"{r}.nc").exists():
+            log = res_dir / "logs" / f"{r}.log"
+            causes[r] = failure_cause(log) if log.exists() else "not run"
+    attrs = {**study_attrs, "missing_run_causes": json.dumps(causes, sort_keys=True)}
+    out = res_dir / "study.nc"
+    netcdf_io.gather(done, out, res_dir / "cs_summary.csv", expected_runs=list(runs),
+                     study_attrs=attrs)
+    return out

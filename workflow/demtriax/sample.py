@@ -21,6 +21,10 @@ import numpy as np
 
 from .psd import PSD, sphere_volume
 
+#: Porosity of a dense sample after isotropic compression, to size its cell
+#: before it exists (cell_size -> particles, particles -> cell size).
+DENSE_POROSITY_GUESS = 0.37
+
 #: Random trial points drawn from the generator at a time (affects only speed).
 _TRIAL_BLOCK = 4096
 
@@ -212,7 +216,7 @@ def make_loose_sample(
     n_particles: int | None = None,
     cell_size: float | None = None,
     loose_solid_fraction: float = 0.30,
-    dense_porosity_guess: float = 0.37,
+    dense_porosity_guess: float = DENSE_POROSITY_GUESS,
 ) -> LooseSample:
     """Draw diameters from ``psd`` and place them loosely in a periodic cube.
 

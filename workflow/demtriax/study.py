@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import math
 import re
 from pathlib import Path
 
@@ -29,7 +30,8 @@ DEFAULTS: dict = {
     "preparation": {"max_rate": 500.0, "gain": 0.2, "tolerance": 0.005, "ke_tolerance": 1.0e-4,
                     "check_every": 2000, "max_steps": 2_000_000},
     "shear": {"timestep_fraction": 0.2, "gain": 0.2, "max_rate": None, "output_strain": 0.0025,
-              "thermo_strain": 0.01, "cs_window": 0.05},
+              "thermo_strain": 0.01, "cs_window": 0.05,
+              "checkpoint_strain": 0.01},
     "runs": {},
     "bm": {},
 }
@@ -103,6 +105,18 @@ def validate_semantics(cfg: dict) -> None:
     if smp.get("cell_size") is not None and smp["cell_size"] < 4 * psd.d_max:
         raise ConfigError(f"sample.cell_size: {smp['cell_size']} m is smaller than 4 d_max = "
                           f"{4 * psd.d_max:.4g} m; give a larger cell")
+    if smp.get("n_particles") is not None:
+        # the dense cell these particles fill (porosity ~0.37 after compression)
+        from .sample import DENSE_POROSITY_GUESS  # noqa: PLC0415
+
+        solid = smp["n_particles"] / psd.number_per_solid_volume()
+        side = (solid / (1.0 - DENSE_POROSITY_GUESS)) ** (1.0 / 3.0)
+        if side < 4 * psd.d_max:
+            raise ConfigError(
+                f"sample.n_particles: {smp['n_particles']} particles fill a cell of about "
+                f"{side:.3g} m, less than 4 d_max = {4 * psd.d_max:.3g} m across; give more "
+                f"particles (about {math.ceil(smp['n_particles'] * (4 * psd.d_max / side) ** 3)}) "
+                "or a narrower size range")
     if not run_table(cfg):
         raise ConfigError("runs: the study has no runs; give at least one of runs.undrained, "
                           "runs.drained, runs.constant_p, runs.crushing")
@@ -153,8 +167,12 @@ def load_config(source: dict | str | Path) -> dict:
 
 
 def config_hash(cfg: dict) -> str:
-    """A short hash of the full (defaults-filled) config, for provenance."""
-    blob = json.dumps(cfg, sort_keys=True, default=str).encode()
+    """A short hash of the full (defaults-filled) config, for provenance.
+
+    The `slurm` section only says where jobs run, not what they compute: it is left out.
+    """
+    blob = json.dumps({k: v for k, v in cfg.items() if k != "slurm"}, sort_keys=True,
+                      default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 

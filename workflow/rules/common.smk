@@ -4,6 +4,7 @@ import os
 import re
 
 from demtriax import env as dtx_env
+from demtriax import resources as dtx_resources
 from demtriax import study as dtx_study
 
 # The default study is configs/smoke.yaml.  (Not a `configfile:` directive: that

@@ -25,8 +25,9 @@ rule prepare:
         f"{RES}/logs/prepare.log",
     threads: CFG["lammps"]["ranks"]
     resources:
-        tasks=CFG["lammps"]["ranks"],
+        # ranks, CPUs, memory, wall time, partition/account (demtriax/resources.py)
+        **dtx_resources.rule_resources(CFG, "prepare"),
     run:
         from demtriax import runner
         runner.prepare(CFG, Path(input.data), Path(input.info), Path(input.plugin),
-                       Path(output.data), Path(output.info), Path(log[0]))
+                       Path(output.data), Path(output.info), Path(log[0]), ranks=threads)

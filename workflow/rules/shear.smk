@@ -17,8 +17,10 @@ rule shear:
         f"{RES}/logs/{{run}}.log",
     threads: CFG["lammps"]["ranks"]
     resources:
-        tasks=CFG["lammps"]["ranks"],
+        # ranks, CPUs, memory, wall time (per run), partition/account (demtriax/resources.py)
+        **dtx_resources.rule_resources(CFG, "shear", RUNS),
     run:
         from demtriax import runner
         runner.shear(CFG, RUNS[wildcards.run], Path(input.data), Path(input.info),
-                     Path(input.plugin), Path(output.nc), Path(output.series), Path(log[0]))
+                     Path(input.plugin), Path(output.nc), Path(output.series), Path(log[0]),
+                     ranks=threads)

@@ -97,6 +97,7 @@ properties:
       output_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between outputs"}
       thermo_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between log lines"}
       cs_window: {type: number, exclusiveMinimum: 0, description: "final axial-strain window for critical state"}
+      checkpoint_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between checkpoints (restart files)"}
   runs:
     type: object
     additionalProperties: false
@@ -108,22 +109,22 @@ properties:
         properties:
           methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}}
           contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}}
-          shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
+          shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}}
       drained:
         type: object
         additionalProperties: false
         required: [sigma3]
         properties:
-          sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
-          shear_modulus: {type: number, exclusiveMinimum: 0}
+          sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}}
+          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
           contact: {enum: [smooth, rough]}
       constant_p:
         type: object
         additionalProperties: false
         required: [p]
         properties:
-          p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0}}
-          shear_modulus: {type: number, exclusiveMinimum: 0}
+          p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e10}}
+          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
           contact: {enum: [smooth, rough]}
       crushing:
         type: object
@@ -132,7 +133,7 @@ properties:
         properties:
           method: {enum: [CV, BM]}
           contact: {enum: [smooth, rough]}
-          shear_modulus: {type: number, exclusiveMinimum: 0}
+          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
   bm:
     type: object
     additionalProperties: false
@@ -162,3 +163,14 @@ properties:
   crushing:
     type: object
     description: crushing model constants
+  slurm:
+    type: object
+    additionalProperties: false
+    description: >
+      Cluster execution (profiles/slurm, README "Cluster (SLURM)"). Only how jobs are
+      submitted and ranks started; no result depends on it.
+    properties:
+      partition: {type: [string, "null"], description: "SLURM partition of the LAMMPS jobs; null = --default-resources slurm_partition=... or the cluster's default"}
+      account: {type: [string, "null"], description: "SLURM account of the LAMMPS jobs; null = --default-resources slurm_account=... or none"}
+      launcher: {enum: [auto, srun, mpirun], description: "how ranks > 1 are started: auto = srun inside a SLURM job, the MPICH wheel's mpirun elsewhere"}
+      srun_mpi: {type: string, pattern: "^[A-Za-z0-9_]+$", description: "srun --mpi=<this> (pmi2 for the MPICH wheel; pmix for an Open MPI build)"}

@@ -71,6 +71,14 @@ def broken(path, value):
     (["runs", "undrained", "contacts"], ["velvet"], "runs.undrained.contacts.0: 'velvet' is not one of"),
     (["preparation", "confining_stress"], "high", "preparation.confining_stress: 'high' is not of type 'number'"),
     (["seed"], KeyError, "'seed' is a required property"),
+    (["bogus_top"], 1, "(top level): Additional properties are not allowed ('bogus_top'"),
+    (["runs", "undrained", "shear_moduli"], [2.9e13], "runs.undrained.shear_moduli.0: 29000000000000.0 is greater than the maximum"),
+    (["runs", "undrained", "shear_moduli"], ["29 GPa"], "runs.undrained.shear_moduli.0: '29 GPa' is not of type 'number'"),
+    (["material", "friction_shear"], 2.5, "material.friction_shear: 2.5 is greater than the maximum of 2"),
+    (["material", "friction_prep"], -0.1, "material.friction_prep: -0.1 is less than the minimum of 0"),
+    (["preparation", "confining_stress"], 5.0e9, "preparation.confining_stress: 5000000000.0 is greater than the maximum"),
+    (["preparation", "confining_stress"], 0.0, "preparation.confining_stress: 0.0 is less than or equal to the minimum"),
+    (["study"], "my study!", "study: 'my study!' does not match"),
 ])
 def test_bad_values_name_the_field(path, value, message):
     with pytest.raises(ConfigError) as err:
@@ -95,6 +103,10 @@ def test_semantic_checks():
     del cfg["sample"]["n_particles"]
     cfg["sample"]["cell_size"] = 0.003
     with pytest.raises(ConfigError, match="sample.cell_size: 0.003 m is smaller than 4 d_max"):
+        study.load_config(cfg)
+    cfg = smoke()
+    cfg["sample"]["n_particles"] = 50
+    with pytest.raises(ConfigError, match=r"sample.n_particles: 50 particles fill a cell of about .* less than 4 d_max"):
         study.load_config(cfg)
     cfg = smoke()
     cfg["runs"] = {}

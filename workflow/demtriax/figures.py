@@ -1,0 +1,594 @@
+"""The paper's figure set (Keishing & Hanley 2020, Figs 1 and 5-14) from a study file.
+
+Each figure is a ``FigureSpec`` in ``FIGURES``: its number, file stem, title,
+caption and builder.  A builder takes a ``Context`` (the study dataset, run
+labels and styles, the CSL fit, the paper's values) and returns a matplotlib
+``Figure`` and a list of notes, or raises ``Skip`` with the reason the figure
+cannot be drawn (its runs or variables are absent).  ``placeholder`` draws
+the reason as an image, for the outputs Snakemake expects.
+
+Styling is shared: one colour per run, by family (CV blues, BM oranges,
+drained greens, constant p' purples), darker for larger G; smooth contacts
+solid, rough dashed, crushing dash-dotted.  Strains are plotted in %, stresses
+in MPa, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .critical_state import secant_shear_modulus, stress_ratio
+from .csl import SHEAR_METHODS, csl_void_ratio
+
+__all__ = ["STYLE", "FigureSpec", "FIGURES", "Context", "Skip", "run_styles", "placeholder",
+           "build"]
+
+STYLE = {
+    "font.size": 9,
+    "axes.titlesize": 9,
+    "axes.labelsize": 9,
+    "legend.fontsize": 7,
+    "lines.linewidth": 1.3,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "svg.hashsalt": "demtriax",  # reproducible SVG ids
+}
+MPA = 1e6
+_FAMILY_CMAP = {"CV": "Blues", "BM": "Oranges", "drained": "Greens", "constant_p": "Purples",
+                "isotropic": "Greys"}
+_MARKER = {"CV": "o", "BM": "s", "drained": "^", "constant_p": "D", "isotropic": "x"}
+_PAPER = dict(color="0.35", linestyle=":", linewidth=1.2)
+_BAND = dict(color="0.5", alpha=0.15, linewidth=0)
+
+
+class Skip(Exception):
+    """The figure cannot be drawn; the message is the reason (shown in the report)."""
+
+
+@dataclass
+class Context:
+    ds: object                 # xarray.Dataset (the study file, loaded)
+    labels: list
+    styles: list
+    csl: dict                  # csl_* attributes (from study.nc or computed)
+    ref: dict                  # the paper's values (reference.load_reference)
+    bm: dict = field(default_factory=dict)   # K_w_Pa, S_r, P_atm_Pa, ... (reference.bm_constants)
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    key: str            # "fig07"
+    number: str         # "7" (the paper's) or "S1"
+    stem: str           # file name without extension
+    title: str
+    caption: str        # what the figure shows
+    category: str       # grouping in the reports
+    builder: Callable
+
+
+# --------------------------------------------------------------------------- #
+# styles and helpers
+# --------------------------------------------------------------------------- #
+def run_styles(ds) -> list[dict]:
+    """Line styles per run: colour by method family (darker = larger G), linestyle by
+    contact (smooth solid, rough dashed; crushing dash-dotted)."""
+    n = ds.sizes.get("run", 0)
+    method = [str(m) for m in ds["method"].values]
+    contact = [str(c) for c in ds["contact"].values]
+    g = ds["shear_modulus"].values.astype(float)
+    s0 = ds["confining_stress"].values.astype(float)
+    crush = ds["crushing"].values.astype(int)
+    styles = [None] * n
+    for fam in dict.fromkeys(method):
+        members = [i for i in range(n) if method[i] == fam]
+        members.sort(key=lambda i: (-g[i], contact[i] != "smooth", crush[i], -s0[i]))
+        cmap = matplotlib.colormaps[_FAMILY_CMAP.get(fam, "Greys")]
+        shades = [0.75] if len(members) == 1 else np.linspace(0.92, 0.45, len(members))
+        for i, shade in zip(members, shades):
+            styles[i] = {"color": cmap(float(shade)),
+                         "linestyle": "-." if crush[i] else ("--" if contact[i] == "rough" else "-")}
+    return styles
+
+
+def display_order(ds) -> list[int]:
+    """Run indices in the order of the paper's legends: CV, BM, drained, constant p'; then
+    smooth before rough, larger G first, lower stress first."""
+    order = {m: k for k, m in enumerate(("CV", "BM", "drained", "constant_p", "isotropic"))}
+    method = [str(m) for m in ds["method"].values]
+    contact = [str(c) for c in ds["contact"].values]
+    g = ds["shear_modulus"].values.astype(float)
+    s0 = ds["confining_stress"].values.astype(float)
+    crush = ds["crushing"].values.astype(int)
+    return sorted(range(ds.sizes.get("run", 0)),
+                  key=lambda i: (order.get(method[i], 9), contact[i] != "smooth", crush[i],
+                                 -g[i], s0[i]))
+
+
+def _new_figure(ncols, width=3.7, height=3.3):
+    fig = Figure(figsize=(width * ncols + 0.7, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
+    return fig, axes
+
+
+def _legend(ax, n, **kw):
+    ax.legend(loc=kw.pop("loc", "best"), ncol=1 if n <= 9 else 2, frameon=False, **kw)
+
+
+def _finish(fig, ctx, ref_loc="best"):
+    """Legends: the runs once, below the panels; the reference lines (paper values, fits)
+    inside the panel that draws them (at ``ref_loc``, one for all panels or one each)."""
+    run_labels = set(ctx.labels)
+    runs, seen = [], set()
+    locs = [ref_loc] * len(fig.axes) if isinstance(ref_loc, str) else list(ref_loc)
+    for ax, loc in zip(fig.axes, locs):
+        handles, labels = ax.get_legend_handles_labels()
+        refs = [h for h, lab in zip(handles, labels) if lab not in run_labels]
+        for h, lab in zip(handles, labels):
+            if lab in run_labels and lab not in seen:
+                seen.add(lab)
+                runs.append(h)
+        if refs:
+            ax.legend(handles=refs, loc=loc, frameon=False)
+    if runs:
+        ncol = min(len(runs), 4 if fig.get_figwidth() > 6 else 3)
+        rows = -(-len(runs) // ncol)
+        fig.set_figheight(fig.get_figheight() + 0.17 * rows + 0.1)
+        fig.legend(handles=runs, loc="outside lower center", ncol=ncol, frameon=False)
+    return fig
+
+
+def _values(ctx, name):
+    if name not in ctx.ds:
+        raise Skip(f"variable '{name}' absent from the study file")
+    return ctx.ds[name].values.astype(float)
+
+
+def _main_runs(ctx, needs=()) -> list[int]:
+    """Sheared runs without crushing (the paper's eight, plus drained and constant p'),
+    that have finite values of every variable in ``needs``."""
+    ds = ctx.ds
+    if ds.sizes.get("run", 0) == 0:
+        raise Skip("no runs in the study")
+    method = [str(m) for m in ds["method"].values]
+    crush = ds["crushing"].values.astype(int)
+    idx = [i for i in display_order(ds) if method[i] in SHEAR_METHODS and not crush[i]]
+    if not idx:
+        raise Skip("no sheared runs without crushing in the study")
+    for name in needs:
+        vals = _values(ctx, name)
+        idx = [i for i in idx if np.isfinite(vals[i]).any()]
+        if not idx:
+            raise Skip(f"variable '{name}' has no finite values in the sheared runs")
+    return idx
+
+
+def _strain_pct(ctx):
+    return ctx.ds["axial_strain"].values.astype(float) * 100.0
+
+
+def _ref(ctx, *keys, default=None):
+    node = ctx.ref
+    for k in keys:
+        if not isinstance(node, dict) or k not in node:
+            return default
+        node = node[k]
+    return node
+
+
+def _band(ax, rng, label):
+    if rng is not None and len(rng) == 2:
+        ax.axhspan(float(rng[0]), float(rng[1]), label=label, **_BAND)
+
+
+def _plot_runs(ax, ctx, idx, x, y, scale=1.0):
+    for i in idx:
+        ax.plot(x, y[i] / scale, label=ctx.labels[i], **ctx.styles[i])
+
+
+# --------------------------------------------------------------------------- #
+# the figures
+# --------------------------------------------------------------------------- #
+def fig_fluid_bulk_modulus(ctx):
+    try:
+        from .bm import fluid_bulk_modulus
+        k_w = float(ctx.bm["K_w_Pa"])
+        p_atm = float(ctx.bm.get("P_atm_Pa", 1e5))
+        s_r_study = float(ctx.bm["S_r"])
+        probe = fluid_bulk_modulus(np.array([p_atm]), s_r_study, k_w)
+    except (ImportError, OSError, AttributeError) as exc:
+        raise Skip(f"the K_f law of the plugin is not available ({exc})") from None
+    except KeyError as exc:
+        raise Skip(f"BM constant {exc} neither in the study file nor in the reference file") \
+            from None
+    if not np.isfinite(probe).all():
+        raise Skip("the K_f law of the plugin returned non-finite values")
+    notes = []
+    p_abs = np.logspace(np.log10(0.25 * p_atm) - 0.3, 8.0, 160)
+    fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
+    s_values = sorted({0.90, 0.92, 0.94, 0.96, 0.98, 1.00, round(s_r_study, 6)})
+    cmap = matplotlib.colormaps["viridis"]
+    for k, s_r in enumerate(s_values):
+        kf = np.asarray(fluid_bulk_modulus(p_abs, s_r, k_w), dtype=float)
+        bold = math.isclose(s_r, s_r_study, rel_tol=1e-9)
+        shade = 0.85 * k / max(1, len(s_values) - 1)
+        ax.plot(p_abs / 1e9, kf / 1e9, color="k" if bold else cmap(shade),
+                linewidth=2.2 if bold else 1.1,
+                label=f"S_r = {s_r:.2f}" + (" (study)" if bold else ""))
+    ax.axvline(p_atm / 1e9, color="0.4", linestyle=":", linewidth=1)
+    ax.axvline(0.25 * p_atm / 1e9, color="0.4", linestyle="--", linewidth=1)
+    ax.text(p_atm / 1e9, 0.3 * k_w / 1e9, " P_atm", fontsize=7, color="0.3")
+    ax.text(0.25 * p_atm / 1e9, 0.3 * k_w / 1e9, " 0.25 P_atm (lower limit)", fontsize=7,
+            color="0.3", rotation=90, va="top")
+    # the BM runs' own (P_a, K_f)
+    ds = ctx.ds
+    n_bm = 0
+    if ds.sizes.get("run", 0) and "fluid_pressure_abs" in ds and "fluid_bulk_modulus" in ds:
+        pa, kf = _values(ctx, "fluid_pressure_abs"), _values(ctx, "fluid_bulk_modulus")
+        for i in display_order(ds):
+            ok = np.isfinite(pa[i]) & np.isfinite(kf[i])
+            if ok.any():
+                n_bm += 1
+                ax.plot(pa[i][ok] / 1e9, kf[i][ok] / 1e9, linestyle="none", marker="o",
+                        markersize=3.5, markerfacecolor="none",
+                        color=ctx.styles[i]["color"], label=f"{ctx.labels[i]} (run)")
+    notes.append(f"{n_bm} BM run(s) overlaid" if n_bm else
+                 "no BM run series (fluid_pressure_abs, fluid_bulk_modulus) in the study: "
+                 "the law alone")
+    ax.set(xscale="log", yscale="log", xlabel="absolute fluid pressure P_a [GPa]",
+           ylabel="bulk modulus of pore fluid K_f [GPa]",
+           title=f"Eq. 7, K_w = {k_w / 1e9:.3g} GPa")
+    _legend(ax, len(s_values) + n_bm, loc="lower right")
+    src = ctx.bm.get("_source", {})
+    notes.append("K_w, S_r from " + ("the study file" if src.get("S_r") == "study"
+                                     else "the reference file (not in the study file)"))
+    return fig, notes
+
+
+def fig_crushing(ctx):
+    ds = ctx.ds
+    if ds.sizes.get("run", 0) == 0:
+        raise Skip("no runs in the study")
+    crush = ds["crushing"].values.astype(int)
+    method = [str(m) for m in ds["method"].values]
+    contact = [str(c) for c in ds["contact"].values]
+    g = ds["shear_modulus"].values.astype(float)
+    p = _values(ctx, "p_eff")
+    with_crush = [i for i in range(ds.sizes["run"]) if crush[i] and np.isfinite(p[i]).any()]
+    if not with_crush:
+        raise Skip("no run with particle crushing in the study (runs.crushing)")
+    notes = []
+    pairs = []
+    for i in with_crush:
+        twin = [j for j in range(ds.sizes["run"]) if not crush[j] and method[j] == method[i]
+                and contact[j] == contact[i] and math.isclose(g[j], g[i], rel_tol=1e-9)]
+        pairs += [i] + twin[:1]
+        if not twin:
+            notes.append(f"{ctx.labels[i]}: no run without crushing to compare with")
+    ea = _strain_pct(ctx)
+    fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
+    _plot_runs(ax, ctx, list(dict.fromkeys(pairs)), ea, p, MPA)
+    lab = _ref(ctx, "trends", "lab_p_at_15pct_Pa")
+    if lab is not None:
+        ax.plot([15.0], [float(lab) / MPA], marker="*", markersize=10, color="k",
+                linestyle="none", label="laboratory, Kuwano (1999), 15 %")
+    ax.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]")
+    _finish(fig, ctx, ref_loc="center right")
+    return fig, notes
+
+
+def fig_psd(ctx):
+    ds = ctx.ds
+    if ds.sizes.get("run", 0) == 0:
+        raise Skip("no runs in the study")
+    for name in ("psd_diameter", "psd_passing", "psd_stage_strain"):
+        if name not in ds:
+            raise Skip(f"no particle-size distributions in the study file (variable '{name}' "
+                       f"absent: the runs recorded no PSD)")
+    d = _values(ctx, "psd_diameter")
+    passing = _values(ctx, "psd_passing")
+    stage = _values(ctx, "psd_stage_strain")
+    idx = [i for i in range(ds.sizes["run"]) if np.isfinite(passing[i]).any()]
+    if not idx:
+        raise Skip("the study's PSD variables hold no values")
+    fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
+    n_lines = 0
+    for i in idx:
+        for k in range(stage.shape[1]):
+            ok = np.isfinite(d[i]) & np.isfinite(passing[i, k])
+            if not ok.any() or not np.isfinite(stage[i, k]):
+                continue
+            before = stage[i, k] == 0
+            ax.plot(d[i][ok] * 1e3, passing[i, k][ok], color=ctx.styles[i]["color"],
+                    linestyle="-" if before else "--",
+                    label=f"{ctx.labels[i]}, " + ("before shearing" if before
+                                                   else f"ε_a = {stage[i, k] * 100:.3g} %"))
+            n_lines += 1
+    ax.set(xscale="log", xlabel="particle diameter [mm]", ylabel="percentage passing by number [%]",
+           ylim=(0, 100))
+    _legend(ax, n_lines)
+    return fig, []
+
+
+def fig_stress_ratio(ctx):
+    idx = _main_runs(ctx, ("q", "p_eff"))
+    eta = np.asarray(stress_ratio(_values(ctx, "q"), _values(ctx, "p_eff")), dtype=float)
+    fig, (ax,) = _new_figure(1, width=5.2, height=3.8)
+    _plot_runs(ax, ctx, idx, _strain_pct(ctx), eta)
+    m_paper = _ref(ctx, "trends", "stress_ratio_cs_M")
+    if m_paper is not None:
+        ax.axhline(float(m_paper), label=f"paper M = {float(m_paper):.3g}", **_PAPER)
+    m = float(ctx.csl.get("csl_M", math.nan))
+    if math.isfinite(m):
+        ax.axhline(m, color="k", linestyle="--", linewidth=1, label=f"CSL fit M = {m:.3g}")
+    ax.set(xlabel="axial strain ε_a [%]", ylabel="stress ratio q/p' [-]")
+    ax.set_ylim(bottom=0)
+    _finish(fig, ctx, ref_loc="lower right")
+    return fig, []
+
+
+def fig_stresses(ctx):
+    idx = _main_runs(ctx, ("q", "p_eff"))
+    ea = _strain_pct(ctx)
+    fig, (ax_p, ax_q) = _new_figure(2)
+    _plot_runs(ax_p, ctx, idx, ea, _values(ctx, "p_eff"), MPA)
+    _plot_runs(ax_q, ctx, idx, ea, _values(ctx, "q"), MPA)
+    ax_p.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]",
+             title="(a)")
+    ax_q.set(xlabel="axial strain ε_a [%]", ylabel="deviator stress q [MPa]", title="(b)")
+    _finish(fig, ctx)
+    return fig, []
+
+
+def fig_shear_modulus(ctx):
+    idx = _main_runs(ctx, ("q", "shear_strain"))
+    ds = ctx.ds
+    q, eq = _values(ctx, "q"), _values(ctx, "shear_strain")
+    ea = ds["axial_strain"].values.astype(float)
+    step = ds["series_strain_step"].values.astype(float) if "series_strain_step" in ds \
+        else np.full(ds.sizes["run"], math.nan)
+    fig, (ax,) = _new_figure(1, width=5.2, height=3.8)
+    notes = []
+    drawn = 0
+    first = []
+    for i in idx:
+        g = secant_shear_modulus(q[i], eq[i])
+        x = eq[i] - eq[i][0]
+        ok = np.isfinite(g) & (g > 0) & (x > 0)
+        if math.isfinite(step[i]):  # below the first sample the grid only interpolates
+            ok &= ea >= 0.999 * step[i]
+        if not ok.any():
+            notes.append(f"{ctx.labels[i]}: no positive secant modulus")
+            continue
+        drawn += 1
+        first.append(float(x[ok][0]))
+        ax.plot(x[ok] * 100, g[ok] / MPA, label=ctx.labels[i], **ctx.styles[i])
+    if not drawn:
+        raise Skip("no run has a positive secant shear modulus")
+    g0 = _ref(ctx, "trends", "G_sec_initial_Pa")
+    if g0 is not None:
+        ax.plot([1e-3], [float(g0) / MPA], marker="*", markersize=10, color="k", linestyle="none",
+                label="paper: CV smooth G = 29 GPa at ε_q = 10⁻³ %")
+    ax.set(xscale="log", yscale="log", xlabel="triaxial shear strain ε_q [%]",
+           ylabel="secant shear modulus G_sec [MPa]")
+    _finish(fig, ctx)
+    if first:
+        notes.append(f"first sample at ε_q ≈ {min(first) * 100:.2g} %: smaller strains are not "
+                     f"resolved by the output interval")
+    return fig, notes
+
+
+def fig_void_ratio_volume(ctx):
+    idx = _main_runs(ctx, ("void_ratio", "vol_strain"))
+    ea = _strain_pct(ctx)
+    fig, (ax_e, ax_v) = _new_figure(2)
+    _plot_runs(ax_e, ctx, idx, ea, _values(ctx, "void_ratio"))
+    _plot_runs(ax_v, ctx, idx, ea, _values(ctx, "vol_strain") * 100.0)
+    ax_e.set(xlabel="axial strain ε_a [%]", ylabel="void ratio e [-]", title="(a)")
+    ax_v.set(xlabel="axial strain ε_a [%]", ylabel="volumetric strain ε_v [%]",
+             title="(b) negative = dilation")
+    rng = _ref(ctx, "trends", "bm_dilation_cs_range")
+    if rng is not None and "BM" in [str(m) for m in ctx.ds["method"].values]:
+        ax_v.axhspan(-100 * float(rng[1]), -100 * float(rng[0]), label="paper BM at CS", **_BAND)
+    _finish(fig, ctx)
+    return fig, []
+
+
+def fig_csl(ctx):
+    ds = ctx.ds
+    if ds.sizes.get("run", 0) == 0:
+        raise Skip("no runs in the study")
+    for name in ("p_cs", "q_cs", "e_cs"):
+        _values(ctx, name)
+    run_ids = [str(r) for r in ds["run"].values]
+    p, q, e = (_values(ctx, n) for n in ("p_cs", "q_cs", "e_cs"))
+    method = [str(m) for m in ds["method"].values]
+    crush = ds["crushing"].values.astype(int)
+    pts = [i for i in range(len(run_ids)) if method[i] in SHEAR_METHODS
+           and np.isfinite([p[i], q[i], e[i]]).all() and p[i] > 0]
+    if not pts:
+        raise Skip("no run has a critical-state end state (p'_cs, q_cs, e_cs)")
+    e_runs = set(filter(None, str(ctx.csl.get("csl_e_runs", "")).split(",")))
+    m_runs = set(filter(None, str(ctx.csl.get("csl_M_runs", "")).split(",")))
+    reached = ds["cs_reached"].values if "cs_reached" in ds else np.ones(len(run_ids))
+    notes = []
+    fig, (ax_e, ax_q) = _new_figure(2, width=4.0, height=3.6)
+    pts = [i for i in display_order(ds) if i in pts]
+    for i in pts:
+        col = ctx.styles[i]["color"]
+        mk = _MARKER.get(method[i], "o")
+        face_e = col if run_ids[i] in e_runs else "none"
+        ax_e.plot(p[i] / MPA, e[i], marker=mk, color=col, markerfacecolor=face_e,
+                  linestyle="none", markersize=6, label=ctx.labels[i])
+        ax_q.plot(p[i] / MPA, q[i] / MPA, marker=mk, color=col,
+                  markerfacecolor=col if run_ids[i] in m_runs else "none",
+                  linestyle="none", markersize=6, label=ctx.labels[i])
+        if crush[i]:
+            notes.append(f"{ctx.labels[i]}: crushing, not in the fit")
+    pmin, pmax = float(np.min(p[pts])), float(np.max(p[pts]))
+    pl = np.logspace(np.log10(pmin) - 0.15, np.log10(pmax) + 0.15, 100)
+    lam, gam = float(ctx.csl.get("csl_lambda", math.nan)), float(ctx.csl.get("csl_Gamma", math.nan))
+    p_ref = float(ctx.csl.get("csl_p_ref", 1e3))
+    if math.isfinite(lam) and math.isfinite(gam):
+        ax_e.plot(pl / MPA, csl_void_ratio(pl, lam, gam, p_ref), color="k", linewidth=1,
+                  label=f"CSL: e = {gam:.4g} − {lam:.3g} ln(p'/{p_ref / 1e3:g} kPa)")
+    else:
+        notes.append("e-log p' line not fitted: " + str(ctx.csl.get("csl_status", "no fit")))
+    m = float(ctx.csl.get("csl_M", math.nan))
+    pq = np.linspace(0, pmax * 1.1, 50)
+    if math.isfinite(m):
+        lo, hi = float(ctx.csl.get("csl_M_ci_low", math.nan)), float(ctx.csl.get("csl_M_ci_high",
+                                                                                 math.nan))
+        ax_q.plot(pq / MPA, m * pq / MPA, color="k", linewidth=1, label=f"CSL fit M = {m:.3g}")
+        if math.isfinite(lo) and math.isfinite(hi):
+            conf = float(ctx.csl.get("csl_confidence", 0.95))
+            ax_q.fill_between(pq / MPA, lo * pq / MPA, hi * pq / MPA, color="k", alpha=0.12,
+                              linewidth=0, label=f"{conf:.0%} interval [{lo:.3g}, {hi:.3g}]")
+    m_paper = _ref(ctx, "trends", "stress_ratio_cs_M")
+    if m_paper is not None:
+        ax_q.plot(pq / MPA, float(m_paper) * pq / MPA, label=f"paper M = {float(m_paper):.3g}",
+                  **_PAPER)
+    ax_e.set(xscale="log", xlabel="mean effective stress p' [MPa]", ylabel="void ratio e [-]",
+             title="(a) e–log p' (filled: fitted line's runs)")
+    ax_q.set(xlabel="mean effective stress p' [MPa]", ylabel="deviator stress q [MPa]",
+             title="(b) q–p'", xlim=(0, None), ylim=(0, None))
+    _finish(fig, ctx, ref_loc=("upper right", "upper left"))
+    not_reached = [ctx.labels[i] for i in pts if reached[i] != 1]
+    if not_reached:
+        notes.append("critical-state check not passed (end state of the final window used): "
+                     + ", ".join(not_reached))
+    return fig, notes
+
+
+def fig_overlap(ctx):
+    idx = _main_runs(ctx, ("overlap_mean", "overlap_max"))
+    ea = _strain_pct(ctx)
+    fig, (ax_m, ax_x) = _new_figure(2)
+    _plot_runs(ax_m, ctx, idx, ea, _values(ctx, "overlap_mean") * 100)
+    _plot_runs(ax_x, ctx, idx, ea, _values(ctx, "overlap_max") * 100)
+    mean_max = _ref(ctx, "trends", "mean_overlap_over_mean_radius_max")
+    if mean_max is not None:
+        ax_m.axhline(100 * float(mean_max), label=f"paper: all runs below {100 * float(mean_max):g} %",
+                     **_PAPER)
+    exceeds = _ref(ctx, "trends", "max_overlap_over_mean_radius_exceeds")
+    if exceeds is not None:
+        ax_x.axhline(100 * float(exceeds), label=f"paper: largest exceeds {100 * float(exceeds):g} %",
+                     **_PAPER)
+    ax_m.set(xlabel="axial strain ε_a [%]", ylabel="mean overlap / mean radius [%]", title="(a)")
+    ax_x.set(xlabel="axial strain ε_a [%]", ylabel="largest overlap / mean radius [%]",
+             title="(b)")
+    _finish(fig, ctx, ref_loc="center right")
+    return fig, []
+
+
+def fig_coordination(ctx):
+    idx = _main_runs(ctx, ("coordination", "mech_coordination"))
+    ea = _strain_pct(ctx)
+    fig, (ax_z, ax_m) = _new_figure(2)
+    _plot_runs(ax_z, ctx, idx, ea, _values(ctx, "coordination"))
+    _plot_runs(ax_m, ctx, idx, ea, _values(ctx, "mech_coordination"))
+    _band(ax_z, _ref(ctx, "trends", "coordination_cs_range"), "paper, at CS")
+    _band(ax_m, _ref(ctx, "trends", "mech_coordination_cs_range"), "paper, at CS")
+    ax_z.set(xlabel="axial strain ε_a [%]", ylabel="coordination number Z [-]", title="(a)")
+    ax_m.set(xlabel="axial strain ε_a [%]", ylabel="mechanical coordination number Z_m [-]",
+             title="(b)")
+    _finish(fig, ctx)
+    return fig, []
+
+
+def fig_fabric(ctx):
+    idx = _main_runs(ctx, ("fabric_dev",))
+    fig, (ax,) = _new_figure(1, width=5.2, height=3.8)
+    _plot_runs(ax, ctx, idx, _strain_pct(ctx), _values(ctx, "fabric_dev"))
+    _band(ax, _ref(ctx, "trends", "fabric_dev_cs_range"), "paper, at CS")
+    peak = _ref(ctx, "trends", "fabric_dev_peak")
+    if peak is not None:
+        ax.plot([5.0], [float(peak)], marker="*", markersize=10, color="k", linestyle="none",
+                label="paper peak (≈ 5 %)")
+    ax.set(xlabel="axial strain ε_a [%]", ylabel="deviatoric fabric φ_d [-]")
+    ax.set_ylim(bottom=0)
+    _finish(fig, ctx)
+    return fig, []
+
+
+def fig_stress_paths(ctx):
+    idx = _main_runs(ctx, ("q", "p_eff"))
+    p, q = _values(ctx, "p_eff"), _values(ctx, "q")
+    fig, (ax,) = _new_figure(1, width=5.2, height=4.0)
+    for i in idx:
+        ax.plot(p[i] / MPA, q[i] / MPA, label=ctx.labels[i], **ctx.styles[i])
+    m = float(ctx.csl.get("csl_M", math.nan))
+    if math.isfinite(m):
+        pq = np.array([0.0, np.nanmax(p[idx]) / MPA])
+        ax.plot(pq, m * pq, color="k", linestyle="--", linewidth=1, label=f"CSL fit M = {m:.3g}")
+    ax.set(xlabel="mean effective stress p' [MPa]", ylabel="deviator stress q [MPa]",
+           xlim=(0, None), ylim=(0, None))
+    _finish(fig, ctx)
+    return fig, []
+
+
+FIGURES: list[FigureSpec] = [
+    FigureSpec("fig01", "1", "fig01_fluid_bulk_modulus", "Bulk modulus of the pore fluid",
+               "K_f against the absolute fluid pressure P_a from Eq. 7 for degrees of saturation "
+               "90-100 % (the plugin's law), with the (P_a, K_f) of the study's BM runs.",
+               "Bulk-modulus method", fig_fluid_bulk_modulus),
+    FigureSpec("fig05", "5", "fig05_crushing", "Crushing against no crushing",
+               "p' against axial strain for the runs with particle crushing and the same runs "
+               "without, with the laboratory value of Kuwano (1999) at 15 %.",
+               "Crushing", fig_crushing),
+    FigureSpec("fig06", "6", "fig06_psd", "Particle-size distribution before and after shearing",
+               "PSD by number before shearing and at later strains, for the runs that recorded it.",
+               "Crushing", fig_psd),
+    FigureSpec("fig07", "7", "fig07_stress_ratio", "Stress ratio",
+               "q/p' against axial strain, with the fitted critical-state M and the paper's 0.72.",
+               "Macro-scale", fig_stress_ratio),
+    FigureSpec("fig08", "8", "fig08_stresses", "Mean effective and deviator stress",
+               "(a) p' and (b) q against axial strain.", "Macro-scale", fig_stresses),
+    FigureSpec("fig09", "9", "fig09_shear_modulus", "Shear-modulus degradation",
+               "Secant shear modulus G_sec = (1/3) Δq/Δε_q against triaxial shear strain (log "
+               "axes), with the paper's initial value.", "Macro-scale", fig_shear_modulus),
+    FigureSpec("fig10", "10", "fig10_void_ratio_volume", "Void ratio and volumetric strain",
+               "(a) e and (b) ε_v against axial strain (compression positive: negative ε_v is "
+               "dilation).", "Macro-scale", fig_void_ratio_volume),
+    FigureSpec("fig11", "11", "fig11_csl", "Critical-state line",
+               "End states in (a) e–log p' with the fitted e = Γ − λ ln(p'/p_ref) and (b) q–p' "
+               "with the fitted M, its confidence interval and the paper's M.",
+               "Critical state", fig_csl),
+    FigureSpec("fig12", "12", "fig12_overlap", "Contact overlaps",
+               "(a) Mean and (b) largest overlap divided by the mean particle radius against axial "
+               "strain.", "Micro-scale", fig_overlap),
+    FigureSpec("fig13", "13", "fig13_coordination", "Coordination numbers",
+               "(a) Z = 2C/N and (b) Z_m (rattlers excluded) against axial strain, with the "
+               "paper's critical-state ranges.", "Micro-scale", fig_coordination),
+    FigureSpec("fig14", "14", "fig14_fabric", "Deviatoric fabric",
+               "φ_d = φ_1 − φ_3 against axial strain, with the paper's critical-state range and "
+               "peak.", "Micro-scale", fig_fabric),
+    FigureSpec("figS1", "S1", "figS1_stress_paths", "Stress paths",
+               "q against p' for every sheared run, with the fitted critical-state line "
+               "(not a figure of the paper).", "Macro-scale", fig_stress_paths),
+]
+
+
+def build(spec: FigureSpec, ctx: Context):
+    """(figure, notes) or raise Skip."""
+    return spec.builder(ctx)
+
+
+def placeholder(spec: FigureSpec, reason: str) -> Figure:
+    """An image that says why the figure is absent (for outputs a workflow expects)."""
+    fig = Figure(figsize=(5.0, 1.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    ax.set_axis_off()
+    ax.text(0.5, 0.62, f"Fig. {spec.number} – {spec.title}", ha="center", va="center",
+            fontsize=10, weight="bold", transform=ax.transAxes)
+    ax.text(0.5, 0.3, f"not drawn: {reason}", ha="center", va="center", fontsize=8,
+            wrap=True, transform=ax.transAxes)
+    return fig

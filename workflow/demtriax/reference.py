@@ -1,0 +1,102 @@
+"""The paper's values (configs/reference/keishing2020.yaml), for the report.
+
+``load_reference(path)`` reads and checks the file; ``paper_run(ref, ...)``
+finds the paper's critical state of a run like ours (same method, contact, G,
+no crushing); ``bm_constants(attrs, ref)`` gives K_w, S_r and P_atm of the BM
+method, from a study's attributes where it has them, else from the file.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .study import REPO, coerce_numbers, read_yaml
+
+__all__ = ["DEFAULT_REFERENCE", "ReferenceError", "load_reference", "paper_run",
+           "bm_constants", "BM_ATTRS"]
+
+DEFAULT_REFERENCE = REPO / "configs" / "reference" / "keishing2020.yaml"
+
+# required: section -> keys
+_REQUIRED = {
+    "sample": ("n_particles", "d_min_m", "d_max_m", "d50_m", "strain_rate_per_s",
+               "max_inertial_number"),
+    "bulk_modulus_method": ("K_w_Pa", "S_r", "P_atm_Pa"),
+    "trends": ("stress_ratio_cs_M",),
+}
+
+# study.nc attribute -> key of the reference file's bulk_modulus_method section
+# (gather writes them from the config's bm section, keys as in demtriax.bm.DEFAULTS)
+BM_ATTRS = {"bm_K_w": "K_w_Pa", "bm_S_r": "S_r", "bm_P_atm": "P_atm_Pa",
+            "bm_min_pressure_factor": "min_abs_pressure_factor"}
+
+
+class ReferenceError(ValueError):
+    """The reference file is missing a value the report needs."""
+
+
+def load_reference(path=None) -> dict:
+    """The reference values as a dict (numbers as numbers); ``_path`` holds the file."""
+    path = Path(path) if path is not None else DEFAULT_REFERENCE
+    try:
+        ref = coerce_numbers(read_yaml(path))
+    except ValueError as exc:  # ConfigError: missing file or bad YAML
+        raise ReferenceError(f"reference file {path}: {exc}") from None
+    if not isinstance(ref, dict):
+        raise ReferenceError(f"reference file {path}: the top level must be a mapping")
+    for section, keys in _REQUIRED.items():
+        sec = ref.get(section)
+        if not isinstance(sec, dict):
+            raise ReferenceError(f"reference file {path}: section {section!r} is missing")
+        for key in keys:
+            if key not in sec:
+                raise ReferenceError(f"reference file {path}: {section}.{key} is missing")
+    runs = ref.get("runs", [])
+    if not isinstance(runs, list):
+        raise ReferenceError(f"reference file {path}: 'runs' must be a list")
+    for i, run in enumerate(runs):
+        for key in ("method", "contact", "G_Pa"):
+            if not isinstance(run, dict) or key not in run:
+                raise ReferenceError(f"reference file {path}: runs[{i}].{key} is missing")
+    ref["_path"] = str(path)
+    return ref
+
+
+def paper_run(ref: dict, method: str, contact: str, shear_modulus: float,
+              crushing: int = 0) -> dict | None:
+    """The paper's run with this method, contact and G (rel. 1e-6), or None.
+
+    The reference runs are the eight without crushing, so a crushing run has none.
+    """
+    if int(crushing):
+        return None
+    g = float(shear_modulus)
+    for run in ref.get("runs", []):
+        if (str(run["method"]) == str(method) and str(run["contact"]) == str(contact)
+                and math.isclose(float(run["G_Pa"]), g, rel_tol=1e-6)):
+            return run
+    return None
+
+
+def bm_constants(attrs: dict, ref: dict) -> dict:
+    """K_w [Pa], S_r, P_atm [Pa], min_abs_pressure_factor of the BM method, and where
+    each came from: the study's attribute ``bm_*`` if present, else the reference file."""
+    out, source = {}, {}
+    sec = ref["bulk_modulus_method"]
+    for attr, key in BM_ATTRS.items():
+        if attr in attrs and _finite(attrs[attr]):
+            out[key] = float(attrs[attr])
+            source[key] = "study"
+        elif key in sec:
+            out[key] = float(sec[key])
+            source[key] = "reference"
+    out["_source"] = source
+    return out
+
+
+def _finite(v) -> bool:
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
