@@ -4,20 +4,18 @@
 `prepare` and `shear` pass its answer to Snakemake as `resources:` (which the
 SLURM executor turns into `sbatch --ntasks --cpus-per-task --mem -t -p -A`).
 
-Wall time and memory are fixed defaults per stage for now.  The cost model
-(the fast-and-accurate issue) is to replace `runtime_minutes` and `mem_mb`:
-both receive the full config and the run's row of the run table, so a model of
-steps x particles x cost per particle-step / ranks drops in without touching
-the rules.  Until then, override per run from the command line, e.g.
+The wall time of a job is the cost model's prediction (demtriax.cost) times a
+safety factor, plus a margin; override per rule from the command line, e.g.
 `--set-resources shear:runtime=600`.
 """
 
 from __future__ import annotations
 
-# [default] until the cost model lands.  The paper's CV run at G = 29 GPa is
-# ~24M steps of 28,309 particles: ~55 core-hours with stock pair granular,
-# so 2 days covers it on 2+ ranks; the smoke study needs minutes.
-DEFAULT_RUNTIME_MIN = {"prepare": 12 * 60, "shear": 48 * 60}
+import math
+
+# the limit asked for: the predicted wall time times this, plus the margin
+RUNTIME_SAFETY = 2.0
+RUNTIME_MARGIN_MIN = 10
 # LAMMPS needs well under 100 MB per rank for 28k spheres; the rest is Python.
 BASE_MEM_MB = 1000
 MEM_MB_PER_RANK = 500
@@ -31,8 +29,21 @@ def ranks(cfg: dict) -> int:
 
 
 def runtime_minutes(cfg: dict, stage: str, run: dict | None = None) -> int:
-    """Wall-time limit of one job [min].  Hook for the cost model: a fixed default now."""
-    return DEFAULT_RUNTIME_MIN[stage]
+    """Wall-time limit of one job [min]: the cost model's prediction, with a safety factor.
+
+    Without a run (the shear rule as a whole) it is the longest run's.
+    """
+    from . import cost  # noqa: PLC0415
+
+    if stage == "prepare":
+        seconds = cost.predict_prepare(cfg)["seconds"]
+    elif run is not None:
+        seconds = cost.predict_run(cfg, run)["seconds"]
+    else:
+        from .study import run_table  # noqa: PLC0415
+
+        seconds = max(cost.predict_run(cfg, r)["seconds"] for r in run_table(cfg).values())
+    return int(math.ceil(RUNTIME_SAFETY * seconds / 60.0)) + RUNTIME_MARGIN_MIN
 
 
 def mem_mb(cfg: dict, stage: str, run: dict | None = None) -> int:

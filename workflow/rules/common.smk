@@ -1,8 +1,10 @@
 # Configuration, the run table and the paths every rule shares.
 
 import os
+import sys
 import re
 
+from demtriax import cost as dtx_cost
 from demtriax import env as dtx_env
 from demtriax import resources as dtx_resources
 from demtriax import study as dtx_study
@@ -29,3 +31,8 @@ REPORT_INDEX = f"{REPORTS}/index.html"
 
 wildcard_constraints:
     run="|".join(re.escape(r) for r in RUNS) if RUNS else "^$",
+
+# a dry run shows what the study will cost before any job runs (the executor, which
+# knows it is a dry run, is set up only after the Snakefile is read: look at the flags)
+if workflow.dryrun or {"-n", "--dry-run", "--dryrun"} & set(sys.argv):
+    print(dtx_cost.table(CFG, RUNS), file=sys.stderr)
