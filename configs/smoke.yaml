@@ -44,7 +44,7 @@ bm:
 runs:
   undrained:
     methods: [CV, BM]
-    contacts: [smooth]
+    contacts: [smooth, rough]
     shear_moduli: [2.9e10, 1.46e9]
   drained:
     sigma3: [1.5e5, 3.0e5, 5.0e5]

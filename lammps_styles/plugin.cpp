@@ -7,6 +7,8 @@
 
 #include "compute_contact_stats.h"
 #include "fix_triax.h"
+#include "fix_triax_contact_history.h"
+#include "pair_triax_contact.h"
 
 using namespace LAMMPS_NS;
 
@@ -18,6 +20,16 @@ static Fix *fix_triax_creator(LAMMPS *lmp, int argc, char **argv)
 static Compute *compute_contact_stats_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new ComputeContactStats(lmp, argc, argv);
+}
+
+static Pair *pair_triax_contact_creator(LAMMPS *lmp)
+{
+  return new PairTriaxContact(lmp);
+}
+
+static Fix *fix_triax_contact_history_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixTriaxContactHistory(lmp, argc, argv);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -38,5 +50,17 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "contact/stats";
   plugin.info = "coordination, mechanical coordination, deviatoric fabric, overlaps";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_contact_stats_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "pair";
+  plugin.name = "triax/contact";
+  plugin.info = "simplified Hertz-Mindlin and Otsubo rough-surface contacts with own history";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &pair_triax_contact_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = FixTriaxContactHistory::STYLE;
+  plugin.info = "contact history store of pair style triax/contact (internal)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_triax_contact_history_creator;
   (*register_plugin)(&plugin, lmp);
 }

@@ -15,15 +15,15 @@ from __future__ import annotations
 
 import math
 
-from .study import sample_psd
+from .study import CONTACT_LAW, sample_psd
 from .timestep import steps_for_strain, timestep
 
 # seconds per particle-step, one rank, including fix triax, damping and output,
-# by contact-law input file (workflow/lammps/contact_<law>.lmp); stock pair granular:
-# smoke study, 1000 particles, 2.9-3.9e-7 measured
-COST_PER_PARTICLE_STEP = {"hm_stock": 3.3e-7, "hm": 3.3e-7, "rough": 3.3e-7}
-# the input file of each contact name (the runner's choice of law)
-CONTACT_LAW = {"smooth": "hm_stock", "rough": "rough"}
+# by contact-law input file (workflow/lammps/contact_<law>.lmp), measured on the
+# 2-core reference machine: smoke scene (1000 particles, CV, 29 GPa) 1.75-1.94e-7 with
+# pair triax/contact, 2.9-3.9e-7 with stock pair granular; rough costs as smooth
+# (benchmarks/bench_contact.py: ratio 0.99)
+COST_PER_PARTICLE_STEP = {"hm_stock": 3.3e-7, "hm": 1.9e-7, "rough": 1.9e-7}
 PARALLEL_EFFICIENCY = 0.85
 # the isotropic consolidation of a run to its own stress, in servo checks
 CONSOLIDATION_CHECKS = 3

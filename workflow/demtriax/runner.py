@@ -22,11 +22,10 @@ import numpy as np
 from . import __version__, bm, env, netcdf_io
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
-from .study import REPO, config_hash, sample_psd, unsupported_reason
+from .study import CONTACT_LAW, REPO, config_hash, sample_psd, unsupported_reason
 from .timestep import steps_for_strain, timestep
 
 LMPDIR = REPO / "workflow" / "lammps"
-CONTACT_FILES = {"smooth": "hm_stock"}
 
 
 class RunFailed(RuntimeError):
@@ -133,7 +132,9 @@ def _common_vars(cfg: dict, data: Path, plugin: Path, sample: dict, shear_modulu
         "nu": mat["poisson_ratio"],
         "G": shear_modulus,
         "mu_prep": mat["friction_prep"],
-        "contact": CONTACT_FILES[contact],
+        "contact": CONTACT_LAW[contact],
+        "Sq": cfg["rough"]["Sq"] if contact == "rough" else 0.0,
+        "sigma_mode": cfg["rough"]["sigma"],
         "damping": mat["local_damping"],
         "dt": dt,
     }
@@ -324,8 +325,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": cfg["study"], "final_strain": sh["final_strain"],
         "n_particles": sample["n"], "d_min": sample["d_min"], "d_max": sample["d_max"],
-        "ranks": int(ranks or cfg["lammps"]["ranks"]), "contact_law": CONTACT_FILES[run["contact"]],
-        "affine_contact_loading": "none (stock pair granular, remap x)",
+        "ranks": int(ranks or cfg["lammps"]["ranks"]), "contact_law": f"pair triax/contact ({CONTACT_LAW[run['contact']]})",
+        "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
         "cs_window": sh["cs_window"],
     }
     if run["path"] == "bm":

@@ -34,11 +34,17 @@ DEFAULTS: dict = {
               "checkpoint_strain": 0.01},
     "runs": {},
     "bm": {},
+    # Otsubo et al. (2017) rough surfaces: rms roughness Sq of each particle [m] and the
+    # combined roughness used for the offsets delta_1, delta_2: sqrt2 (sigma* = sqrt(2) Sq) or sq
+    "rough": {"Sq": 0.5e-6, "sigma": "sqrt2"},
 }
 
 METHOD_PATH = {"CV": "cv", "BM": "bm", "drained": "drained", "constant_p": "constp"}
 IMPLEMENTED_PATHS = {"cv", "bm", "drained", "constp"}
-IMPLEMENTED_CONTACTS = {"smooth"}
+IMPLEMENTED_CONTACTS = {"smooth", "rough"}
+# the LAMMPS include file of each contact name: workflow/lammps/contact_<law>.lmp
+# (contact_hm_stock.lmp, stock pair granular, is kept as the reference in tests)
+CONTACT_LAW = {"smooth": "hm", "rough": "rough"}
 
 
 class ConfigError(ValueError):

@@ -23,7 +23,7 @@ from . import env as _env
 
 REPO = Path(__file__).resolve().parents[2]
 SOURCE_DIR = REPO / "lammps_styles"
-STYLES = ("fix triax", "compute contact/stats")
+STYLES = ("fix triax", "compute contact/stats", "pair triax/contact")
 
 
 def version_string(number: int) -> str:

@@ -159,7 +159,11 @@ properties:
           r_min: {type: number, exclusiveMinimum: 0}
   rough:
     type: object
-    description: rough-surface contact constants
+    additionalProperties: false
+    description: rough-surface contact law (Otsubo et al. 2017), used by the runs with contact rough
+    properties:
+      Sq: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, description: "rms roughness of each particle [m] (paper 0.5e-6)"}
+      sigma: {enum: [sqrt2, sq], description: "combined roughness for the delta offsets: sqrt2 = sqrt(2) Sq (default), sq = Sq"}
   crushing:
     type: object
     description: crushing model constants

@@ -1,0 +1,478 @@
+/* Contact history store of pair style triax/contact.  See fix_triax_contact_history.h. */
+
+#include "fix_triax_contact_history.h"
+
+#include "contact_law.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "pair.h"
+
+#include <cstring>
+#include <mpi.h>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+enum { NPARTNER, PERPARTNER };
+constexpr int NVAL = 3;    // values per contact in the per-atom lists: F_t x y z
+constexpr int ESTRIDE = FixTriaxContactHistory::ESTRIDE;
+constexpr int RESTART_VERSION = 1;
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixTriaxContactHistory::FixTriaxContactHistory(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), pair(nullptr), offset(nullptr), ft(nullptr), touch(nullptr),
+    entries_valid(0), store_current(1), lost(0.0), migrated(0.0), rebuilds(0.0),
+    npartner(nullptr), pstart(nullptr), ptag(nullptr), pval(nullptr), pool_used(0), pool_max(0),
+    maxpartner(0), nmax_offset(0), nentry_max(0), nlocal_neigh(0), nall_neigh(0),
+    commflag(NPARTNER)
+{
+  if (strcmp(id, ID) != 0 || narg != 3)
+    error->all(FLERR, "Fix {} is internal to pair style triax/contact, which creates it; "
+               "it cannot be defined in an input script", STYLE);
+  if (!atom->tag_enable) error->all(FLERR, "Pair style triax/contact needs atom IDs");
+
+  restart_global = 1;      // write_restart() brings the per-atom lists up to date
+  restart_peratom = 1;
+  create_attribute = 1;
+  maxexchange_dynamic = 1;
+  maxexchange = 1;
+  comm_reverse = 1;        // partner counts; the lists go by reverse_comm_variable()
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  atom->add_callback(Atom::RESTART);
+  for (int i = 0; i < atom->nmax; i++) npartner[i] = pstart[i] = 0;
+}
+
+FixTriaxContactHistory::~FixTriaxContactHistory()
+{
+  atom->delete_callback(id, Atom::GROW);
+  atom->delete_callback(id, Atom::RESTART);
+  memory->destroy(npartner);
+  memory->destroy(pstart);
+  memory->destroy(ptag);
+  memory->destroy(pval);
+  memory->destroy(offset);
+  memory->destroy(ft);
+  memory->destroy(touch);
+}
+
+int FixTriaxContactHistory::setmask()
+{
+  return PRE_EXCHANGE | MIN_PRE_EXCHANGE | POST_NEIGHBOR | MIN_POST_NEIGHBOR;
+}
+
+void FixTriaxContactHistory::init()
+{
+  if (!pair || force->pair != pair)
+    error->all(FLERR, "Fix {} is internal to pair style triax/contact: that pair style "
+               "must be the active pair style", STYLE);
+
+  // the per-atom lists must be current when atoms migrate: a fix that
+  // migrates atoms in its pre_exchange() must come after this one
+  for (const auto &ifix : modify->get_fix_list()) {
+    if (ifix == this) break;
+    if (ifix->pre_exchange_migrate)
+      error->all(FLERR, "Fix {} ({}) migrates atoms in pre_exchange and is defined before "
+                 "pair style triax/contact: define the pair style first, so that the contact "
+                 "history is handed to the atoms before they migrate", ifix->id, ifix->style);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixTriaxContactHistory::setup_post_neighbor()
+{
+  post_neighbor();
+}
+
+void FixTriaxContactHistory::min_pre_exchange()
+{
+  pre_exchange();
+}
+
+void FixTriaxContactHistory::min_post_neighbor()
+{
+  post_neighbor();
+}
+
+void FixTriaxContactHistory::post_run()
+{
+  pre_exchange();
+}
+
+/* before atoms migrate or a restart file is written: per-entry -> per-atom */
+
+void FixTriaxContactHistory::pre_exchange()
+{
+  if (store_current || !entries_valid) return;
+  store_from_entries();
+  store_current = 1;
+}
+
+int FixTriaxContactHistory::pool_get(int n)
+{
+  const int start = pool_used;
+  if (pool_used + n > pool_max) {
+    int want = pool_max ? 2 * pool_max : 1024;
+    while (want < pool_used + n) want *= 2;
+    pool_max = want;
+    memory->grow(ptag, pool_max, "triax/contact:ptag");
+    memory->grow(pval, NVAL * pool_max, "triax/contact:pval");
+  }
+  pool_used += n;
+  return start;
+}
+
+void FixTriaxContactHistory::pool_reset()
+{
+  pool_used = 0;
+}
+
+void FixTriaxContactHistory::store_from_entries()
+{
+  NeighList *list = pair->list;
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  const tagint *tag = atom->tag;
+
+  // 1st pass: partner counts of owned and ghost atoms, ghosts' added to owners
+
+  for (int i = 0; i < nall_neigh; i++) npartner[i] = 0;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const int *jlist = firstneigh[i];
+    const unsigned char *t = touch + offset[i];
+    for (int jj = 0; jj < numneigh[i]; jj++)
+      if (t[jj]) {
+        npartner[i]++;
+        npartner[jlist[jj] & NEIGHMASK]++;
+      }
+  }
+  commflag = NPARTNER;
+  comm->reverse_comm(this);
+
+  // chunks for owned atoms (own + ghost-image partners) and for ghosts
+
+  pool_reset();
+  for (int i = 0; i < nall_neigh; i++) {
+    pstart[i] = pool_get(npartner[i]);
+    npartner[i] = 0;
+  }
+
+  // 2nd pass: each contact to both atoms, the force on each
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const int *jlist = firstneigh[i];
+    const int k0 = offset[i];
+    for (int jj = 0; jj < numneigh[i]; jj++) {
+      const int k = k0 + jj;
+      if (!touch[k]) continue;
+      const int j = jlist[jj] & NEIGHMASK;
+      const double *h = ft + ESTRIDE * k;
+      int m = pstart[i] + npartner[i]++;
+      ptag[m] = tag[j];
+      for (int d = 0; d < NVAL; d++) pval[NVAL * m + d] = h[d];
+      m = pstart[j] + npartner[j]++;
+      ptag[m] = tag[i];
+      for (int d = 0; d < NVAL; d++) pval[NVAL * m + d] = -h[d];
+    }
+  }
+
+  // ghost lists to their owners
+  commflag = PERPARTNER;
+  comm->reverse_comm_variable(this);
+
+  maxpartner = 0;
+  for (int i = 0; i < nlocal_neigh; i++)
+    if (npartner[i] > maxpartner) maxpartner = npartner[i];
+  maxexchange = (NVAL + 1) * maxpartner + 1;
+
+  // atoms added since the list was built (none in this project's scenes)
+  for (int i = nlocal_neigh; i < atom->nlocal; i++) npartner[i] = 0;
+}
+
+/* after a neighbour list build: per-atom -> per-entry of the new list */
+
+void FixTriaxContactHistory::post_neighbor()
+{
+  const int nlocal = atom->nlocal;
+  nlocal_neigh = nlocal;
+  nall_neigh = nlocal + atom->nghost;
+
+  NeighList *list = pair->list;
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  const tagint *tag = atom->tag;
+
+  if (atom->nmax > nmax_offset) {
+    nmax_offset = atom->nmax;
+    memory->destroy(offset);
+    memory->create(offset, nmax_offset, "triax/contact:offset");
+  }
+  int total = 0;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    offset[i] = total;
+    total += numneigh[i];
+  }
+  if (total > nentry_max) {
+    nentry_max = total + total / 5 + 64;
+    memory->destroy(ft);
+    memory->destroy(touch);
+    memory->create(ft, ESTRIDE * nentry_max, "triax/contact:ft");
+    memory->create(touch, nentry_max, "triax/contact:touch");
+  }
+
+  double found = 0.0;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const int *jlist = firstneigh[i];
+    const int np = npartner[i];
+    const tagint *pt = ptag + pstart[i];
+    const double *pv = pval + NVAL * pstart[i];
+    const int k0 = offset[i];
+    for (int jj = 0; jj < numneigh[i]; jj++) {
+      const int k = k0 + jj;
+      const tagint jtag = tag[jlist[jj] & NEIGHMASK];
+      int m = 0;
+      while (m < np && pt[m] != jtag) m++;
+      double *h = ft + ESTRIDE * k;
+      if (m < np) {
+        for (int d = 0; d < NVAL; d++) h[d] = pv[NVAL * m + d];
+        h[3] = TriaxLaw::inv_norm(h[0], h[1], h[2]);
+        touch[k] = 1;
+        found += 1.0;
+      } else {
+        h[0] = h[1] = h[2] = 0.0;
+        h[3] = 0.0;
+        touch[k] = 0;
+      }
+    }
+  }
+
+  // every contact is held by both of its atoms: half an entry each
+  double owed = 0.0;
+  for (int i = 0; i < nlocal; i++) owed += npartner[i];
+  lost += 0.5 * owed - found;
+  if (comm->me == 0) rebuilds += 1.0;
+
+  entries_valid = 1;
+  store_current = 1;
+}
+
+int FixTriaxContactHistory::find_entry(int i, int j) const
+{
+  if (!entries_valid || i < 0 || i >= nlocal_neigh || !pair || !pair->list) return -1;
+  const NeighList *list = pair->list;
+  const int *jlist = list->firstneigh[i];
+  const int jnum = list->numneigh[i];
+  for (int jj = 0; jj < jnum; jj++)
+    if ((jlist[jj] & NEIGHMASK) == j) return offset[i] + jj;
+  return -1;
+}
+
+/* ----------------------------------------------------------------------
+   global restart record.  Brings the per-atom lists up to date first (they
+   go into the file with the atoms).  It also keeps the box rate
+   domain->h_rate, which LAMMPS does not write: the positions in the file
+   were remapped by that rate after the last force evaluation, and the
+   streaming term of the first step after read_restart must include it, as
+   it does in an unbroken run.
+------------------------------------------------------------------------- */
+
+void FixTriaxContactHistory::write_restart(FILE *fp)
+{
+  pre_exchange();
+  if (comm->me == 0) {
+    double buf[1 + 6 + 3];
+    buf[0] = RESTART_VERSION;
+    for (int k = 0; k < 6; k++) buf[1 + k] = domain->h_rate[k];
+    for (int k = 0; k < 3; k++) buf[7 + k] = domain->h_ratelo[k];
+    int size = sizeof(buf);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(buf, sizeof(double), 10, fp);
+  }
+}
+
+void FixTriaxContactHistory::restart(char *buf)
+{
+  double vals[10];
+  memcpy(vals, buf, sizeof(vals));
+  if ((int) vals[0] != RESTART_VERSION)
+    error->all(FLERR, "Restart file holds contact history of format {}; this plugin reads "
+               "format {}", (int) vals[0], RESTART_VERSION);
+  for (int k = 0; k < 6; k++) domain->h_rate[k] = vals[1 + k];
+  for (int k = 0; k < 3; k++) domain->h_ratelo[k] = vals[7 + k];
+}
+
+/* ----------------------------------------------------------------------
+   per-atom arrays
+------------------------------------------------------------------------- */
+
+void FixTriaxContactHistory::grow_arrays(int nmax)
+{
+  memory->grow(npartner, nmax, "triax/contact:npartner");
+  memory->grow(pstart, nmax, "triax/contact:pstart");
+}
+
+void FixTriaxContactHistory::copy_arrays(int i, int j, int /*delflag*/)
+{
+  // the chunk stays where it is; it is orphaned at the next pool reset
+  npartner[j] = npartner[i];
+  pstart[j] = pstart[i];
+  entries_valid = 0;    // local atoms were renumbered
+}
+
+void FixTriaxContactHistory::set_arrays(int i)
+{
+  npartner[i] = 0;
+  pstart[i] = 0;
+}
+
+int FixTriaxContactHistory::pack_exchange(int i, double *buf)
+{
+  int m = 0;
+  buf[m++] = npartner[i];
+  const int s = pstart[i];
+  for (int n = 0; n < npartner[i]; n++) {
+    buf[m++] = (double) ptag[s + n];
+    for (int d = 0; d < NVAL; d++) buf[m++] = pval[NVAL * (s + n) + d];
+  }
+  return m;
+}
+
+int FixTriaxContactHistory::unpack_exchange(int nlocal, double *buf)
+{
+  int m = 0;
+  const int n = static_cast<int>(buf[m++]);
+  const int s = pool_get(n);
+  npartner[nlocal] = n;
+  pstart[nlocal] = s;
+  for (int k = 0; k < n; k++) {
+    ptag[s + k] = (tagint) buf[m++];
+    for (int d = 0; d < NVAL; d++) pval[NVAL * (s + k) + d] = buf[m++];
+  }
+  if (n > maxpartner) maxpartner = n;
+  if (n > 0) migrated += 1.0;
+  entries_valid = 0;
+  return m;
+}
+
+int FixTriaxContactHistory::pack_restart(int i, double *buf)
+{
+  int m = 1;
+  buf[m++] = npartner[i];
+  const int s = pstart[i];
+  for (int n = 0; n < npartner[i]; n++) {
+    buf[m++] = (double) ptag[s + n];
+    for (int d = 0; d < NVAL; d++) buf[m++] = pval[NVAL * (s + n) + d];
+  }
+  buf[0] = m;    // other fixes skip this record by its length
+  return m;
+}
+
+void FixTriaxContactHistory::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
+  m++;
+  const int n = static_cast<int>(extra[nlocal][m++]);
+  const int s = pool_get(n);
+  npartner[nlocal] = n;
+  pstart[nlocal] = s;
+  for (int k = 0; k < n; k++) {
+    ptag[s + k] = (tagint) extra[nlocal][m++];
+    for (int d = 0; d < NVAL; d++) pval[NVAL * (s + k) + d] = extra[nlocal][m++];
+  }
+  if (n > maxpartner) maxpartner = n;
+  store_current = 1;
+}
+
+int FixTriaxContactHistory::size_restart(int nlocal)
+{
+  return (NVAL + 1) * npartner[nlocal] + 2;
+}
+
+int FixTriaxContactHistory::maxsize_restart()
+{
+  int mine = 0;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (npartner[i] > mine) mine = npartner[i];
+  int all;
+  MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MAX, world);
+  return (NVAL + 1) * all + 2;
+}
+
+/* ----------------------------------------------------------------------
+   reverse communication: NPARTNER adds ghost counts to the owners,
+   PERPARTNER appends ghost lists to the owners' chunks
+------------------------------------------------------------------------- */
+
+int FixTriaxContactHistory::pack_reverse_comm_size(int n, int first)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) m += 1 + (NVAL + 1) * npartner[i];
+  return m;
+}
+
+int FixTriaxContactHistory::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  if (commflag == NPARTNER) {
+    for (int i = first; i < first + n; i++) buf[m++] = npartner[i];
+  } else {
+    for (int i = first; i < first + n; i++) {
+      buf[m++] = npartner[i];
+      const int s = pstart[i];
+      for (int k = 0; k < npartner[i]; k++) {
+        buf[m++] = (double) ptag[s + k];
+        for (int d = 0; d < NVAL; d++) buf[m++] = pval[NVAL * (s + k) + d];
+      }
+    }
+  }
+  return m;
+}
+
+void FixTriaxContactHistory::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  if (commflag == NPARTNER) {
+    for (int i = 0; i < n; i++) npartner[list[i]] += static_cast<int>(buf[m++]);
+  } else {
+    for (int i = 0; i < n; i++) {
+      const int j = list[i];
+      const int count = static_cast<int>(buf[m++]);
+      for (int k = 0; k < count; k++) {
+        const int slot = pstart[j] + npartner[j]++;
+        ptag[slot] = (tagint) buf[m++];
+        for (int d = 0; d < NVAL; d++) pval[NVAL * slot + d] = buf[m++];
+      }
+    }
+  }
+}
+
+double FixTriaxContactHistory::memory_usage()
+{
+  double bytes = 2.0 * atom->nmax * sizeof(int);
+  bytes += (double) pool_max * (sizeof(tagint) + NVAL * sizeof(double));
+  bytes += (double) nmax_offset * sizeof(int);
+  bytes += (double) nentry_max * (ESTRIDE * sizeof(double) + 1);
+  return bytes;
+}
