@@ -30,6 +30,7 @@ shear:
   output_strain: 0.001
   cs_window: 0.05
 bm: {}   # the paper's constants, per time step (see workflow/schemas/config.schema.yaml)
+crushing: {}   # the paper's constants (Hanley et al. 2015; demtriax/crushing.py DEFAULTS)
 runs:
   undrained:
     methods: [CV, BM]

@@ -41,6 +41,15 @@ bm:
   # per-step cap and dissipation taken per step of the paper's scene (1 /s, R_min
   # 0.05 mm): this scene's steps cover 150 times more axial strain
   reference_scene: {strain_rate: 1.0, r_min: 5.0e-5}
+# Crushing at reduced scale (physics.md section 5; defaults in demtriax/crushing.py). With the
+# paper's sigma_0 = 760 MPa (at d0 = 1.29 mm) this sample hardly crushes: its p' stays near
+# 50 MPa (paper ~95 MPa) and contact forces scale with p' d^2, on smaller particles. So
+# sigma_0 is cut to 1/10 here so that crushing actually happens. The fines are r_lim = 0.1 mm
+# instead of the paper's 50 um: 50 um would cut the time step 3x below that of the sample's
+# smallest particle (r = 0.15 mm); 0.1 mm costs 1.5x.
+crushing:
+  sigma0_Pa: 7.6e7
+  comminution_radius_m: 1.0e-4
 runs:
   undrained:
     methods: [CV, BM]
@@ -50,3 +59,7 @@ runs:
     sigma3: [1.5e5, 3.0e5, 5.0e5]
   constant_p:
     p: [4.0e7, 4.7e7]
+  crushing:               # beside its uncrushed twin cv-smooth-G2.9e10
+    method: CV
+    contact: smooth
+    shear_modulus: 2.9e10

@@ -279,6 +279,7 @@ void FixTriax::init_list(int, NeighList *ptr)
 
 void FixTriax::setup(int)
 {
+  vsolid_step = -1;    // atoms may have been added or resized between runs
   measure_stress();
   estimate_stiffness();
   if (!ref_set) {

@@ -70,6 +70,8 @@ class FixTriax : public Fix {
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  // radii changed or atoms were added (fix crush, crush/insert): drop the cached V_s
+  void solid_volume_changed() { vsolid_step = -1; }
 
  private:
   int path;

@@ -6,6 +6,7 @@
 #endif
 
 #include "compute_contact_stats.h"
+#include "fix_crush.h"
 #include "fix_triax.h"
 #include "fix_triax_contact_history.h"
 #include "pair_triax_contact.h"
@@ -30,6 +31,16 @@ static Pair *pair_triax_contact_creator(LAMMPS *lmp)
 static Fix *fix_triax_contact_history_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixTriaxContactHistory(lmp, argc, argv);
+}
+
+static Fix *fix_crush_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixCrush(lmp, argc, argv);
+}
+
+static Command *crush_insert_creator(LAMMPS *lmp)
+{
+  return new CrushInsert(lmp);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -62,5 +73,17 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = FixTriaxContactHistory::STYLE;
   plugin.info = "contact history store of pair style triax/contact (internal)";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_triax_contact_history_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "crush";
+  plugin.info = "particle crushing, Hanley et al. 2015 max-force criterion";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_crush_creator;
+  (*register_plugin)(&plugin, lmp);
+
+  plugin.style = "command";
+  plugin.name = "crush/insert";
+  plugin.info = "insert the crushed-off volume of a fix crush as fines";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &crush_insert_creator;
   (*register_plugin)(&plugin, lmp);
 }

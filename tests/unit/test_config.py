@@ -119,4 +119,4 @@ def test_unimplemented_runs_say_so():
     assert study.unsupported_reason(p["cv-smooth-G2.9e10"]) is None
     assert study.unsupported_reason(p["bm-smooth-G2.9e10"]) is None
     assert study.unsupported_reason(p["cv-rough-G2.9e10"]) is None
-    assert "crushing is not implemented" in study.unsupported_reason(p["crush-cv-smooth-G2.9e10"])
+    assert study.unsupported_reason(p["crush-cv-smooth-G2.9e10"]) is None

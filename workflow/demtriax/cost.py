@@ -3,8 +3,9 @@
     steps   = shear steps (final strain / (rate dt)) + consolidation
     seconds = N x steps x c_law / (ranks x efficiency)
 
-dt is the run's f dt_Rayleigh for the PSD's smallest particle and the run's G
-(demtriax.timestep), N the configured particle count.  c_law is the measured
+dt is the run's f dt_Rayleigh for the PSD's smallest particle (or a crushing run's
+fines) and the run's G (demtriax.timestep), N the configured particle count (a
+crushing run's growth in N is not predicted).  c_law is the measured
 cost of one particle-step of a contact law on one rank of this project's
 2-core reference machine (see the README's performance section); efficiency
 is the parallel efficiency on more ranks.  `compare` checks the model against
@@ -43,10 +44,16 @@ def particles(cfg: dict) -> int:
     return int(round(solid * sample_psd(cfg).number_per_solid_volume()))
 
 
-def _dt(cfg: dict, shear_modulus: float) -> float:
+def _dt(cfg: dict, shear_modulus: float, crushing_run: bool = False) -> float:
     mat = cfg["material"]
-    return timestep(sample_psd(cfg).d_min / 2.0, mat["density"], shear_modulus,
-                    mat["poisson_ratio"], cfg["shear"]["timestep_fraction"])
+    r_min = sample_psd(cfg).d_min / 2.0
+    if crushing_run:
+        # the fines of a crushing run are its smallest particles (as the runner does)
+        from . import crushing  # noqa: PLC0415
+
+        r_min = min(r_min, crushing.settings(cfg.get("crushing"))["comminution_radius_m"])
+    return timestep(r_min, mat["density"], shear_modulus, mat["poisson_ratio"],
+                    cfg["shear"]["timestep_fraction"])
 
 
 def _seconds(cfg: dict, n: int, steps: int, law: str) -> float:
@@ -58,7 +65,7 @@ def _seconds(cfg: dict, n: int, steps: int, law: str) -> float:
 def predict_run(cfg: dict, run: dict) -> dict:
     """Predicted steps, wall time [s] and core-hours of one shear run."""
     sh = cfg["shear"]
-    dt = _dt(cfg, run["shear_modulus"])
+    dt = _dt(cfg, run["shear_modulus"], bool(run["crushing"]))
     steps = (steps_for_strain(sh["final_strain"], sh["strain_rate"], dt)
              + CONSOLIDATION_CHECKS * cfg["preparation"]["check_every"])
     n = particles(cfg)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, bm, env, netcdf_io
+from . import __version__, bm, crushing, env, netcdf_io
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
 from .study import CONTACT_LAW, REPO, config_hash, sample_psd, unsupported_reason
@@ -264,7 +264,10 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     sample = json.loads(Path(prep_json).read_text())
     sh = cfg["shear"]
     g = run["shear_modulus"]
-    dt = run_timestep(cfg, sample, g)
+    crush = crushing.settings(cfg.get("crushing")) if run["crushing"] else None
+    # a crushing run's smallest particles are its fines: the time step is theirs
+    dt = run_timestep(cfg, {**sample, "d_min": min(sample["d_min"], 2.0 * crush["comminution_radius_m"])}
+                      if crush else sample, g)
     rate = sh["strain_rate"]
     nsteps = steps_for_strain(sh["final_strain"], rate, dt)
     workdir = Path(out_nc).with_suffix(".work")
@@ -287,6 +290,10 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     }
     if run["path"] == "bm":
         variables.update(bm.fix_values(cfg["bm"], rate, sample["d_min"] / 2.0))
+    variables["crushing"] = int(run["crushing"])
+    if crush:
+        variables.update(crushing.lammps_values(crush, rate, dt))
+        variables["crush_series"] = str(workdir / "crush.txt")
 
     # the same run (parameters and inputs) may continue from a checkpoint
     fingerprint = {"variables": {k: v for k, v in variables.items()},
@@ -308,6 +315,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         else:
             ckpt, step = checkpoint
             clean_series(series, up_to_step=step)
+            if crush:
+                clean_series(workdir / "crush.txt", up_to_step=step)
             wall = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)}, log,
                               cfg, ranks)
     except RunFailed as exc:
@@ -315,6 +324,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
                            "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0)})
         raise
     clean_series(series)
+    if crush:
+        clean_series(workdir / "crush.txt")
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
                                "confining_stress", "crushing")},
@@ -332,9 +343,15 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     if run["path"] == "bm":
         meta["bm_constants"] = json.dumps(
             {k: variables[k] for k in variables if k.startswith("bm_")}, sort_keys=True)
+    if crush:
+        meta["crushing_constants"] = json.dumps(
+            {k: variables[k] for k in variables if k.startswith("crush_") and k != "crush_series"},
+            sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
     netcdf_io.write_run(series, meta_path, out_nc, window=sh["cs_window"])
+    if crush:
+        crushing.attach_outputs(out_nc, workdir, workdir / "crush.txt", crush["psd_strains"])
     os.replace(series, out_series)
     shutil.rmtree(workdir, ignore_errors=True)
     return meta

@@ -239,7 +239,5 @@ def unsupported_reason(run: dict) -> str | None:
     if run["contact"] not in IMPLEMENTED_CONTACTS:
         return (f"run {run['run_id']}: the {run['contact']} contact law is not implemented in this "
                 f"version (implemented: {sorted(IMPLEMENTED_CONTACTS)})")
-    if run["crushing"]:
-        return f"run {run['run_id']}: particle crushing is not implemented in this version"
     return None
 

@@ -166,7 +166,22 @@ properties:
       sigma: {enum: [sqrt2, sq], description: "combined roughness for the delta offsets: sqrt2 = sqrt(2) Sq (default), sq = Sq"}
   crushing:
     type: object
-    description: crushing model constants
+    additionalProperties: false
+    description: >
+      Particle crushing (physics.md section 5, fix crush), used by runs.crushing. Defaults are
+      the paper's (configs/reference/keishing2020.yaml) and ours for check_every,
+      insert_strain, overlap_factor and seed (demtriax/crushing.py DEFAULTS).
+    properties:
+      weibull_modulus: {type: number, exclusiveMinimum: 0, description: "Weibull modulus m (paper 4.2)"}
+      sigma0_Pa: {type: number, exclusiveMinimum: 0, description: "characteristic strength at d0 [Pa] (paper 7.6e8)"}
+      d0_m: {type: number, exclusiveMinimum: 0, description: "reference diameter [m] (paper 1.29e-3)"}
+      survival_at_sigma0: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "survival at sigma_0,d, a + b of the trendline (paper 0.37)"}
+      comminution_radius_m: {type: number, exclusiveMinimum: 0, description: "radius of the fines; r <= it never crushes [m] (paper 5e-5)"}
+      check_every: {type: integer, minimum: 1, description: "time steps between checks of the failure criterion (default 100)"}
+      insert_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between insertions of fines (default 0.0025)"}
+      overlap_factor: {type: number, minimum: 0, description: "epsilon of r' = r - (1 + epsilon) max overlap (default 0.01)"}
+      seed: {type: integer, minimum: 1, description: "seed of the strengths and of the fines' positions"}
+      psd_strains: {type: array, minItems: 1, items: {type: number, minimum: 0}, description: "axial strains of the PSDs kept (Fig. 6; 0 = before shearing; nearest checkpoint)"}
   slurm:
     type: object
     additionalProperties: false

@@ -1,0 +1,130 @@
+#!/usr/bin/env python
+"""Parallel speed-up of a shear run on the full-scale scene: 1 against 2 MPI ranks.
+
+    .venv/bin/python benchmarks/bench_scaling.py [--steps 3000] [--repeats 2] [--neighbor bin|multi]
+
+The scene is the paper's: 28,309 spheres on the project's grading curve (0.1-1.0 mm),
+G = 29 GPa, isotropically compressed to 150 kPa with mu = 0 by the workflow's own
+stages (demtriax.runner.make_sample and prepare, on 2 ranks; cached in build/bench/scaling/,
+delete it to rebuild).  The timed part is a CV shear at 1 /s with mu = 0.25 and
+pair triax/contact (the production law), the same number of steps on 1 and on 2
+ranks, in one run of this script on one machine.  It prints the wall time of the
+LAMMPS loop ("Loop time") for each rank count, the speed-up t1/t2 and the
+per-particle-step cost.  The target is a speed-up of at least 1.7 on 2 ranks.
+Run it on an otherwise idle machine: the 2-rank run needs both cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import re
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "workflow"))
+
+from demtriax import env, runner, study  # noqa: E402
+
+WORK = REPO / "build" / "bench" / "scaling"
+PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
+
+SCRIPT = """
+units si
+atom_style sphere
+boundary p p p
+newton on
+atom_modify map array
+read_data ${data}
+include ${lmpdir}/styles.lmp
+variable mu_now string ${mu}
+variable Sq equal 0.0
+variable sigma_mode string sqrt2
+include ${lmpdir}/contact_hm.lmp
+if "${neigh} == multi" then &
+  "neighbor ${skin} multi" &
+  "comm_modify mode multi vel yes" &
+else &
+  "neighbor ${skin} bin" &
+  "comm_modify vel yes"
+neigh_modify delay 0 every 1 check yes
+fix integrate all nve/sphere
+fix damping all damping/cundall 0.2 0.2
+timestep ${dt}
+fix triax all triax path cv erate 1.0 alpha 0.2 maxrate 10.0 stiffness ${G} ${nu}
+thermo 1000
+run 200
+run ${steps}
+"""
+
+
+def scene_config() -> dict:
+    cfg = study.read_yaml(REPO / "configs" / "paper.yaml")
+    cfg = copy.deepcopy(cfg)
+    cfg["study"] = "bench-scaling"
+    cfg["lammps"] = {"ranks": 2, "neighbor": "bin"}
+    cfg["preparation"]["max_rate"] = 2000.0
+    cfg["runs"] = {"undrained": {"methods": ["CV"], "contacts": ["smooth"],
+                                 "shear_moduli": [2.9e10]}}
+    return study.load_config(cfg)
+
+
+def prepared_scene(cfg: dict) -> tuple[Path, dict]:
+    import json  # noqa: PLC0415
+
+    WORK.mkdir(parents=True, exist_ok=True)
+    loose, loose_info = WORK / "loose.data", WORK / "loose.json"
+    dense, dense_info = WORK / "dense.data", WORK / "dense.json"
+    if not dense.exists():
+        print("preparing the 28k scene (once; several minutes) ...", flush=True)
+        runner.make_sample(cfg, loose, loose_info)
+        runner.prepare(cfg, loose, loose_info, PLUGIN, dense, dense_info, WORK / "prepare.log",
+                       ranks=2)
+    return dense, json.loads(dense_info.read_text())
+
+
+def loop_time(ranks: int, variables: dict) -> float:
+    script = WORK / "shear_bench.lmp"
+    script.write_text(SCRIPT)
+    log = WORK / f"bench_{ranks}.log"
+    cmd = [env.lmp_executable(), "-in", str(script), "-log", str(log), "-screen", "none",
+           *runner.lammps_vars(variables)]
+    cmd = [*env.mpi_launcher(ranks), *cmd]
+    subprocess.run(cmd, check=True, env=env.runtime_env())
+    times = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps", log.read_text())
+    t, procs, steps = times[-1]
+    assert int(procs) == ranks and int(steps) == variables["steps"], times
+    return float(t)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--neighbor", choices=["bin", "multi"], default="bin")
+    a = ap.parse_args(argv)
+    cfg = scene_config()
+    dense, info = prepared_scene(cfg)
+    dt = runner.run_timestep(cfg, info, 2.9e10)
+    variables = {"data": str(dense), "plugin": str(PLUGIN), "lmpdir": str(runner.LMPDIR),
+                 "mu": 0.25, "neigh": a.neighbor, "skin": 0.3 * info["d_min"], "dt": dt,
+                 "G": 2.9e10, "nu": 0.2, "steps": a.steps}
+    t = {1: [], 2: []}
+    for _ in range(a.repeats):
+        for ranks in (1, 2):
+            t[ranks].append(loop_time(ranks, variables))
+    t1, t2 = statistics.median(t[1]), statistics.median(t[2])
+    n = info["n"]
+    print(f"scene: {n} spheres, d {info['d_min']*1e3:.3f}-{info['d_max']*1e3:.3f} mm, "
+          f"dt {dt:.3g} s, {a.steps} steps, neighbor {a.neighbor}, {a.repeats} repeats")
+    print(f"  1 rank : {t1:8.2f} s   {t1 / (n * a.steps) * 1e9:6.1f} ns per particle-step")
+    print(f"  2 ranks: {t2:8.2f} s   {t2 / (n * a.steps) * 1e9:6.1f} ns per particle-step (wall)")
+    print(f"  speed-up t1/t2 = {t1 / t2:.3f}  (target >= 1.7)   all: {t}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

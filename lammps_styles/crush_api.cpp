@@ -1,0 +1,45 @@
+/* C entry points of the crushing law (crush_law.h), for tests and figures (ctypes). */
+#include "crush_law.h"
+
+extern "C" {
+
+/* law: m sigma0 d0 s0 (4 values); out: a b xmin xmax (4 values) */
+void triax_crush_line(const double *law, double *out)
+{
+  TriaxCrush::Law l;
+  l.m = law[0];
+  l.sigma0 = law[1];
+  l.d0 = law[2];
+  l.s0 = law[3];
+  TriaxCrush::fit_line(l);
+  out[0] = l.a;
+  out[1] = l.b;
+  out[2] = TriaxCrush::xmin(l);
+  out[3] = TriaxCrush::xmax(l);
+}
+
+double triax_crush_sigma0_d(const double *law, double d)
+{
+  TriaxCrush::Law l;
+  l.m = law[0];
+  l.sigma0 = law[1];
+  l.d0 = law[2];
+  l.s0 = law[3];
+  return TriaxCrush::sigma0_d(l, d);
+}
+
+/* the strength fix crush gives atom `tag` of diameter d at its draw number k
+   (k = 0: the first), conditioned on sigma_f > sigma_old */
+double triax_crush_strength(const double *law, double d, unsigned long long seed, long long tag,
+                            long long k, double sigma_old)
+{
+  TriaxCrush::Law l;
+  l.m = law[0];
+  l.sigma0 = law[1];
+  l.d0 = law[2];
+  l.s0 = law[3];
+  TriaxCrush::fit_line(l);
+  const double u = TriaxCrush::uniform(seed, TriaxCrush::STRENGTH, (uint64_t) tag, (uint64_t) k);
+  return TriaxCrush::strength(l, d, u, sigma_old);
+}
+}

@@ -1,0 +1,133 @@
+/* ----------------------------------------------------------------------
+   demtriax: the particle-crushing law of Hanley et al. (2015), as used by
+   Keishing & Hanley (2020); physics.md section 5.  Header-only, shared by
+   fix crush, the command crush/insert and the C entry points of
+   crush_api.cpp (Python: demtriax.crushing), so the law is written once.
+
+   Size effect: sigma_0,d = sigma_0 (d/d_0)^(-3/m).
+   Survival: the linear trendline P_s = a (sigma/sigma_0,d) + b.
+
+   [choice] a, b: least-squares fit of the line to the Weibull survival
+   curve W(x) = exp(-x^m), x = sigma/sigma_0,d, over the x range in which
+   W runs from 0.95 down to 0.05, subject to the line passing through
+   (1, s0) with s0 = survival_at_sigma0 (a + b = s0).  Writing the line as
+   s0 + a (x - 1), the constrained least-squares slope is
+       a = int (W(x) - s0)(x - 1) dx / int (x - 1)^2 dx,   b = s0 - a,
+   evaluated by composite Simpson's rule (2000 intervals).  For m = 4.2,
+   s0 = 0.37: a = -1.29919, b = 1.66919, sigma_f/sigma_0,d in [0.5151, 1.2848]
+   (printed by the fix at start-up).
+   A linear survival function means sigma_f is uniform between the
+   strengths at which the line gives P_s = 1 and P_s = 0:
+       x in [(b - 1)/(-a), b/(-a)]   (clipped below at X_FLOOR > 0).
+   Draw U ~ U(0,1), solve P_s = U:  x = (U - b)/a;  F_f = sigma_f d^2.
+
+   Redraw after a failure [choice]: "until it exceeds the old one" is read
+   as the strength sigma_f (a stress): the new sigma_f is drawn from the
+   new diameter's distribution conditioned on sigma_f > sigma_f,old.  For
+   the uniform distribution this is exactly the outcome of rejection
+   sampling, done in one draw: uniform on [max(lo, sigma_old), hi].  It is
+   always possible: a smaller d has a larger sigma_0,d, so hi grows.  (The
+   crushing force F_f = sigma_f d^2 of the smaller particle can still be
+   lower than before.)
+
+   Random numbers: counter-based (splitmix64 of seed, atom tag, draw
+   number), so a particle's strengths do not depend on the rank count, the
+   order of the atoms or on other particles.
+------------------------------------------------------------------------- */
+#ifndef DEMTRIAX_CRUSH_LAW_H
+#define DEMTRIAX_CRUSH_LAW_H
+
+#include <cmath>
+#include <cstdint>
+
+namespace TriaxCrush {
+
+constexpr double X_FLOOR = 1.0e-6;    // smallest sigma_f/sigma_0,d drawn
+
+struct Law {
+  double m = 4.2;          // Weibull modulus
+  double sigma0 = 7.6e8;   // Pa, characteristic strength at d0
+  double d0 = 1.29e-3;     // m
+  double s0 = 0.37;        // survival at sigma = sigma_0,d
+  double a = 0.0, b = 0.0; // the trendline (fit_line)
+};
+
+/* constrained least-squares line through (1, s0) fitted to exp(-x^m)
+   over W in [0.05, 0.95] */
+inline void fit_line(Law &law)
+{
+  const double m = law.m, s0 = law.s0;
+  const double xlo = pow(-log(0.95), 1.0 / m), xhi = pow(-log(0.05), 1.0 / m);
+  const int n = 2000;
+  const double h = (xhi - xlo) / n;
+  double num = 0.0, den = 0.0;
+  for (int k = 0; k <= n; k++) {
+    const double x = xlo + k * h;
+    const double w = (k == 0 || k == n) ? 1.0 : ((k % 2) ? 4.0 : 2.0);
+    num += w * (exp(-pow(x, m)) - s0) * (x - 1.0);
+    den += w * (x - 1.0) * (x - 1.0);
+  }
+  law.a = num / den;
+  law.b = s0 - law.a;
+}
+
+inline double sigma0_d(const Law &law, double d)
+{
+  return law.sigma0 * pow(d / law.d0, -3.0 / law.m);
+}
+
+// range of sigma_f/sigma_0,d: P_s = 1 at xmin, P_s = 0 at xmax
+inline double xmin(const Law &law)
+{
+  const double x = (1.0 - law.b) / law.a;
+  return x > X_FLOOR ? x : X_FLOOR;
+}
+inline double xmax(const Law &law)
+{
+  const double x = -law.b / law.a;
+  return x > X_FLOOR ? x : X_FLOOR;
+}
+
+// survival probability at strength sigma for diameter d (clipped to [0,1])
+inline double survival(const Law &law, double sigma, double d)
+{
+  const double p = law.a * sigma / sigma0_d(law, d) + law.b;
+  return p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
+}
+
+/* strength sigma_f [Pa] for diameter d from U in (0,1), conditioned on
+   sigma_f > sigma_old (sigma_old <= 0: unconditioned) */
+inline double strength(const Law &law, double d, double u, double sigma_old = 0.0)
+{
+  const double s0d = sigma0_d(law, d);
+  double lo = xmin(law) * s0d;
+  const double hi = xmax(law) * s0d;
+  if (sigma_old > lo) lo = sigma_old < hi ? sigma_old : hi;
+  return lo + u * (hi - lo);
+}
+
+/* ---- counter-based random numbers ---- */
+
+inline uint64_t splitmix64(uint64_t z)
+{
+  z += 0x9E3779B97F4A7C15ULL;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+// U in (0,1) for (seed, stream, key, counter)
+inline double uniform(uint64_t seed, uint64_t stream, uint64_t key, uint64_t counter)
+{
+  uint64_t h = splitmix64(seed);
+  h = splitmix64(h ^ (stream * 0xD6E8FEB86659FD93ULL));
+  h = splitmix64(h ^ key);
+  h = splitmix64(h ^ (counter * 0xA0761D6478BD642FULL));
+  return ((double) (h >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+
+enum Stream : uint64_t { STRENGTH = 1, INSERT = 2 };
+
+}    // namespace TriaxCrush
+
+#endif
