@@ -44,13 +44,7 @@ variable mu_now string ${mu}
 variable Sq equal 0.0
 variable sigma_mode string sqrt2
 include ${lmpdir}/contact_hm.lmp
-if "${neigh} == multi" then &
-  "neighbor ${skin} multi" &
-  "comm_modify mode multi vel yes" &
-else &
-  "neighbor ${skin} bin" &
-  "comm_modify vel yes"
-neigh_modify delay 0 every 1 check yes
+include ${lmpdir}/neighbor.lmp
 fix integrate all nve/sphere
 fix damping all damping/cundall 0.2 0.2
 timestep ${dt}
@@ -111,7 +105,8 @@ def main(argv=None) -> int:
     dt = runner.run_timestep(cfg, info, 2.9e10)
     variables = {"data": str(dense), "plugin": str(PLUGIN), "lmpdir": str(runner.LMPDIR),
                  "mu": 0.25, "neigh": a.neighbor, "skin": 0.3 * info["d_min"], "dt": dt,
-                 "G": 2.9e10, "nu": 0.2, "steps": a.steps}
+                 "G": 2.9e10, "nu": 0.2, "steps": a.steps,
+                 **runner.multi_collections(info["d_min"], info["d_max"])}
     t = {1: [], 2: []}
     for _ in range(a.repeats):
         for ranks in (1, 2):

@@ -119,6 +119,13 @@ def run_lammps(script: Path, variables: dict, log: Path, cfg: dict, ranks: int |
     return wall
 
 
+def multi_collections(d_min: float, d_max: float, n: int = 3) -> dict:
+    """Upper bounds of `n` size collections for `neighbor multi`, geometric in diameter."""
+    cuts = [d_min * (d_max / d_min) ** (k / n) for k in range(1, n + 1)]
+    cuts[-1] = 1.1 * d_max
+    return {f"coll{k + 1}": c for k, c in enumerate(cuts)}
+
+
 def _common_vars(cfg: dict, data: Path, plugin: Path, sample: dict, shear_modulus: float,
                  contact: str, dt: float) -> dict:
     mat = cfg["material"]
@@ -128,6 +135,7 @@ def _common_vars(cfg: dict, data: Path, plugin: Path, sample: dict, shear_modulu
         "lmpdir": str(LMPDIR),
         "skin": cfg["lammps"]["skin_fraction"] * sample["d_min"],
         "neigh": cfg["lammps"]["neighbor"],
+        **multi_collections(sample["d_min"], sample["d_max"]),
         "E": young_modulus(shear_modulus, mat["poisson_ratio"]),
         "nu": mat["poisson_ratio"],
         "G": shear_modulus,
