@@ -6,16 +6,15 @@ statistics against the per-atom counts of stock `compute contact/atom`, the
 fabric against stock `compute fabric ... radius contact`, a hand-made scene
 against values worked out by hand, and a 2-rank run against a 1-rank run.
 """
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from lammps import (LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR,
                     LMP_TYPE_VECTOR, lammps)
+
+from lammps_run import run_lmp
 
 NVALUES = 14
 # 0-based positions in the compute's vector
@@ -332,7 +331,7 @@ def test_two_ranks_match_one(lmp, triax_plugin, tmp_path):
     values = " ".join(f"$(c_s[{k}])" for k in range(1, NVALUES + 1))
     script = tmp_path / "in.contact_stats"
     script.write_text("\n".join(["processors 2 1 1"] + cmds + [f'print "STATS {values}"']) + "\n")
-    out = run_mpi(script, nprocs=2, cwd=tmp_path)
+    out = run_lmp(script, nprocs=2, cwd=tmp_path)
 
     assert "2 by 1 by 1 MPI processor grid" in out
     lines = [ln for ln in out.splitlines() if ln.startswith("STATS ")]
@@ -362,18 +361,3 @@ def test_errors(lmp, triax_plugin, setup, command, message):
 
 # ---------------------------------------------------------------- helpers
 
-def run_mpi(script, nprocs, cwd):
-    """Run the venv's lmp under its mpirun; returns stdout (fails on error)."""
-    bindir = Path(sys.executable).parent
-    mpirun, lmp_exe = bindir / "mpirun", bindir / "lmp"
-    for exe in (mpirun, lmp_exe):
-        if not exe.exists():
-            pytest.fail(f"{exe.name} not found next to {sys.executable}", pytrace=False)
-    env = dict(os.environ)
-    libdir = str(Path(sys.prefix) / "lib")
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (libdir, env.get("LD_LIBRARY_PATH")) if p)
-    proc = subprocess.run([str(mpirun), "-np", str(nprocs), str(lmp_exe), "-in", str(script),
-                           "-log", "none", "-nocite"],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    return proc.stdout

@@ -6,14 +6,13 @@ compressed by the iso servo with a strength low enough that it crushes,
 with fines inserted between run segments.
 """
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR, lammps
+
+from lammps_run import run_lmp
 
 from demtriax import contact_law, crushing
 from demtriax.psd import PSD
@@ -363,23 +362,6 @@ def test_restart_keeps_strengths_and_pool(triax_plugin, loose_data, tmp_path):
     assert v[POOL] == vec[POOL] and v[EVENTS] == vec[EVENTS] and v[INSERTED] == vec[INSERTED]
 
 
-def run_mpi(script, nprocs, cwd):
-    """Run the venv's lmp under its mpirun; returns stdout (fails on error)."""
-    bindir = Path(sys.executable).parent
-    mpirun, lmp_exe = bindir / "mpirun", bindir / "lmp"
-    for exe in (mpirun, lmp_exe):
-        if not exe.exists():
-            pytest.fail(f"{exe.name} not found next to {sys.executable}", pytrace=False)
-    env = dict(os.environ)
-    libdir = str(Path(sys.prefix) / "lib")
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (libdir, env.get("LD_LIBRARY_PATH")) if p)
-    proc = subprocess.run([str(mpirun), "-np", str(nprocs), str(lmp_exe), "-in", str(script),
-                           "-log", "none", "-nocite"],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    return proc.stdout
-
-
 def test_two_ranks(triax_plugin, loose_data, tmp_path, scene):
     """On 2 ranks (ghost contacts, fines created on the rank owning their point):
     the first strengths equal the serial ones by tag, V_s + pool is conserved, fines
@@ -400,7 +382,7 @@ def test_two_ranks(triax_plugin, loose_data, tmp_path, scene):
     lines += ["write_dump all custom end.dump id x y z radius mass modify sort id format float %.17g",
               'print "END $(f_crush[1]) $(f_crush[2]) $(f_crush[3]) $(f_crush[6]:%.17g)"']
     script.write_text("\n".join(lines) + "\n")
-    out = run_mpi(script, 2, tmp_path)
+    out = run_lmp(script, 2, tmp_path)
     v0 = float(next(l for l in out.splitlines() if l.startswith("V0")).split()[1])
     n, ev, ins, vtot = map(float, next(l for l in out.splitlines() if l.startswith("END")).split()[1:])
     assert abs(vtot - v0) / v0 < 1e-9

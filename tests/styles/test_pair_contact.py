@@ -16,15 +16,14 @@ history store fix_triax_contact_history.cpp).
   keeps the history, and the error messages.
 """
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from lammps import (LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY,
                     LMP_TYPE_VECTOR, lammps)
+
+from lammps_run import run_lmp
 
 from demtriax.psd import PSD
 from demtriax.sample import make_loose_sample, write_lammps_data
@@ -463,23 +462,6 @@ def test_shear_curve_matches_stock(triax_plugin, packing, capsys):
 
 
 # ------------------------------------------------------------ MPI and restart
-
-def run_lmp(script, nprocs, cwd):
-    bindir = Path(sys.executable).parent
-    mpirun, lmp_exe = bindir / "mpirun", bindir / "lmp"
-    for exe in (mpirun, lmp_exe):
-        if not exe.exists():
-            pytest.fail(f"{exe.name} not found next to {sys.executable}", pytrace=False)
-    env = dict(os.environ)
-    libdir = str(Path(sys.prefix) / "lib")
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (libdir, env.get("LD_LIBRARY_PATH")) if p)
-    env["OMP_NUM_THREADS"] = "1"
-    proc = subprocess.run([str(mpirun), "-np", str(nprocs), str(lmp_exe), "-in", str(script),
-                           "-log", "none", "-nocite"],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return proc.stdout
-
 
 def mpi_script(plugin, data, curve, nprocs):
     return "\n".join([

@@ -2,26 +2,17 @@
 import numpy as np
 import pandas as pd
 
+import tiny
 from demtriax import runner, study
-from demtriax.study import REPO
 
-PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
+PLUGIN = tiny.PLUGIN
 
-CONFIG = {
-    "study": "ranks",
-    "seed": 21,
-    "material": {"density": 2675, "poisson_ratio": 0.2, "friction_prep": 0.0,
-                 "friction_shear": 0.25, "local_damping": 0.2},
-    "sample": {"psd_mm": [[0.4, 0], [0.6, 100]], "n_particles": 300,
-               "loose_solid_fraction": 0.3},
-    "preparation": {"confining_stress": 1.0e5, "shear_modulus": 1.0e8, "max_rate": 200.0,
-                    "tolerance": 0.01, "check_every": 1000},
-    # about 2000 shear steps, the span over which the contact-law issue sets 1e-6
-    "shear": {"strain_rate": 20.0, "final_strain": 0.028, "output_strain": 0.001,
-              "checkpoint_strain": 0.01, "cs_window": 0.01},
-    "runs": {"undrained": {"methods": ["CV"], "contacts": ["smooth", "rough"],
-                           "shear_moduli": [1.0e8]}},
-}
+# about 2000 shear steps, the span over which the contact-law issue sets 1e-6
+CONFIG = tiny.config(
+    "ranks", 21, {"undrained": {"methods": ["CV"], "contacts": ["smooth", "rough"],
+                                "shear_moduli": [1.0e8]}},
+    sample={"n_particles": 300},
+    shear={"final_strain": 0.028, "checkpoint_strain": 0.01})
 
 
 def test_two_ranks_match_one_rank(tmp_path):

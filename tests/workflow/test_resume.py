@@ -1,58 +1,35 @@
 """Reliability of runs: a shear job killed with SIGKILL resumes from its last checkpoint,
 and the same config and seed give identical results."""
 import os
-import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
-import yaml
 
+import tiny
 from demtriax import env
 
-REPO = Path(__file__).resolve().parents[2]
-PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
 RUN = "cv-smooth-G1e8"
 
-CONFIG = {
-    "study": "resume",
-    "seed": 5,
-    "material": {"density": 2675, "poisson_ratio": 0.2, "friction_prep": 0.0,
-                 "friction_shear": 0.25, "local_damping": 0.2},
-    "sample": {"psd_mm": [[0.4, 0], [0.6, 100]], "n_particles": 180,
-               "loose_solid_fraction": 0.3},
-    "preparation": {"confining_stress": 1.0e5, "shear_modulus": 1.0e8, "max_rate": 200.0,
-                    "tolerance": 0.01, "check_every": 1000},
-    "shear": {"strain_rate": 1.0, "final_strain": 0.03, "output_strain": 0.0005,
-              "checkpoint_strain": 0.003, "cs_window": 0.01},
-    "runs": {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
-}
+CONFIG = tiny.config(
+    "resume", 5, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
+    shear={"strain_rate": 1.0, "output_strain": 0.0005, "checkpoint_strain": 0.003})
 
 
 def snakemake(work, *args, wait=True):
-    cmd = [str(Path(sys.executable).parent / "snakemake"), "--snakefile", str(REPO / "Snakefile"),
-           "--directory", str(work), "--configfile", str(work / "study.yaml"), "--cores", "1",
-           *args]
-    if not wait:
-        return subprocess.Popen(cmd, env=env.runtime_env(), start_new_session=True,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env.runtime_env())
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    return proc
+    if wait:
+        return tiny.snakemake(work, "--cores", "1", *args)
+    return subprocess.Popen(tiny.snakemake_cmd(work, "--cores", "1", *args), env=env.runtime_env(),
+                            start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
 
 
 def new_study(root: Path) -> Path:
-    root.mkdir(parents=True)
-    (root / "study.yaml").write_text(yaml.safe_dump(CONFIG))
-    (root / "build" / "styles").mkdir(parents=True)
-    shutil.copy2(PLUGIN, root / "build" / "styles" / "triaxstyles.so")
-    os.utime(root / "build" / "styles" / "triaxstyles.so")
-    return root
+    return tiny.study_dir(root, CONFIG)
 
 
 @pytest.fixture(scope="module")
