@@ -17,6 +17,7 @@ include: "workflow/rules/sample.smk"
 include: "workflow/rules/shear.smk"
 include: "workflow/rules/gather.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/bench.smk"
 
 # Under a cluster executor (profiles/slurm) these cheap steps run on the submitting
 # host; only the LAMMPS jobs (prepare, shear) are submitted.
@@ -26,8 +27,8 @@ localrules: all, build_styles, make_sample, gather, report
 rule all:
     default_target: True
     input:
-        STUDY_NC,
-        REPORT_INDEX,
+        # a benchmark config's product is its benchmark report; a study's, its study.nc and report
+        [f"{REPORTS}/index.md"] if BENCH_STABILITY else [STUDY_NC, REPORT_INDEX],
 
 
 onerror:

@@ -37,8 +37,9 @@ def test_timestep_fraction():
     dt_r = rayleigh_timestep(5e-5, 2675.0, 29e9, 0.2)
     assert timestep(5e-5, 2675.0, 29e9, 0.2, 0.2) == pytest.approx(0.2 * dt_r, rel=1e-15)
     assert timestep(5e-5, 2675.0, 29e9, 0.2, 1.0) == dt_r
-    for bad in (0.0, -0.1, 1.01):
-        with pytest.raises(ValueError, match=r"fraction of the Rayleigh step must be in \(0, 1\]"):
+    assert timestep(5e-5, 2675.0, 29e9, 0.2, 3.0) == pytest.approx(3.0 * dt_r, rel=1e-15)
+    for bad in (0.0, -0.1, 20.5):
+        with pytest.raises(ValueError, match=r"fraction of the Rayleigh step must be in \(0, 20\]"):
             timestep(5e-5, 2675.0, 29e9, 0.2, bad)
 
 

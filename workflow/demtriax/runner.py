@@ -82,7 +82,8 @@ def failure_cause(log: Path) -> str:
     with open(log, encoding="utf-8", errors="replace") as fh:
         for line in fh:
             if line.startswith("ERROR"):
-                return line.strip()
+                # without LAMMPS's "(source file:line)" of where the error was raised
+                return re.sub(r"\s*\([^()]*\.(?:cpp|h):\d+\)\s*$", "", line.strip())
     return "no ERROR line in the log (crash or signal?)"
 
 

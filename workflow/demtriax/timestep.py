@@ -47,6 +47,9 @@ def rayleigh_timestep(
     return math.pi * r * math.sqrt(rho / g) / (0.1631 * nu + 0.8766)
 
 
+MAX_FRACTION = 20.0
+
+
 def timestep(
     r_min: float,
     density: float,
@@ -54,11 +57,15 @@ def timestep(
     poisson_ratio: float,
     fraction: float,
 ) -> float:
-    """Time step [s] = fraction * Rayleigh step, with 0 < fraction <= 1."""
+    """Time step [s] = fraction * Rayleigh step.
+
+    Studies use 0 < fraction <= 1 (the config schema's range; 0.1-0.3 typical);
+    the stability benchmark goes up to MAX_FRACTION to find where runs blow up.
+    """
     f = float(fraction)
-    if not (0.0 < f <= 1.0):
+    if not (0.0 < f <= MAX_FRACTION):
         raise ValueError(
-            f"timestep: fraction of the Rayleigh step must be in (0, 1], typically "
+            f"timestep: fraction of the Rayleigh step must be in (0, {MAX_FRACTION:g}], typically "
             f"0.1-0.3 (got {fraction!r})"
         )
     return f * rayleigh_timestep(r_min, density, shear_modulus, poisson_ratio)

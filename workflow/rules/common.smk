@@ -28,6 +28,7 @@ PLUGIN = "build/styles/triaxstyles.so"
 STUDY_NC = f"{RES}/study.nc"
 CS_CSV = f"{RES}/cs_summary.csv"
 REPORT_INDEX = f"{REPORTS}/index.html"
+BENCH_STABILITY = bool((CFG.get("benchmark") or {}).get("stability"))
 
 wildcard_constraints:
     run="|".join(re.escape(r) for r in RUNS) if RUNS else "^$",

@@ -182,6 +182,22 @@ properties:
       overlap_factor: {type: number, minimum: 0, description: "epsilon of r' = r - (1 + epsilon) max overlap (default 0.01)"}
       seed: {type: integer, minimum: 1, description: "seed of the strengths and of the fines' positions"}
       psd_strains: {type: array, minItems: 1, items: {type: number, minimum: 0}, description: "axial strains of the PSDs kept (Fig. 6; 0 = before shearing; nearest checkpoint)"}
+  benchmark:
+    type: object
+    additionalProperties: false
+    description: benchmarks run by the workflow instead of a study report (configs/bench-*.yaml)
+    properties:
+      stability:
+        type: object
+        additionalProperties: false
+        required: [timestep_fractions]
+        properties:
+          timestep_fractions:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 20}
+            description: the f of dt = f dt_Rayleigh to sweep, for every run (beyond 1 to find the blow-up)
   slurm:
     type: object
     additionalProperties: false
