@@ -102,7 +102,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     cfg = scene_config()
     dense, info = prepared_scene(cfg)
-    dt = runner.run_timestep(cfg, info, 2.9e10)
+    dt = study.run_timestep(cfg, info["d_min"], 2.9e10)
     variables = {"data": str(dense), "plugin": str(PLUGIN), "lmpdir": str(runner.LMPDIR),
                  "mu": 0.25, "neigh": a.neighbor, "skin": 0.3 * info["d_min"], "dt": dt,
                  "G": 2.9e10, "nu": 0.2, "steps": a.steps,

@@ -1,16 +1,23 @@
 /* C entry points of the crushing law (crush_law.h), for tests and figures (ctypes). */
 #include "crush_law.h"
 
-extern "C" {
-
-/* law: m sigma0 d0 s0 (4 values); out: a b xmin xmax (4 values) */
-void triax_crush_line(const double *law, double *out)
+// law: m sigma0 d0 s0
+static TriaxCrush::Law law_of(const double *law)
 {
   TriaxCrush::Law l;
   l.m = law[0];
   l.sigma0 = law[1];
   l.d0 = law[2];
   l.s0 = law[3];
+  return l;
+}
+
+extern "C" {
+
+/* law: m sigma0 d0 s0 (4 values); out: a b xmin xmax (4 values) */
+void triax_crush_line(const double *law, double *out)
+{
+  TriaxCrush::Law l = law_of(law);
   TriaxCrush::fit_line(l);
   out[0] = l.a;
   out[1] = l.b;
@@ -20,11 +27,7 @@ void triax_crush_line(const double *law, double *out)
 
 double triax_crush_sigma0_d(const double *law, double d)
 {
-  TriaxCrush::Law l;
-  l.m = law[0];
-  l.sigma0 = law[1];
-  l.d0 = law[2];
-  l.s0 = law[3];
+  TriaxCrush::Law l = law_of(law);
   return TriaxCrush::sigma0_d(l, d);
 }
 
@@ -33,11 +36,7 @@ double triax_crush_sigma0_d(const double *law, double d)
 double triax_crush_strength(const double *law, double d, unsigned long long seed, long long tag,
                             long long k, double sigma_old)
 {
-  TriaxCrush::Law l;
-  l.m = law[0];
-  l.sigma0 = law[1];
-  l.d0 = law[2];
-  l.s0 = law[3];
+  TriaxCrush::Law l = law_of(law);
   TriaxCrush::fit_line(l);
   const double u = TriaxCrush::uniform(seed, TriaxCrush::STRENGTH, (uint64_t) tag, (uint64_t) k);
   return TriaxCrush::strength(l, d, u, sigma_old);

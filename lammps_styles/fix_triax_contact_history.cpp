@@ -345,7 +345,10 @@ void FixTriaxContactHistory::set_arrays(int i)
   pstart[i] = 0;
 }
 
-int FixTriaxContactHistory::pack_exchange(int i, double *buf)
+/* one atom's partner list as doubles: count, then (tag, values) per partner;
+   the same record migrates with the atom and goes into restart files */
+
+int FixTriaxContactHistory::pack_partners(int i, double *buf) const
 {
   int m = 0;
   buf[m++] = npartner[i];
@@ -357,32 +360,37 @@ int FixTriaxContactHistory::pack_exchange(int i, double *buf)
   return m;
 }
 
-int FixTriaxContactHistory::unpack_exchange(int nlocal, double *buf)
+int FixTriaxContactHistory::unpack_partners(int i, const double *buf)
 {
   int m = 0;
   const int n = static_cast<int>(buf[m++]);
   const int s = pool_get(n);
-  npartner[nlocal] = n;
-  pstart[nlocal] = s;
+  npartner[i] = n;
+  pstart[i] = s;
   for (int k = 0; k < n; k++) {
     ptag[s + k] = (tagint) buf[m++];
     for (int d = 0; d < NVAL; d++) pval[NVAL * (s + k) + d] = buf[m++];
   }
   if (n > maxpartner) maxpartner = n;
-  if (n > 0) migrated += 1.0;
+  return m;
+}
+
+int FixTriaxContactHistory::pack_exchange(int i, double *buf)
+{
+  return pack_partners(i, buf);
+}
+
+int FixTriaxContactHistory::unpack_exchange(int nlocal, double *buf)
+{
+  const int m = unpack_partners(nlocal, buf);
+  if (npartner[nlocal] > 0) migrated += 1.0;
   entries_valid = 0;
   return m;
 }
 
 int FixTriaxContactHistory::pack_restart(int i, double *buf)
 {
-  int m = 1;
-  buf[m++] = npartner[i];
-  const int s = pstart[i];
-  for (int n = 0; n < npartner[i]; n++) {
-    buf[m++] = (double) ptag[s + n];
-    for (int d = 0; d < NVAL; d++) buf[m++] = pval[NVAL * (s + n) + d];
-  }
+  const int m = 1 + pack_partners(i, buf + 1);
   buf[0] = m;    // other fixes skip this record by its length
   return m;
 }
@@ -392,16 +400,7 @@ void FixTriaxContactHistory::unpack_restart(int nlocal, int nth)
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
-  m++;
-  const int n = static_cast<int>(extra[nlocal][m++]);
-  const int s = pool_get(n);
-  npartner[nlocal] = n;
-  pstart[nlocal] = s;
-  for (int k = 0; k < n; k++) {
-    ptag[s + k] = (tagint) extra[nlocal][m++];
-    for (int d = 0; d < NVAL; d++) pval[NVAL * (s + k) + d] = extra[nlocal][m++];
-  }
-  if (n > maxpartner) maxpartner = n;
+  unpack_partners(nlocal, &extra[nlocal][m + 1]);
   store_current = 1;
 }
 

@@ -107,6 +107,8 @@ class FixTriaxContactHistory : public Fix {
   int commflag;
 
   int pool_get(int n);
+  int pack_partners(int, double *) const;    // one atom's list as a record
+  int unpack_partners(int, const double *);   // and back; returns its length
   void pool_reset();
   void store_from_entries();
 };

@@ -27,6 +27,19 @@
 
 using namespace LAMMPS_NS;
 
+// scale the tangential force (h1, h2, h3) by ratio and store it, with 1/|F_t|, in h
+static inline void store_scaled(double *h, double &h1, double &h2, double &h3, double ratio,
+                                double inv_mag)
+{
+  h1 *= ratio;
+  h2 *= ratio;
+  h3 *= ratio;
+  h[0] = h1;
+  h[1] = h2;
+  h[2] = h3;
+  h[3] = inv_mag;
+}
+
 static constexpr double EPSILON = 1e-10;    // stock: skip the frame rotation below this
 static constexpr const char *DUMMY_ID = "TRIAX_CONTACT_HISTORY_DUMMY";
 
@@ -427,28 +440,14 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
         if (hist_update) {
           const double hi = (mag > fscrit ? mag : fscrit) + 1e-300;
           const double lo = (mag < fscrit ? mag : fscrit) + 1e-300;
-          const double ratio = fscrit / hi;
-          h1 *= ratio;
-          h2 *= ratio;
-          h3 *= ratio;
-          h[0] = h1;
-          h[1] = h2;
-          h[2] = h3;
-          h[3] = 1.0 / lo;    // 1/|F_t| (huge, and never used, when F_t = 0)
+          store_scaled(h, h1, h2, h3, fscrit / hi, 1.0 / lo);    // 1/|F_t|: huge, unused, at F_t = 0
         } else if (mag > fscrit * (1.0 + 1e-12)) {
           // the setup evaluation (start of a run) caps, as stock does, but only a
           // force that exceeds mu F_n by more than rounding (mu lowered between
           // runs): re-capping an already capped force would change its last bits,
           // and a run split in pieces or restarted would not continue exactly as
           // an unbroken one
-          const double ratio = fscrit / mag;
-          h1 *= ratio;
-          h2 *= ratio;
-          h3 *= ratio;
-          h[0] = h1;
-          h[1] = h2;
-          h[2] = h3;
-          h[3] = 1.0 / fscrit;
+          store_scaled(h, h1, h2, h3, fscrit / mag, 1.0 / fscrit);
         }
       } else {
         h[0] = h[1] = h[2] = h[3] = 0.0;    // mu = 0 caps F_t at zero

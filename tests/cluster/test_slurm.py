@@ -8,35 +8,21 @@
   failed and snakemake exits non-zero.
 """
 import json
-import os
 import re
-import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 import slurm_cluster  # tests/cluster/, put on sys.path by conftest.py
+import tiny_study as tiny
 import xarray as xr
-import yaml
 
 from demtriax import env
 
-REPO = Path(__file__).resolve().parents[2]
-PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
+REPO = tiny.REPO
 
-TINY = {
-    "seed": 11,
-    "material": {"density": 2675, "poisson_ratio": 0.2, "friction_prep": 0.0,
-                 "friction_shear": 0.25, "local_damping": 0.2},
-    "sample": {"psd_mm": [[0.4, 0], [0.6, 100]], "n_particles": 180,
-               "loose_solid_fraction": 0.3},
-    "preparation": {"confining_stress": 1.0e5, "shear_modulus": 1.0e8, "max_rate": 200.0,
-                    "tolerance": 0.01, "check_every": 1000},
-    "shear": {"strain_rate": 20.0, "final_strain": 0.02, "output_strain": 0.001,
-              "cs_window": 0.01},
-}
+TINY = tiny.config("tiny", 11, {}, shear={"final_strain": 0.02})
 TWO_RANKS = {**TINY, "study": "two_ranks", "lammps": {"ranks": 2},
              "slurm": {"account": "demtriax"},
              "runs": {"undrained": {"methods": ["CV"], "contacts": ["smooth"],
@@ -50,18 +36,13 @@ FAILING = {**TINY, "study": "failing",
 
 def start_study(cluster, work: Path, cfg: dict, *extra: str):
     """Start the study `cfg` through the SLURM profile in `work` (the built plugin copied there)."""
-    work.mkdir(parents=True, exist_ok=True)
-    (work / "study.yaml").write_text(yaml.safe_dump(cfg))
-    (work / "build" / "styles").mkdir(parents=True, exist_ok=True)
-    shutil.copy2(PLUGIN, work / "build" / "styles" / "triaxstyles.so")
-    os.utime(work / "build" / "styles" / "triaxstyles.so")
-    cmd = [str(Path(sys.executable).parent / "snakemake"), "--snakefile", str(REPO / "Snakefile"),
-           "--directory", str(work), "--configfile", str(work / "study.yaml"),
-           "--profile", str(REPO / "profiles" / "slurm"),
+    tiny.study_dir(work, cfg)
+    cmd = tiny.snakemake_cmd(
+           work, "--profile", str(REPO / "profiles" / "slurm"),
            # tiny jobs: poll often instead of the plugin's 40 s first wait
            "--slurm-init-seconds-before-status-checks", "1",
            "--seconds-between-status-checks", "1",
-           "--latency-wait", "5", "--slurm-keep-successful-logs", *extra]
+           "--latency-wait", "5", "--slurm-keep-successful-logs", *extra)
     out = open(work / "snakemake.out", "w")
     proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, text=True,
                             env=cluster.env(env.runtime_env()))

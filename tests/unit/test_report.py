@@ -15,8 +15,7 @@ import yaml
 from demtriax import figures, report, tables
 from demtriax.netcdf_io import OPTIONAL_STUDY_VARIABLES, gather
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-import synthetic_study as syn  # noqa: E402
+import synthetic_study as syn
 
 REPO = Path(__file__).resolve().parents[2]
 REFERENCE = REPO / "configs" / "reference" / "keishing2020.yaml"

@@ -4,7 +4,7 @@ import subprocess
 import xarray as xr
 import yaml
 
-import tiny
+import tiny_study as tiny
 from demtriax import env
 
 

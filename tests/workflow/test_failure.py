@@ -4,7 +4,7 @@ import json
 
 import xarray as xr
 
-import tiny
+import tiny_study as tiny
 
 # p' = 500 MPa on G = 0.1 GPa particles: the overlaps pass 30 % of the radius
 CONFIG = tiny.config("failing", 3, {

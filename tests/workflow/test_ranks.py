@@ -2,7 +2,7 @@
 import numpy as np
 import pandas as pd
 
-import tiny
+import tiny_study as tiny
 from demtriax import runner, study
 
 PLUGIN = tiny.PLUGIN

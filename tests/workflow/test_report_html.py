@@ -20,8 +20,7 @@ import yaml
 
 from demtriax import env, report
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-import synthetic_study as syn  # noqa: E402
+import synthetic_study as syn
 
 REPO = Path(__file__).resolve().parents[2]
 STUDY = "htmltest"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import tiny
+import tiny_study as tiny
 from demtriax import env
 
 RUN = "cv-smooth-G1e8"

@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-import tiny
+import tiny_study as tiny
 
 TINY = tiny.config("tiny", 11, {
     "undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8, 5.0e7]},

@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 import shutil
 import tempfile
 from pathlib import Path
 
-from . import runner
+from . import netcdf_io, runner
 from .study import fmt_value
 
 
@@ -40,7 +39,7 @@ def run_stability_case(cfg: dict, run: dict, f: float, dense: Path, info: Path, 
     try:
         meta = runner.shear(case_cfg, run, dense, info, plugin, work / "run.nc",
                             work / "run.series.txt", log)
-        last = runner.netcdf_io.read_series(work / "run.series.txt").iloc[-1]
+        last = netcdf_io.read_series(work / "run.series.txt").iloc[-1]
         result.update(stable=True, cause="", wall_time_s=meta["wall_time_s"],
                       timestep_s=meta["timestep_s"], n_steps=meta["n_steps"],
                       axial_strain_end=float(last["axial_strain"]), p_end=float(last["p_eff"]),
@@ -86,10 +85,8 @@ def stability_report(case_jsons: list[Path], out_dir: Path, default_f: float) ->
     written = []
 
     def atomic(path: Path, write):
-        fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{path.name}.")
-        os.close(fd)
-        write(tmp)
-        os.replace(tmp, path)
+        with netcdf_io.atomic_output(path) as tmp:
+            write(tmp)
         written.append(path)
 
     atomic(out_dir / "stability.csv", lambda t: df.to_csv(t, index=False))

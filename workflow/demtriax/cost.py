@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import math
 
-from .study import CONTACT_LAW, sample_psd
-from .timestep import steps_for_strain, timestep
+from .study import CONTACT_LAW, run_timestep, sample_psd
+from .timestep import steps_for_strain
 
 # seconds per particle-step, one rank, including fix triax, damping and output,
 # by contact-law input file (workflow/lammps/contact_<law>.lmp), measured on the
@@ -44,16 +44,8 @@ def particles(cfg: dict) -> int:
     return int(round(solid * sample_psd(cfg).number_per_solid_volume()))
 
 
-def _dt(cfg: dict, shear_modulus: float, crushing_run: bool = False) -> float:
-    mat = cfg["material"]
-    r_min = sample_psd(cfg).d_min / 2.0
-    if crushing_run:
-        # the fines of a crushing run are its smallest particles (as the runner does)
-        from . import crushing  # noqa: PLC0415
-
-        r_min = min(r_min, crushing.settings(cfg.get("crushing"))["comminution_radius_m"])
-    return timestep(r_min, mat["density"], shear_modulus, mat["poisson_ratio"],
-                    cfg["shear"]["timestep_fraction"])
+def _dt(cfg: dict, shear_modulus: float, crushing: bool = False) -> float:
+    return run_timestep(cfg, sample_psd(cfg).d_min, shear_modulus, crushing)
 
 
 def _seconds(cfg: dict, n: int, steps: int, law: str) -> float:

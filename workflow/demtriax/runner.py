@@ -22,8 +22,9 @@ import numpy as np
 from . import __version__, bm, crushing, env, netcdf_io
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
-from .study import CONTACT_LAW, REPO, config_hash, sample_psd, unsupported_reason
-from .timestep import steps_for_strain, timestep
+from .study import (CONTACT_LAW, REPO, config_hash, run_timestep, sample_psd,
+                    unsupported_reason)
+from .timestep import steps_for_strain
 
 LMPDIR = REPO / "workflow" / "lammps"
 
@@ -47,10 +48,8 @@ def _tmp_beside(path: Path, suffix: str = "") -> Path:
 
 def write_json(path: Path, data: dict) -> None:
     """Write JSON atomically."""
-    path = Path(path)
-    tmp = _tmp_beside(path)
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=float) + "\n")
-    os.replace(tmp, path)
+    with netcdf_io.atomic_output(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=float) + "\n")
 
 
 def git_commit() -> str:
@@ -163,13 +162,6 @@ def _convergence_vars(cfg: dict, sample: dict, sigma: float) -> dict:
     }
 
 
-def run_timestep(cfg: dict, sample: dict, shear_modulus: float) -> float:
-    """f * dt_Rayleigh for the sample's smallest particle and this G [s]."""
-    mat = cfg["material"]
-    return timestep(sample["d_min"] / 2.0, mat["density"], shear_modulus, mat["poisson_ratio"],
-                    cfg["shear"]["timestep_fraction"])
-
-
 # ----------------------------------------------------------------- stages
 def make_sample(cfg: dict, out_data: Path, out_json: Path) -> dict:
     """Draw the PSD and place the loose packing; write the data file and its grading."""
@@ -195,7 +187,7 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
     """Isotropic compression to sigma'_0 with mu_prep; writes the dense sample."""
     sample = json.loads(Path(sample_json).read_text())
     g = cfg["preparation"]["shear_modulus"]
-    dt = run_timestep(cfg, sample, g)
+    dt = run_timestep(cfg, sample["d_min"], g)
     sigma0 = cfg["preparation"]["confining_stress"]
     tmp = _tmp_beside(Path(out_data), ".data")
     variables = {**_common_vars(cfg, loose_data, plugin, sample, g, "smooth", dt),
@@ -253,9 +245,8 @@ def clean_series(path: Path, up_to_step: int | None = None) -> None:
         seen.add(step)
         rows.append((step, ln))
     rows.sort()
-    tmp = _tmp_beside(Path(path))
-    tmp.write_text("\n".join(([header] if header else []) + [r for _, r in rows]) + "\n")
-    os.replace(tmp, path)
+    with netcdf_io.atomic_output(path) as tmp:
+        tmp.write_text("\n".join(([header] if header else []) + [r for _, r in rows]) + "\n")
 
 
 def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
@@ -274,9 +265,7 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     sh = cfg["shear"]
     g = run["shear_modulus"]
     crush = crushing.settings(cfg.get("crushing")) if run["crushing"] else None
-    # a crushing run's smallest particles are its fines: the time step is theirs
-    dt = run_timestep(cfg, {**sample, "d_min": min(sample["d_min"], 2.0 * crush["comminution_radius_m"])}
-                      if crush else sample, g)
+    dt = run_timestep(cfg, sample["d_min"], g, crushing=bool(crush))
     rate = sh["strain_rate"]
     nsteps = steps_for_strain(sh["final_strain"], rate, dt)
     workdir = Path(out_nc).with_suffix(".work")

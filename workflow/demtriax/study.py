@@ -241,3 +241,19 @@ def unsupported_reason(run: dict) -> str | None:
                 f"version (implemented: {sorted(IMPLEMENTED_CONTACTS)})")
     return None
 
+
+def run_timestep(cfg: dict, d_min: float, shear_modulus: float, crushing: bool = False) -> float:
+    """The time step of a stage [s]: f dt_Rayleigh for the smallest particle and this G.
+
+    d_min is the sample's smallest diameter; a crushing run's smallest particles are
+    its fines (radius crushing.comminution_radius_m), so its step is theirs.
+    """
+    from . import crushing as crush_mod  # noqa: PLC0415
+    from .timestep import timestep  # noqa: PLC0415
+
+    r_min = d_min / 2.0
+    if crushing:
+        r_min = min(r_min, crush_mod.settings(cfg.get("crushing"))["comminution_radius_m"])
+    mat = cfg["material"]
+    return timestep(r_min, mat["density"], shear_modulus, mat["poisson_ratio"],
+                    cfg["shear"]["timestep_fraction"])

@@ -1,4 +1,4 @@
-"""Tiny studies for the workflow tests: a config builder and a Snakemake runner."""
+"""Tiny studies for the workflow and cluster tests: a config builder and a Snakemake runner."""
 import copy
 import os
 import shutil
@@ -10,7 +10,7 @@ import yaml
 
 from demtriax import env
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
 
 # 180 soft spheres (G = 0.1 GPa: large time steps), 0.4-0.6 mm, at 100 kPa
