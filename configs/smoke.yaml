@@ -6,7 +6,8 @@
 #     the smallest particle, and with it the time step, is 3x larger);
 #   - strain rate 50 /s instead of 1 /s (inertial number ~5e-3 at 150 kPa, ~5e-4 at 10 MPa,
 #     above the quasi-static limit 7.9e-5 the paper keeps to);
-#   - final axial strain 0.25 as in the paper.
+#   - final axial strain 0.25 as in the paper, but each run stops once it reaches critical
+#     state (stop_at_cs below; measured saving in README "Stopping at critical state").
 study: smoke
 seed: 20200401
 lammps:
@@ -34,7 +35,14 @@ shear:
   final_strain: 0.25
   timestep_fraction: 0.2
   output_strain: 0.0025
-  cs_window: 0.05
+  # critical state: the means over the last 3 % of axial strain; reached when they
+  # are within 10 % (p', q) and 0.005 (e) of the means over the 3 % before. With
+  # stop_at_cs the runs end there (checked every 1 % from 10 % on), not at final_strain.
+  cs_window: 0.03
+  cs_rate_tol: 0.10
+  cs_e_tol: 0.005
+  stop_at_cs: true
+  cs_min_strain: 0.10
 bm:
   # the paper's constants (K_w 2.2 GPa, S_r 0.95, P_atm 100 kPa, P_a >= 0.25 P_atm,
   # cap 2.3e-9 per step, dissipation 0.9999 per step, the 1/2 of Appendix A), with the

@@ -49,10 +49,10 @@ def test_still_rising_q_not_reached():
 
 def test_drifting_void_ratio_not_reached():
     ea, p, q, _ = plateau_series()
-    e = 0.6 + 0.2 * ea  # 0.01 change across the window > 0.005
+    e = 0.6 + 0.2 * ea  # the means of adjacent 5 % windows differ by 0.01 > 0.005
     cs = critical_state(ea, p, q, e)
     assert cs["cs_reached"] is False
-    assert cs["de_abs"] == pytest.approx(0.01, rel=1e-6)
+    assert cs["de_abs"] == pytest.approx(0.01, rel=0.01)
     # a looser e tolerance accepts it
     assert critical_state(ea, p, q, e, e_tol=0.02)["cs_reached"] is True
 
@@ -62,6 +62,58 @@ def test_rate_tol_is_a_parameter():
     q = 200e3 * (1 + 0.1 * ea)  # 0.5 % change across the window
     assert critical_state(ea, p, q, e, rate_tol=0.05)["cs_reached"] is True
     assert critical_state(ea, p, q, e, rate_tol=0.001)["cs_reached"] is False
+
+
+def test_reached_compares_the_final_window_with_the_one_before():
+    ea, p, q, e = plateau_series()
+    # a step of +12 % in q at eps_a = 0.27 (inside the final window, not the one before):
+    # the final window's mean is 7.2 % above the one before
+    q_step = np.where(ea >= 0.27, 1.12 * q, q)
+    cs = critical_state(ea, p, q_step, e, window=0.05)
+    before = (ea >= 0.20) & (ea < 0.25)
+    assert cs["dq_rel"] == pytest.approx(abs(cs["q_cs"] - q_step[before].mean()) / cs["q_cs"])
+    assert cs["cs_reached"] is False
+    assert critical_state(ea, p, q_step, e, window=0.05, rate_tol=0.08)["cs_reached"] is True
+
+
+def test_fluctuations_average_out_over_windows():
+    # +-10 % noise on a flat state: each window's mean is flat to well under 5 %
+    rng = np.random.default_rng(3)
+    ea, p, q, e = plateau_series(n=1201)
+    q_noisy = q * (1 + 0.1 * rng.standard_normal(ea.size))
+    assert critical_state(ea, p, q_noisy, e)["cs_reached"] is True
+
+
+def test_shorter_than_two_windows_is_never_reached():
+    ea = np.linspace(0.0, 0.08, 81)
+    ones = np.ones_like(ea)
+    cs = critical_state(ea, ones, ones, ones, window=0.05)
+    assert cs["cs_reached"] is False
+    assert cs["p_cs"] == 1.0
+
+
+def test_stop_check_writes_a_lammps_include(tmp_path):
+    from demtriax import critical_state as mod
+
+    ea, p, q, e = plateau_series()
+    series = tmp_path / "series.txt"
+    rows = "\n".join(f"{i} {x} {pp} {qq} {ee}" for i, (x, pp, qq, ee) in enumerate(zip(ea, p, q, e)))
+    series.write_text("# step axial_strain p_eff q void_ratio\n" + rows + "\n")
+    out = tmp_path / "cs_stop.lmp"
+    args = ["check", str(series), str(out), "--window", "0.05", "--rate-tol", "0.05",
+            "--e-tol", "0.005", "--min-strain"]
+    assert mod.main(args + ["0.1"]) == 0
+    text = out.read_text()
+    assert text.splitlines()[-1] == "variable cs_stop equal 1"
+    assert text.startswith('print "CS CHECK eps_a=0.30000')
+    # not before the minimum strain, whatever the series says
+    assert mod.main(args + ["0.35"]) == 0
+    assert out.read_text() == "variable cs_stop equal 0\n"
+    # a rising q is not critical state
+    series.write_text("# step axial_strain p_eff q void_ratio\n" + "\n".join(
+        f"{i} {x} {pp} {1e5 + 2e6 * x} {ee}" for i, (x, pp, ee) in enumerate(zip(ea, p, e))) + "\n")
+    assert mod.main(args + ["0.1"]) == 0
+    assert out.read_text().splitlines()[-1] == "variable cs_stop equal 0"
 
 
 def test_too_short_series_raises():

@@ -91,6 +91,9 @@ def table(cfg: dict, runs: dict) -> str:
                      f"{r['steps']:>11d} {_hms(r['seconds']):>10} {r['core_hours']:>9.3g}")
     total = sum(r["core_hours"] for r in rows)
     lines.append(f"  {'total':<28} {'':>7} {'':>10} {'':>11} {'':>10} {total:>9.3g}")
+    if cfg["shear"].get("stop_at_cs"):
+        lines.append("  (runs to final_strain; with shear.stop_at_cs a run ends earlier once it "
+                     "reaches critical state)")
     return "\n".join(lines)
 
 

@@ -7,21 +7,36 @@ Critical state (``critical_state``)
 -----------------------------------
 The critical-state values are the means of q, p' and e over the *final window*
 of axial strain, i.e. over all samples with ``eps_a >= max(eps_a) - window``.
-The state counts as *reached* when the rates of q, p' and e have flattened.
-For each quantity a straight line ``x = a + b * eps_a`` is least-squares fitted
-over the window, and the change it predicts across the window, ``|b| * window``,
-must satisfy
+**[choice]** The state counts as *reached* when shearing no longer changes
+them: the means over the final window and over the window before it (the same
+width, ``max - 2 window <= eps_a < max - window``) must agree,
 
-* q and p':  ``|b_q| * window <= rate_tol * max(mean(|q|), stress_floor)``
-  (default ``rate_tol = 0.05``: less than 5 % relative change across the window);
-* e:         ``|b_e| * window <= e_tol`` (default ``e_tol = 0.005``, absolute).
+* q and p':  ``|mean_last - mean_before| <= rate_tol * max(|mean_last|, stress_floor)``
+  (default ``rate_tol = 0.05``);
+* e:         ``|mean_last - mean_before| <= e_tol`` (default ``e_tol = 0.005``, absolute).
+
+Window means, not end points or fitted slopes, because a small periodic cell
+fluctuates over several outputs: a slope fitted inside one window follows those
+fluctuations.  A series shorter than two windows is never *reached*.
 
 ``stress_floor`` (Pa, default 0) makes the stress criteria absolute near
 p', q -> 0 (e.g. a liquefied sample), where a purely relative test can never
 pass; it is 0 by default so nothing is accepted that a relative test rejects.
+
+Stopping at critical state
+--------------------------
+``python critical_state.py check SERIES OUT ...`` (no package import, so LAMMPS
+can call it through its ``shell`` command between segments of a run) applies the
+same test to the series written so far and writes ``variable cs_stop equal 1``
+(reached) or ``0`` to OUT, a LAMMPS include file: the run stops at the first
+check at or after ``--min-strain`` that passes (workflow/lammps/shear_stage.lmp).
 """
 
 from __future__ import annotations
+
+import argparse
+import os
+import sys
 
 import numpy as np
 
@@ -135,7 +150,7 @@ def critical_state(
             f"critical-state window {window:.6g}"
         )
     start = ea_max - window
-    mask = np.isfinite(ea) & (ea >= start)
+    mask = np.isfinite(ea) & (ea >= start - 1e-12)
     n_win = int(mask.sum())
     if n_win < int(min_points):
         raise InsufficientDataError(
@@ -158,16 +173,24 @@ def critical_state(
             )
         win[name] = y
 
-    def change(y):  # change across the window predicted by a linear fit
-        slope = np.polyfit(x, y, 1)[0]
-        return abs(float(slope)) * window
-
     p_cs = float(np.mean(win["p_eff"]))
     q_cs = float(np.mean(win["q"]))
     e_cs = float(np.mean(win["void_ratio"]))
-    p_scale = max(float(np.mean(np.abs(win["p_eff"]))), stress_floor)
-    q_scale = max(float(np.mean(np.abs(win["q"]))), stress_floor)
-    dp, dq, de = change(win["p_eff"]), change(win["q"]), change(win["void_ratio"])
+    # the window before the final one: its means against the final window's
+    before = np.isfinite(ea) & (ea >= start - window - 1e-12) & (ea < start - 1e-12)
+    full = (ea_max - float(finite_ea.min())) >= 2.0 * window - 1e-12 and before.sum() >= int(min_points)
+    if full:
+        prev = {name: series[name][before] for name in ("p_eff", "q", "void_ratio")}
+        if not all(np.isfinite(v).all() for v in prev.values()):
+            full = False
+    if full:
+        dp = abs(p_cs - float(np.mean(prev["p_eff"])))
+        dq = abs(q_cs - float(np.mean(prev["q"])))
+        de = abs(e_cs - float(np.mean(prev["void_ratio"])))
+    else:
+        dp = dq = de = np.inf
+    p_scale = max(abs(p_cs), stress_floor)
+    q_scale = max(abs(q_cs), stress_floor)
     dp_rel = dp / p_scale if p_scale > 0 else (0.0 if dp == 0 else np.inf)
     dq_rel = dq / q_scale if q_scale > 0 else (0.0 if dq == 0 else np.inf)
     reached = bool(dp_rel <= rate_tol and dq_rel <= rate_tol and de <= e_tol)
@@ -222,3 +245,64 @@ def secant_shear_modulus(q, shear_strain) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         g = np.where(de != 0, dq / np.where(de != 0, de, 1.0) / 3.0, np.nan)
     return g
+
+
+# ----------------------------------------------------------- stop check (CLI)
+def read_columns(series_path, names=("axial_strain", "p_eff", "q", "void_ratio")) -> dict:
+    """Columns of a LAMMPS series file (header line "# name name ..."), by name."""
+    with open(series_path) as fh:
+        header = next((ln for ln in fh if ln.startswith("#")), None)
+    if header is None:
+        raise ValueError(f"{series_path}: no '# name ...' header line")
+    cols = header.lstrip("#").split()
+    missing = [n for n in names if n not in cols]
+    if missing:
+        raise ValueError(f"{series_path}: no column(s) {missing} in the header")
+    data = np.loadtxt(series_path, comments="#", ndmin=2)
+    if "step" in cols and data.shape[0]:
+        # each segment of a run prints its first step again: keep one row per step,
+        # the first, in order of step (as runner.clean_series does with the finished series)
+        _, first = np.unique(data[:, cols.index("step")], return_index=True)
+        data = data[first]
+    return {n: data[:, cols.index(n)] for n in names}
+
+
+def stop_check(series_path, window: float, rate_tol: float, e_tol: float,
+               min_strain: float) -> tuple[bool, dict | None]:
+    """Has the run written to `series_path` reached critical state (at >= min_strain)?"""
+    c = read_columns(series_path)
+    if c["axial_strain"].size == 0 or float(np.nanmax(c["axial_strain"])) < min_strain:
+        return False, None
+    try:
+        cs = critical_state(c["axial_strain"], c["p_eff"], c["q"], c["void_ratio"],
+                            window=window, rate_tol=rate_tol, e_tol=e_tol)
+    except InsufficientDataError:
+        return False, None
+    return bool(cs["cs_reached"]), cs
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Stop check of a running shear (see the module doc).")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    chk = sub.add_parser("check", help="write 'variable cs_stop equal 0|1' for LAMMPS")
+    chk.add_argument("series")
+    chk.add_argument("out")
+    chk.add_argument("--window", type=float, required=True)
+    chk.add_argument("--rate-tol", type=float, required=True)
+    chk.add_argument("--e-tol", type=float, required=True)
+    chk.add_argument("--min-strain", type=float, required=True)
+    a = ap.parse_args(argv)
+    reached, cs = stop_check(a.series, a.window, a.rate_tol, a.e_tol, a.min_strain)
+    lines = [f"variable cs_stop equal {int(reached)}"]
+    if cs is not None:
+        lines.insert(0, f'print "CS CHECK eps_a={cs["strain_end"]:.5f} dp_rel={cs["dp_rel"]:.4f} '
+                        f'dq_rel={cs["dq_rel"]:.4f} de_abs={cs["de_abs"]:.5f} reached={int(reached)}"')
+    tmp = f"{a.out}.tmp"
+    with open(tmp, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    os.replace(tmp, a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

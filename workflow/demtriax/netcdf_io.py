@@ -216,6 +216,12 @@ _RUN_SAMPLE = {
     "d_max": ("sample_d_max", "m", "largest particle diameter of the sample"),
     "d50": ("sample_d50", "m", "median particle diameter D50 of the sample"),
     "strain_rate": ("strain_rate", "1/s", "axial strain rate of shearing"),
+    "cpu_time_s": ("cpu_time_s", "s", "CPU time (user + system, all ranks) of the LAMMPS run"),
+    "predicted_cpu_time_s": ("predicted_cpu_time_s", "s", "the cost model's CPU time (core-"
+                             "seconds) for the steps the run took (demtriax.cost)"),
+    "strain_end": ("strain_end", "1", "axial strain at which the run ended"),
+    "stopped_at_cs": ("stopped_at_cs", "1", "the run ended at critical state (1) before "
+                                             "its final strain, or not (0)"),
 }
 
 # Per-run end-state and peak statistics from the full-resolution series (see

@@ -12,6 +12,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import asdict
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, bm, crushing, env, netcdf_io
+from . import __version__, bm, cost, critical_state, crushing, env, netcdf_io
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
 from .study import (CONTACT_LAW, REPO, config_hash, run_timestep, sample_psd,
@@ -95,10 +96,13 @@ def lammps_vars(variables: dict) -> list[str]:
     return out
 
 
-def run_lammps(script: Path, variables: dict, log: Path, cfg: dict, ranks: int | None = None) -> float:
+def run_lammps(script: Path, variables: dict, log: Path, cfg: dict,
+               ranks: int | None = None) -> tuple[float, float]:
     """Run a LAMMPS input script on `ranks` MPI ranks (default: the config's lammps.ranks).
 
-    Returns the wall time [s]; raises RunFailed with the cause.
+    Returns (wall time, CPU time) [s]: the CPU time is user + system of the
+    LAMMPS processes (all ranks, via the launcher), which other work sharing
+    the machine disturbs less than the wall time.  Raises RunFailed with the cause.
     """
     lmp = env.lmp_executable(cfg["lammps"]["executable"])
     ranks = int(ranks or cfg["lammps"]["ranks"])
@@ -107,16 +111,29 @@ def run_lammps(script: Path, variables: dict, log: Path, cfg: dict, ranks: int |
         cmd = [*env.mpi_launcher(ranks, cfg.get("slurm")), *cmd]
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=env.runtime_env(), capture_output=True, text=True)
-    wall = time.perf_counter() - t0
+    with tempfile.TemporaryFile(mode="w+") as out:
+        proc = subprocess.Popen(cmd, env=env.runtime_env(), stdout=out, stderr=subprocess.STDOUT,
+                                text=True)
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        wall = time.perf_counter() - t0
+        cpu = usage.ru_utime + usage.ru_stime
+        out.seek(0)
+        output = out.read()
     if proc.returncode != 0:
         cause = failure_cause(log)
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
+        tail = output.strip().splitlines()[-3:]
         exc = RunFailed(f"{script.name} failed (exit {proc.returncode}): {cause}"
                         + (f" | {' '.join(tail)}" if tail else "") + f" | log: {log}")
         exc.wall_time_s = wall
+        exc.cpu_time_s = cpu
         raise exc
-    return wall
+    return wall, cpu
 
 
 def multi_collections(d_min: float, d_max: float, n: int = 3) -> dict:
@@ -194,7 +211,7 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
                  **_convergence_vars(cfg, sample, sigma0),
                  "out_data": str(tmp), "thermo_every": cfg["preparation"]["check_every"]}
     try:
-        wall = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg, ranks)
+        wall, _ = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg, ranks)
     except RunFailed:
         tmp.unlink(missing_ok=True)
         raise
@@ -211,6 +228,17 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
     os.replace(tmp, out_data)
     write_json(out_json, info)
     return info
+
+
+def sheared_line(log: Path) -> dict:
+    """The end of a shear run from its log's SHEARED line: steps, axial strain, stopped at CS."""
+    m = None
+    for line in Path(log).read_text().splitlines():
+        m = re.match(r"SHEARED steps=(\d+) eps_a=(\S+) .*stopped_at_cs=(\d)", line) or m
+    if m is None:
+        raise RunFailed(f"shear ended without its SHEARED line | log: {log}")
+    return {"steps": int(m.group(1)), "eps_a": float(m.group(2)),
+            "stopped_at_cs": int(m.group(3))}
 
 
 def _latest_checkpoint(workdir: Path) -> tuple[Path, int] | None:
@@ -285,6 +313,14 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "ckpt_every": steps_for_strain(sh["checkpoint_strain"], rate, dt),
         "series": str(series),
         "workdir": str(workdir),
+        # stopping at critical state: the check at each segment end (cs_check.lmp)
+        "stop_at_cs": int(bool(sh["stop_at_cs"])),
+        "cs_min_strain": sh["cs_min_strain"],
+        "cs_window": sh["cs_window"],
+        "cs_rate_tol": sh["cs_rate_tol"],
+        "cs_e_tol": sh["cs_e_tol"],
+        "python": sys.executable,
+        "cs_tool": str(Path(critical_state.__file__).resolve()),
     }
     if run["path"] == "bm":
         variables.update(bm.fix_values(cfg["bm"], rate, sample["d_min"] / 2.0))
@@ -305,31 +341,45 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         workdir.mkdir(parents=True)
         previous, checkpoint = None, None
     past_wall = previous["wall_time_s"] if previous else 0.0
-    write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall})
+    past_cpu = previous.get("cpu_time_s", 0.0) if previous else 0.0
+    write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall, "cpu_time_s": past_cpu})
 
     try:
         if checkpoint is None:
-            wall = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg, ranks)
+            wall, cpu = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg, ranks)
         else:
             ckpt, step = checkpoint
             clean_series(series, up_to_step=step)
             if crush:
                 clean_series(workdir / "crush.txt", up_to_step=step)
-            wall = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)}, log,
-                              cfg, ranks)
+            wall, cpu = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)},
+                                   log, cfg, ranks)
     except RunFailed as exc:
         write_json(stamp, {"fingerprint": fingerprint,
-                           "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0)})
+                           "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0),
+                           "cpu_time_s": past_cpu + getattr(exc, "cpu_time_s", 0.0)})
         raise
     clean_series(series)
     if crush:
         clean_series(workdir / "crush.txt")
+    done = sheared_line(log)
+    # the cost model's prediction for the steps this run took (consolidation included),
+    # in core-seconds, beside the measured CPU time (README "Cost model")
+    pred = cost.predict_run(cfg, run)
+    core_s_per_step = pred["core_hours"] * 3600.0 / pred["steps"]
+    predicted_cpu = core_s_per_step * (done["steps"] + pred["steps"] - nsteps)
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
                                "confining_stress", "crushing")},
         "path": run["path"], "strain_rate": rate, "d50": sample["d50"],
-        "density": cfg["material"]["density"], "timestep_s": dt, "n_steps": nsteps,
-        "wall_time_s": past_wall + wall, "resumed": int(checkpoint is not None),
+        "density": cfg["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
+        "n_steps_planned": nsteps, "stop_at_cs": int(bool(sh["stop_at_cs"])),
+        # stopped: ended at critical state before its final strain
+        "stopped_at_cs": int(done["stopped_at_cs"] and done["steps"] < nsteps),
+        "strain_end": done["eps_a"],
+        "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
+        "predicted_cpu_time_s": predicted_cpu,
+        "resumed": int(checkpoint is not None),
         "seed": cfg["seed"], "config_hash": config_hash(cfg),
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": cfg["study"], "final_strain": sh["final_strain"],
@@ -347,7 +397,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
             sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
-    netcdf_io.write_run(series, meta_path, out_nc, window=sh["cs_window"])
+    netcdf_io.write_run(series, meta_path, out_nc, window=sh["cs_window"],
+                        rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"])
     if crush:
         crushing.attach_outputs(out_nc, workdir, workdir / "crush.txt", crush["psd_strains"])
     os.replace(series, out_series)

@@ -30,8 +30,8 @@ DEFAULTS: dict = {
     "preparation": {"max_rate": 500.0, "gain": 0.2, "tolerance": 0.005, "ke_tolerance": 1.0e-4,
                     "check_every": 2000, "max_steps": 2_000_000},
     "shear": {"timestep_fraction": 0.2, "gain": 0.2, "max_rate": None, "output_strain": 0.0025,
-              "thermo_strain": 0.01, "cs_window": 0.05,
-              "checkpoint_strain": 0.01},
+              "thermo_strain": 0.01, "cs_window": 0.05, "cs_rate_tol": 0.05, "cs_e_tol": 0.005,
+              "checkpoint_strain": 0.01, "stop_at_cs": False, "cs_min_strain": 0.10},
     "runs": {},
     "bm": {},
     # Otsubo et al. (2017) rough surfaces: rms roughness Sq of each particle [m] and the
@@ -123,6 +123,11 @@ def validate_semantics(cfg: dict) -> None:
                 f"{side:.3g} m, less than 4 d_max = {4 * psd.d_max:.3g} m across; give more "
                 f"particles (about {math.ceil(smp['n_particles'] * (4 * psd.d_max / side) ** 3)}) "
                 "or a narrower size range")
+    sh = cfg["shear"]
+    if sh["stop_at_cs"] and sh["cs_min_strain"] > sh["final_strain"]:
+        raise ConfigError(f"shear.cs_min_strain: {sh['cs_min_strain']} is beyond shear.final_strain "
+                          f"{sh['final_strain']}, so stop_at_cs could never stop a run; give a "
+                          "smaller cs_min_strain or set stop_at_cs: false")
     if not run_table(cfg):
         raise ConfigError("runs: the study has no runs; give at least one of runs.undrained, "
                           "runs.drained, runs.constant_p, runs.crushing")

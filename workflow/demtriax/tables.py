@@ -398,16 +398,23 @@ def provenance_table(ds, labels) -> Table:
     sval = lambda name, i: str(ds[name].values[i]) if name in ds else "n/a"  # noqa: E731
     wall, steps, dt, imax = col("wall_time_s"), col("n_steps"), col("timestep_s"), \
         col("inertial_number_max")
-    header = ["run", "label", "wall time [s]", "steps", "steps/s", "Δt [s]", "largest I", "seed",
+    cpu, pred, end = col("cpu_time_s"), col("predicted_cpu_time_s"), col("strain_end")
+    header = ["run", "label", "wall time [s]", "CPU time [s]", "cost model [s]",
+              "model/measured", "steps", "end strain", "steps/s", "Δt [s]", "largest I", "seed",
               "LAMMPS", "package", "commit", "config hash"]
     rows, records = [], []
     for i in display_order(ds):
         rate = steps[i] / wall[i] if wall[i] > 0 else math.nan
-        rows.append([ids[i], labels[i], fmt(wall[i], digits=4), fmt(steps[i], digits=9),
+        ratio = pred[i] / cpu[i] if cpu[i] > 0 else math.nan
+        rows.append([ids[i], labels[i], fmt(wall[i], digits=4), fmt(cpu[i], digits=4),
+                     fmt(pred[i], digits=4), fmt(ratio, digits=3), fmt(steps[i], digits=9),
+                     fmt(end[i], digits=3),
                      fmt(rate, digits=3), fmt(dt[i], digits=3), fmt(imax[i], digits=2),
                      sval("seed", i), sval("lammps_version", i), sval("package_version", i),
                      sval("git_commit", i), sval("config_hash", i)])
-        records.append({"run": ids[i], "wall_time_s": wall[i], "n_steps": steps[i],
+        records.append({"run": ids[i], "wall_time_s": wall[i], "cpu_time_s": cpu[i],
+                        "predicted_cpu_time_s": pred[i], "model_over_measured": ratio,
+                        "n_steps": steps[i], "strain_end": end[i],
                         "steps_per_s": rate, "timestep_s": dt[i], "inertial_number_max": imax[i],
                         "seed": sval("seed", i), "lammps_version": sval("lammps_version", i),
                         "package_version": sval("package_version", i),
@@ -415,11 +422,24 @@ def provenance_table(ds, labels) -> Table:
     total = float(np.nansum(wall)) if n else 0.0
     return Table("provenance", "Runs: wall time and provenance", header, rows,
                  pd.DataFrame.from_records(records, columns=[
-                     "run", "wall_time_s", "n_steps", "steps_per_s", "timestep_s",
+                     "run", "wall_time_s", "cpu_time_s", "predicted_cpu_time_s",
+                     "model_over_measured", "n_steps", "strain_end", "steps_per_s", "timestep_s",
                      "inertial_number_max", "seed", "lammps_version", "package_version",
                      "git_commit", "config_hash"]),
                  [f"Total wall time of the runs: {total:.4g} s (LAMMPS runs only; runs may "
-                  f"have run in parallel)."])
+                  f"have run in parallel).", _cost_model_note(pred, cpu)])
+
+
+def _cost_model_note(pred, cpu) -> str:
+    """How well the cost model (demtriax.cost) predicted the measured CPU times."""
+    ok = np.isfinite(pred) & np.isfinite(cpu) & (cpu > 0)
+    if not ok.any():
+        return "Cost model: no run has both a prediction and a measured CPU time."
+    r = pred[ok] / cpu[ok]
+    within = int(np.sum(np.abs(r - 1.0) <= 0.30))
+    return (f"Cost model (demtriax.cost) against the measured CPU time, for the steps each run "
+            f"took: model/measured {np.min(r):.2f}-{np.max(r):.2f} (median {np.median(r):.2f}); "
+            f"{within} of {int(ok.sum())} runs within 30 %.")
 
 
 def all_tables(ds, labels, ref, csl) -> list[Table]:

@@ -96,7 +96,11 @@ properties:
       max_rate: {type: number, exclusiveMinimum: 0}
       output_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between outputs"}
       thermo_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between log lines"}
-      cs_window: {type: number, exclusiveMinimum: 0, description: "final axial-strain window for critical state"}
+      cs_window: {type: number, exclusiveMinimum: 0, description: "final axial-strain window for critical state (its means are the critical-state values; reached when they equal the window before's)"}
+      cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, description: "critical state: largest relative change of the p' and q window means"}
+      cs_e_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1, description: "critical state: largest change of the void-ratio window means"}
+      stop_at_cs: {type: boolean, description: "end a run at the first segment end (checkpoint_strain) where critical state is reached, instead of at final_strain"}
+      cs_min_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "stop_at_cs: no stop before this axial strain"}
       checkpoint_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between checkpoints (restart files)"}
   runs:
     type: object

@@ -1,0 +1,65 @@
+"""Stopping at critical state: a run ends at the first segment end where the critical-state
+test of demtriax.critical_state passes, and not before."""
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import tiny_study as tiny
+from demtriax import netcdf_io
+from demtriax.critical_state import critical_state
+
+RUN = "cv-smooth-G1e8"
+SHEAR = {"strain_rate": 20.0, "final_strain": 0.30, "output_strain": 0.002, "cs_window": 0.03,
+         "checkpoint_strain": 0.01, "stop_at_cs": True, "cs_min_strain": 0.08,
+         "cs_rate_tol": 0.1, "cs_e_tol": 0.01}
+CONFIG = tiny.config(
+    "stopcs", 5, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
+    shear=SHEAR)
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    work = tiny.study_dir(tmp_path_factory.mktemp("stopcs"), CONFIG)
+    tiny.snakemake(work, "--cores", "1", "results/stopcs/study.nc")
+    return work / "results" / "stopcs"
+
+
+def _cs(df):
+    return critical_state(df["axial_strain"], df["p_eff"], df["q"], df["void_ratio"],
+                          window=SHEAR["cs_window"], rate_tol=SHEAR["cs_rate_tol"],
+                          e_tol=SHEAR["cs_e_tol"])
+
+
+def test_run_stops_at_the_first_check_that_passes(study):
+    meta = json.loads((study / "runs" / f"{RUN}.json").read_text())
+    assert meta["stop_at_cs"] == 1 and meta["stopped_at_cs"] == 1
+    assert meta["n_steps"] < meta["n_steps_planned"]
+    assert SHEAR["cs_min_strain"] <= meta["strain_end"] < SHEAR["final_strain"]
+    df = netcdf_io.read_series(study / "runs" / f"{RUN}.series.txt")
+    assert int(df["step"].iloc[-1]) == meta["n_steps"]
+    assert df["axial_strain"].iloc[-1] == pytest.approx(meta["strain_end"], rel=1e-5)
+    # the same test, applied afterwards to the whole series, agrees that it is reached ...
+    assert _cs(df)["cs_reached"] is True
+    # ... and at the segment end before the stop (beyond the minimum strain) it was not
+    seg = round(SHEAR["checkpoint_strain"] / SHEAR["final_strain"] * meta["n_steps_planned"])
+    earlier = df[df["step"] <= meta["n_steps"] - seg]
+    assert earlier["axial_strain"].iloc[-1] >= SHEAR["cs_min_strain"]
+    assert _cs(earlier)["cs_reached"] is False
+
+
+def test_study_records_where_runs_stopped(study):
+    ds = xr.open_dataset(study / "study.nc")
+    assert int(ds["stopped_at_cs"].sel(run=RUN)) == 1
+    assert int(ds["cs_reached"].sel(run=RUN)) == 1
+    assert float(ds["strain_end"].sel(run=RUN)) < SHEAR["final_strain"]
+    assert float(ds["cpu_time_s"].sel(run=RUN)) > 0
+
+
+def test_cs_min_strain_beyond_final_strain_is_rejected():
+    from demtriax import study
+
+    bad = tiny.config("x", 1, CONFIG["runs"], shear={**SHEAR, "cs_min_strain": 0.4})
+    with pytest.raises(study.ConfigError, match="shear.cs_min_strain"):
+        study.load_config(bad)
