@@ -4,7 +4,7 @@
     .venv/bin/python benchmarks/bench_stop_at_cs.py [--cores 2]
 
 Runs the smoke study twice through the workflow: as configured (configs/smoke.yaml,
-shear.stop_at_cs true: every run ends at the first 1 % check from 10 % axial strain on
+shear.stop_at_cs true: every run ends at the first 1 % check from 15 % axial strain on
 where critical state is reached) and the same study with stop_at_cs false (every run to
 its final strain 25 %), under the study name smoke-fullstrain (its config is written to
 build/bench/).  Both share nothing but the code; the sample is the same (same seed).

@@ -37,12 +37,13 @@ shear:
   output_strain: 0.0025
   # critical state: the means over the last 3 % of axial strain; reached when they
   # are within 10 % (p', q) and 0.005 (e) of the means over the 3 % before. With
-  # stop_at_cs the runs end there (checked every 1 % from 10 % on), not at final_strain.
+  # stop_at_cs the runs end there (checked every 1 % from 15 % on: the crushing figures
+  # compare the crushing run with its twin at 15 %), not at final_strain.
   cs_window: 0.03
   cs_rate_tol: 0.10
   cs_e_tol: 0.005
   stop_at_cs: true
-  cs_min_strain: 0.10
+  cs_min_strain: 0.15
 bm:
   # the paper's constants (K_w 2.2 GPa, S_r 0.95, P_atm 100 kPa, P_a >= 0.25 P_atm,
   # cap 2.3e-9 per step, dissipation 0.9999 per step, the 1/2 of Appendix A), with the

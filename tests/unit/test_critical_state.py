@@ -101,19 +101,20 @@ def test_stop_check_writes_a_lammps_include(tmp_path):
     series.write_text("# step axial_strain p_eff q void_ratio\n" + rows + "\n")
     out = tmp_path / "cs_stop.lmp"
     args = ["check", str(series), str(out), "--window", "0.05", "--rate-tol", "0.05",
-            "--e-tol", "0.005", "--min-strain"]
-    assert mod.main(args + ["0.1"]) == 0
+            "--e-tol", "0.005"]
+    assert mod.main(args) == 0
     text = out.read_text()
     assert text.splitlines()[-1] == "variable cs_stop equal 1"
     assert text.startswith('print "CS CHECK eps_a=0.30000')
-    # not before the minimum strain, whatever the series says
-    assert mod.main(args + ["0.35"]) == 0
-    assert out.read_text() == "variable cs_stop equal 0\n"
     # a rising q is not critical state
     series.write_text("# step axial_strain p_eff q void_ratio\n" + "\n".join(
         f"{i} {x} {pp} {1e5 + 2e6 * x} {ee}" for i, (x, pp, ee) in enumerate(zip(ea, p, e))) + "\n")
-    assert mod.main(args + ["0.1"]) == 0
+    assert mod.main(args) == 0
     assert out.read_text().splitlines()[-1] == "variable cs_stop equal 0"
+    # nor is a series shorter than one window
+    series.write_text("# step axial_strain p_eff q void_ratio\n0 0.0 1 1 0.5\n1 0.01 1 1 0.5\n")
+    assert mod.main(args) == 0
+    assert out.read_text() == "variable cs_stop equal 0\n"
 
 
 def test_too_short_series_raises():

@@ -63,3 +63,14 @@ def test_cs_min_strain_beyond_final_strain_is_rejected():
     bad = tiny.config("x", 1, CONFIG["runs"], shear={**SHEAR, "cs_min_strain": 0.4})
     with pytest.raises(study.ConfigError, match="shear.cs_min_strain"):
         study.load_config(bad)
+
+
+def test_crushing_run_must_reach_its_last_grading_stage():
+    from demtriax import study
+
+    runs = {**CONFIG["runs"], "crushing": {"method": "CV", "contact": "smooth",
+                                           "shear_modulus": 1.0e8}}
+    bad = tiny.config("x", 1, runs, shear=SHEAR)          # cs_min_strain 0.08 < 0.15
+    with pytest.raises(study.ConfigError, match="crushing.psd_strains"):
+        study.load_config(bad)
+    study.load_config(tiny.config("x", 1, runs, shear={**SHEAR, "cs_min_strain": 0.15}))

@@ -29,7 +29,7 @@ Stopping at critical state
 can call it through its ``shell`` command between segments of a run) applies the
 same test to the series written so far and writes ``variable cs_stop equal 1``
 (reached) or ``0`` to OUT, a LAMMPS include file: the run stops at the first
-check at or after ``--min-strain`` that passes (workflow/lammps/shear_stage.lmp).
+check that passes (from ``shear.cs_min_strain`` on; workflow/lammps/shear_stage.lmp).
 """
 
 from __future__ import annotations
@@ -267,11 +267,11 @@ def read_columns(series_path, names=("axial_strain", "p_eff", "q", "void_ratio")
     return {n: data[:, cols.index(n)] for n in names}
 
 
-def stop_check(series_path, window: float, rate_tol: float, e_tol: float,
-               min_strain: float) -> tuple[bool, dict | None]:
-    """Has the run written to `series_path` reached critical state (at >= min_strain)?"""
+def stop_check(series_path, window: float, rate_tol: float,
+               e_tol: float) -> tuple[bool, dict | None]:
+    """Has the run written to `series_path` reached critical state?"""
     c = read_columns(series_path)
-    if c["axial_strain"].size == 0 or float(np.nanmax(c["axial_strain"])) < min_strain:
+    if c["axial_strain"].size == 0:
         return False, None
     try:
         cs = critical_state(c["axial_strain"], c["p_eff"], c["q"], c["void_ratio"],
@@ -290,9 +290,8 @@ def main(argv=None) -> int:
     chk.add_argument("--window", type=float, required=True)
     chk.add_argument("--rate-tol", type=float, required=True)
     chk.add_argument("--e-tol", type=float, required=True)
-    chk.add_argument("--min-strain", type=float, required=True)
     a = ap.parse_args(argv)
-    reached, cs = stop_check(a.series, a.window, a.rate_tol, a.e_tol, a.min_strain)
+    reached, cs = stop_check(a.series, a.window, a.rate_tol, a.e_tol)
     lines = [f"variable cs_stop equal {int(reached)}"]
     if cs is not None:
         lines.insert(0, f'print "CS CHECK eps_a={cs["strain_end"]:.5f} dp_rel={cs["dp_rel"]:.4f} '

@@ -315,7 +315,9 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "workdir": str(workdir),
         # stopping at critical state: the check at each segment end (cs_check.lmp)
         "stop_at_cs": int(bool(sh["stop_at_cs"])),
-        "cs_min_strain": sh["cs_min_strain"],
+        # checks are at segment ends: a quarter segment of slack, so that the end at
+        # cs_min_strain itself counts whatever the rounding of its strain
+        "cs_min_strain": sh["cs_min_strain"] - 0.25 * sh["checkpoint_strain"],
         "cs_window": sh["cs_window"],
         "cs_rate_tol": sh["cs_rate_tol"],
         "cs_e_tol": sh["cs_e_tol"],

@@ -128,7 +128,18 @@ def validate_semantics(cfg: dict) -> None:
         raise ConfigError(f"shear.cs_min_strain: {sh['cs_min_strain']} is beyond shear.final_strain "
                           f"{sh['final_strain']}, so stop_at_cs could never stop a run; give a "
                           "smaller cs_min_strain or set stop_at_cs: false")
-    if not run_table(cfg):
+    runs = run_table(cfg)
+    if sh["stop_at_cs"] and any(r["crushing"] for r in runs.values()):
+        from .crushing import settings as crushing_settings  # noqa: PLC0415
+
+        last = max(crushing_settings(cfg.get("crushing"))["psd_strains"])
+        if sh["cs_min_strain"] < last:
+            raise ConfigError(
+                f"shear.cs_min_strain: {sh['cs_min_strain']} is below {last}, the last grading "
+                "stage of the crushing run (crushing.psd_strains), which the crushing figures "
+                "compare with its uncrushed twin at that strain; with stop_at_cs give a "
+                f"cs_min_strain of at least {last}")
+    if not runs:
         raise ConfigError("runs: the study has no runs; give at least one of runs.undrained, "
                           "runs.drained, runs.constant_p, runs.crushing")
 
