@@ -1,7 +1,11 @@
-# Stability stress test of the time step: every run below is sheared (CV, 2 % axial strain)
-# with each time-step fraction f, from one prepared sample of the smoke scene; runs that
-# fix triax or LAMMPS stops are recorded with the cause.  Report: reports/bench-stability/.
+# Stability stress test: runs of the study below are sheared (2 % axial strain, the smoke
+# scene, 1000 particles) from one prepared sample with one knob moved from its default at a
+# time: the time-step fraction f, the servo gain, the BM cap, the strain rate, G and the
+# confining stress.  Runs that fix triax or LAMMPS stops are recorded with the cause; the
+# report gives per sweep and run the stable range, the first instability and the margin of
+# the default (demtriax/bench.py).  Report: reports/bench-stability/.
 #   snakemake --cores 2 --configfile configs/bench-stability.yaml
+# (65 LAMMPS runs, about 6 CPU-minutes in all: about 3 minutes on two free cores)
 study: bench-stability
 seed: 20200401
 material:
@@ -29,9 +33,26 @@ shear:
   cs_window: 0.005
 runs:
   undrained:
-    methods: [CV]
+    methods: [CV, BM]
     contacts: [smooth, rough]
     shear_moduli: [2.9e10, 1.46e9]
+  constant_p:
+    p: [1.5e5]                # G of the preparation (2.9e10): 12697 shear steps, so the
+                              # servo check (error > 50 % for 5000 steps) can act
 benchmark:
   stability:
-    timestep_fractions: [0.1, 0.2, 0.4, 0.7, 1.0, 1.5, 2.0, 3.0, 5.0]
+    # each list is a sweep; `runs` names the runs it shears (default: every run)
+    timestep_fractions: [0.1, 0.2, 0.4, 1.0, 1.5, 2.0]
+    gains: [0.05, 0.2, 0.5, 1.0]
+    bm_caps: [2.3e-9, 2.3e-7, 2.3e-5, 1.0e-3, 1.0e-2]
+    strain_rates: [5, 50, 500, 5000, 50000]
+    shear_moduli: [1.0e7, 2.0e7, 3.0e7, 1.0e8, 1.46e9, 1.0e10, 1.0e11]
+    confining_stresses: [1.5e5, 1.0e7, 3.0e7, 3.0e8, 1.0e9]
+    runs:
+      timestep_fractions: [cv-smooth-G2.9e10, cv-smooth-G1.46e9, cv-rough-G2.9e10,
+                           cv-rough-G1.46e9, bm-smooth-G1.46e9]
+      gains: [cv-smooth-G2.9e10, constp-p1.5e5]
+      bm_caps: [bm-smooth-G1.46e9]
+      strain_rates: [cv-smooth-G1.46e9]
+      shear_moduli: [cv-smooth-G1.46e9, cv-rough-G1.46e9]
+      confining_stresses: [cv-smooth-G1.46e9, constp-p1.5e5]

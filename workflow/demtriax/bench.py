@@ -1,60 +1,420 @@
 """Benchmarks run as part of the workflow (a config's `benchmark:` section).
 
-The stability sweep (configs/bench-stability.yaml): every run of the study's
-run table is sheared with each time-step fraction f of the sweep, from the one
-prepared sample.  A run that fix triax or LAMMPS stops (an overlap above 30 %
-of the radius, kinetic energy growing without load, a non-finite stress, lost
-atoms) is recorded as unstable with its cause: that is the measurement, not a
-failure of the workflow.  The report gives the stable range of f per contact
-law and G, and the margin of the study's default f below the first
-instability.
+The stability stress test (configs/bench-stability.yaml): runs of the study's
+run table are sheared, from the one prepared sample, with one knob moved away
+from its default at a time.  A case is (run, knob, value):
+
+=================  ===========================  =====================================  =======
+knob               list in benchmark.stability  what it sets                           worse
+=================  ===========================  =====================================  =======
+timestep_fraction  timestep_fractions           shear.timestep_fraction (dt = f dt_R)  larger
+gain               gains                        shear.gain (alpha of fix triax)        larger
+bm_cap             bm_caps                      bm.max_vol_strain_per_step (BM runs)   larger
+strain_rate        strain_rates                 shear.strain_rate (inertial number)    larger
+shear_modulus      shear_moduli                 the run's particle shear modulus G     smaller
+confining_stress   confining_stresses           the run's consolidation stress / p'    larger
+=================  ===========================  =====================================  =======
+
+Each list shears every run of the study (every BM run for bm_caps) unless
+`benchmark.stability.runs.<list>` names the runs.  A case whose value is the
+run's default is the run's baseline: it is computed once (job `<run>-default`)
+and shared by every sweep of that run.  Each job runs in its own process,
+`python -m demtriax.bench case ...` (main), as a Snakemake shell job.
+
+A run that fix triax or LAMMPS stops (an overlap above 30 % of the smaller
+radius, kinetic energy above p' sum(d^3), a servo that cannot hold its target,
+a non-finite stress, lost atoms, an isotropic stage that does not settle) is
+recorded as unstable with the cause it named: that is the measurement, not a
+failure of the workflow.  The report gives, per sweep and run, the largest
+stable value, the first unstable value with its cause, and the margin of the
+default: first_unstable / default where larger is less stable,
+default / first_unstable where smaller is.
 """
 
 from __future__ import annotations
 
+import argparse
 import copy
 import json
+import math
+import re
 import shutil
+import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
+from . import bm as bm_mod
 from . import netcdf_io, runner
-from .study import fmt_value
+from .study import ConfigError, fmt_value, run_timestep
+from .timestep import inertial_number, steps_for_strain
+
+REQUIRED_MARGIN = 2.0
+
+
+@dataclass(frozen=True)
+class Knob:
+    name: str        # the case's `knob`
+    key: str         # its list under benchmark.stability
+    tag: str         # in case ids: <run>-<tag><value>
+    title: str       # section title of the report
+    label: str       # axis label
+    worse: str       # "larger" or "smaller": the direction towards instability
+    reference: str | None = None   # "smallest": the tested value taken as the accurate limit
+    bm_only: bool = False
+    numerical: bool = True   # a setting of the method (q should not depend on it) or physics
+
+
+KNOBS: dict[str, Knob] = {k.name: k for k in [
+    Knob("timestep_fraction", "timestep_fractions", "f", "Time-step fraction f",
+         "time-step fraction f of the Rayleigh step", "larger", reference="smallest"),
+    Knob("gain", "gains", "gain", "Servo gain alpha",
+         "servo gain alpha of fix triax (shear.gain)", "larger"),
+    Knob("bm_cap", "bm_caps", "cap", "BM cap on the volumetric strain per step",
+         "bm.max_vol_strain_per_step", "larger", bm_only=True),
+    Knob("strain_rate", "strain_rates", "rate", "Strain rate (inertial number)",
+         "axial strain rate [1/s]", "larger", reference="smallest"),
+    Knob("shear_modulus", "shear_moduli", "G", "Particle shear modulus G (default f)",
+         "particle shear modulus G [Pa]", "smaller", numerical=False),
+    Knob("confining_stress", "confining_stresses", "sig", "Confining stress (overlap)",
+         "consolidation stress sigma'_0 or target p' [Pa]", "larger", numerical=False),
+]}
+BY_KEY = {k.key: k for k in KNOBS.values()}
+
+
+# ------------------------------------------------------------------ the cases
+def knob_default(cfg: dict, run: dict, knob: str) -> float:
+    """The value a run has for `knob` when nothing is swept."""
+    if knob == "timestep_fraction":
+        return float(cfg["shear"]["timestep_fraction"])
+    if knob == "gain":
+        return float(cfg["shear"]["gain"])
+    if knob == "bm_cap":
+        return float({**bm_mod.DEFAULTS, **(cfg.get("bm") or {})}["max_vol_strain_per_step"])
+    if knob == "strain_rate":
+        return float(cfg["shear"]["strain_rate"])
+    if knob == "shear_modulus":
+        return float(run["shear_modulus"])
+    if knob == "confining_stress":
+        return float(run["consolidation_stress"])
+    raise KeyError(f"unknown stability knob {knob!r} (known: {sorted(KNOBS)})")
+
+
+def apply_knob(cfg: dict, run: dict, knob: str | None, value: float | None) -> tuple[dict, dict]:
+    """The config and run of one case: copies of cfg and run with `knob` set to `value`."""
+    c, r = copy.deepcopy(cfg), copy.deepcopy(run)
+    if knob is None:
+        return c, r
+    v = float(value)
+    if knob == "timestep_fraction":
+        c["shear"]["timestep_fraction"] = v
+    elif knob == "gain":
+        c["shear"]["gain"] = v
+    elif knob == "bm_cap":
+        c["bm"] = {**(c.get("bm") or {}), "max_vol_strain_per_step": v}
+    elif knob == "strain_rate":
+        c["shear"]["strain_rate"] = v
+    elif knob == "shear_modulus":
+        r["shear_modulus"] = v
+    elif knob == "confining_stress":
+        r["consolidation_stress"] = v
+        r["confining_stress"] = v
+        if r.get("target") is not None:      # drained sigma_3, constant p'
+            r["target"] = v
+    else:
+        raise KeyError(f"unknown stability knob {knob!r} (known: {sorted(KNOBS)})")
+    return c, r
+
+
+def default_job(run_id: str) -> str:
+    return f"{run_id}-default"
 
 
 def stability_cases(cfg: dict, runs: dict) -> dict[str, dict]:
-    """case id -> {run, f}: every run of the study with every f of the sweep."""
-    fs = cfg["benchmark"]["stability"]["timestep_fractions"]
-    return {f"{rid}-f{fmt_value(f)}": {"run": rid, "f": float(f)} for rid in sorted(runs) for f in fs}
+    """case id -> {run, knob, value, default, job}, for every sweep of benchmark.stability.
+
+    `job` is the computation the case's result comes from: the case itself, or
+    `<run>-default` when the value is the run's default.  Raises ConfigError
+    naming the field for a sweep that names an unknown run, a cap sweep without
+    a BM run, or values that spell the same case id.
+    """
+    spec = (cfg.get("benchmark") or {}).get("stability") or {}
+    sel = spec.get("runs") or {}
+    field = "benchmark.stability"
+    unknown = sorted(set(sel) - set(BY_KEY))
+    if unknown:
+        raise ConfigError(f"{field}.runs: {unknown} are not sweeps (sweeps: {sorted(BY_KEY)})")
+    if not any(spec.get(k) for k in BY_KEY):
+        raise ConfigError(f"{field}: give at least one sweep ({', '.join(BY_KEY)})")
+    cases: dict[str, dict] = {}
+    for key, knob in BY_KEY.items():
+        values = spec.get(key)
+        if not values:
+            if sel.get(key):
+                raise ConfigError(f"{field}.runs.{key}: names runs for a sweep that is not given "
+                                  f"({field}.{key})")
+            continue
+        if key in sel:
+            chosen = list(sel[key])
+            missing = [r for r in chosen if r not in runs]
+            if missing:
+                raise ConfigError(f"{field}.runs.{key}: {missing} not in the study's run table "
+                                  f"(runs: {sorted(runs)})")
+            if knob.bm_only:
+                not_bm = [r for r in chosen if runs[r]["path"] != "bm"]
+                if not_bm:
+                    raise ConfigError(f"{field}.runs.{key}: {not_bm} are not BM runs; the cap "
+                                      "acts on the bulk-modulus method only")
+        else:
+            chosen = sorted(r for r in runs if not knob.bm_only or runs[r]["path"] == "bm")
+            if not chosen:
+                raise ConfigError(f"{field}.{key}: the study has no BM run to sweep the cap on; "
+                                  "add BM to runs.undrained.methods")
+        spelled: dict[str, float] = {}
+        for v in values:
+            s = fmt_value(float(v))
+            if s in spelled:
+                raise ConfigError(f"{field}.{key}: {spelled[s]!r} and {v!r} give the same case id "
+                                  f"(...-{knob.tag}{s}); make them differ in the first 5 digits")
+            spelled[s] = float(v)
+        for rid in chosen:
+            d = knob_default(cfg, runs[rid], knob.name)
+            for s, v in spelled.items():
+                cid = f"{rid}-{knob.tag}{s}"
+                cases[cid] = {"run": rid, "knob": knob.name, "value": v, "default": d,
+                              "job": default_job(rid) if v == d else cid}
+    return cases
 
 
-def run_stability_case(cfg: dict, run: dict, f: float, dense: Path, info: Path, plugin: Path,
-                       out_json: Path, log: Path) -> dict:
-    """Shear one run with time-step fraction f; record whether it stayed stable."""
-    case_cfg = copy.deepcopy(cfg)
-    case_cfg["shear"]["timestep_fraction"] = f
-    work = Path(tempfile.mkdtemp(dir=Path(out_json).parent, prefix=f".{Path(out_json).stem}."))
-    result = {"run": run["run_id"], "contact": run["contact"], "method": run["method"],
-              "shear_modulus": run["shear_modulus"], "f": f}
+def stability_jobs(cases: dict[str, dict]) -> dict[str, dict]:
+    """job id -> {run, knob, value}: the distinct computations behind the cases.
+
+    The baseline job `<run>-default` has knob and value None.
+    """
+    jobs: dict[str, dict] = {}
+    for cid, c in cases.items():
+        if c["job"] == cid:
+            jobs[cid] = {"run": c["run"], "knob": c["knob"], "value": c["value"]}
+        else:
+            jobs[c["job"]] = {"run": c["run"], "knob": None, "value": None}
+    return dict(sorted(jobs.items()))
+
+
+# ----------------------------------------------------------------- one case
+_CAUSE_KINDS = [
+    ("overlap", re.compile(r"overlap of", re.I)),
+    ("kinetic energy", re.compile(r"kinetic energy", re.I)),
+    ("servo", re.compile(r"servo cannot hold", re.I)),
+    ("not settled", re.compile(r"did not settle", re.I)),
+    ("non-finite stress", re.compile(r"not finite", re.I)),
+    ("lost atoms", re.compile(r"lost atoms", re.I)),
+]
+
+
+def cause_kind(cause: str) -> str:
+    """A short name for a failure cause: overlap, kinetic energy, servo, ... or other."""
+    if not cause:
+        return ""
+    for name, pat in _CAUSE_KINDS:
+        if pat.search(cause):
+            return name
+    return "other"
+
+
+def _series_stats(path: Path, rate: float, d50: float, density: float) -> dict:
+    """Extremes of a (possibly partial) series: overlaps, servo error, inertial number."""
     try:
-        meta = runner.shear(case_cfg, run, dense, info, plugin, work / "run.nc",
-                            work / "run.series.txt", log)
-        last = netcdf_io.read_series(work / "run.series.txt").iloc[-1]
-        result.update(stable=True, cause="", wall_time_s=meta["wall_time_s"],
-                      timestep_s=meta["timestep_s"], n_steps=meta["n_steps"],
-                      axial_strain_end=float(last["axial_strain"]), p_end=float(last["p_eff"]),
-                      q_end=float(last["q"]))
-    except runner.RunFailed as exc:
-        result.update(stable=False, cause=runner.failure_cause(log), message=str(exc)[:500],
-                      wall_time_s=getattr(exc, "wall_time_s", float("nan")))
+        df = netcdf_io.read_series(path)
+    except (OSError, ValueError):
+        return {}
+    out = {"series_rows": int(len(df))}
+    for col, name in [("overlap_max", "overlap_max_series"), ("overlap_mean", "overlap_mean_series"),
+                      ("servo_error", "servo_error_max_series")]:
+        if col in df.columns:
+            out[name] = float(df[col].abs().max() if col == "servo_error" else df[col].max())
+    if "p_eff" in df.columns and len(df):
+        out["p_min_series"] = float(df.p_eff.min())
+        out["inertial_number_max_series"] = float(
+            max(inertial_number(rate, d50, density, float(p)) for p in df.p_eff
+                if p > 0) if (df.p_eff > 0).any() else math.nan)
+    return out
+
+
+def _failure_place(log: Path) -> tuple[str, int | None]:
+    """Where a run stopped: 'consolidation' (before its isotropic stage settled) or 'shear',
+    and the step number the cause names (shear steps count from the start of shearing)."""
+    try:
+        text = Path(log).read_text(errors="replace")
+    except OSError:
+        return "", None
+    stage = "shear" if re.search(r"^settled at", text, re.M) else "consolidation"
+    m = re.search(r"^ERROR.*?at step (\d+)", text, re.M)
+    return stage, int(m.group(1)) if m else None
+
+
+def run_stability_case(cfg: dict, run: dict, knob: str | None, value: float | None, dense: Path,
+                       info: Path, plugin: Path, out_json: Path, log: Path) -> dict:
+    """Shear one run with `knob` set to `value` (None: the baseline); record whether it held."""
+    case_cfg, case_run = apply_knob(cfg, run, knob, value)
+    sample = json.loads(Path(info).read_text())
+    rate = float(case_cfg["shear"]["strain_rate"])
+    g = float(case_run["shear_modulus"])
+    dt = run_timestep(case_cfg, sample["d_min"], g)
+    density = float(case_cfg["material"]["density"])
+    result = {
+        "job": Path(out_json).stem, "run": run["run_id"], "contact": run["contact"],
+        "method": run["method"], "run_shear_modulus": float(run["shear_modulus"]),
+        "knob": knob or "default", "value": float(value) if value is not None else math.nan,
+        # the case's settings, whatever was swept
+        "timestep_fraction": float(case_cfg["shear"]["timestep_fraction"]),
+        "gain": float(case_cfg["shear"]["gain"]), "strain_rate": rate, "shear_modulus": g,
+        "confining_stress": float(case_run["consolidation_stress"]),
+        "timestep_s": dt, "n_steps": steps_for_strain(case_cfg["shear"]["final_strain"], rate, dt),
+        "d50": float(sample["d50"]), "density": density, "n_particles": int(sample["n"]),
+        "inertial_number": inertial_number(rate, sample["d50"], density,
+                                           case_run["consolidation_stress"]),
+    }
+    if run["path"] == "bm":
+        vals = bm_mod.fix_values(case_cfg["bm"], rate, sample["d_min"] / 2.0)
+        result["bm_cap_applied"] = vals["bm_cap"]
+        result["bm_cap_strain_ratio"] = vals["bm_cap"] / (rate * dt)
+    work = Path(tempfile.mkdtemp(dir=Path(out_json).parent, prefix=f".{Path(out_json).stem}."))
+    try:
+        try:
+            meta = runner.shear(case_cfg, case_run, dense, info, plugin, work / "run.nc",
+                                work / "run.series.txt", log)
+            series = work / "run.series.txt"
+            last = netcdf_io.read_series(series).iloc[-1]
+            result.update(stable=True, cause="", cause_kind="", stage="", fail_step=None,
+                          wall_time_s=meta["wall_time_s"],
+                          cpu_time_s=meta.get("cpu_time_s", math.nan), timestep_s=meta["timestep_s"],
+                          n_steps=meta["n_steps"], axial_strain_end=float(last["axial_strain"]),
+                          p_end=float(last["p_eff"]), q_end=float(last["q"]))
+        except runner.RunFailed as exc:
+            series = work / "run.work" / "series.txt"
+            cause = runner.failure_cause(log)
+            stage, step = _failure_place(log)
+            result.update(stable=False, cause=cause, cause_kind=cause_kind(cause), stage=stage,
+                          fail_step=step, message=str(exc).split(" | log:")[0][:500],
+                          wall_time_s=getattr(exc, "wall_time_s", math.nan),
+                          cpu_time_s=getattr(exc, "cpu_time_s", math.nan))
+            if stage == "shear" and step is not None:
+                result["fail_axial_strain"] = step * rate * dt
+        result.update(_series_stats(series, rate, sample["d50"], density))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     runner.write_json(Path(out_json), result)
     return result
 
 
-def stability_report(case_jsons: list[Path], out_dir: Path, default_f: float) -> list[Path]:
-    """stability.csv, stability.png and index.md: the stable f range per contact law and G."""
+def case_config(cfg: dict) -> dict:
+    """The part of the study config a case depends on: all but the `benchmark` section
+    (so that adding a value to a sweep reruns no case of the others)."""
+    return {k: v for k, v in cfg.items() if k != "benchmark"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python -m demtriax.bench case --config CFG.json --run RUN [--knob K --value V] ...
+
+    One case in its own process (a Snakemake shell job, cheaper than a spawned
+    `run:` job): CFG.json is the study's validated config (case_config).
+    """
+    ap = argparse.ArgumentParser(prog="python -m demtriax.bench",
+                                 description="Run one case of the stability stress test.")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("case", help="shear one run with one knob moved")
+    c.add_argument("--config", required=True, type=Path, help="the study's config as JSON")
+    c.add_argument("--run", required=True, help="run id of the study's run table")
+    c.add_argument("--knob", default="default", choices=["default", *KNOBS],
+                   help="the knob to move (default: none, the run's baseline)")
+    c.add_argument("--value", type=float, default=None, help="the knob's value")
+    for name in ("dense", "info", "plugin", "out", "log"):
+        c.add_argument(f"--{name}", required=True, type=Path)
+    a = ap.parse_args(argv)
+    from . import env  # noqa: PLC0415
+    from .study import run_table  # noqa: PLC0415
+
+    env.ensure_runtime_env()
+    cfg = json.loads(a.config.read_text())
+    runs = run_table(cfg)
+    if a.run not in runs:
+        ap.error(f"--run {a.run}: not in the study's run table (runs: {sorted(runs)})")
+    knob = None if a.knob == "default" else a.knob
+    if (knob is None) != (a.value is None):
+        ap.error("--knob and --value go together (neither for the baseline)")
+    run_stability_case(cfg, runs[a.run], knob, a.value, a.dense, a.info, a.plugin, a.out, a.log)
+    return 0
+
+
+# ------------------------------------------------------------------ the report
+def stability_limits(values, stable, default: float, worse: str) -> dict:
+    """The stable window around `default` and the margin of the default.
+
+    Walking from the default towards `worse` ("larger" or "smaller"), the first
+    unstable value ends the window: a stable value beyond it does not widen it.
+    margin = first_unstable / default (larger is less stable) or
+    default / first_unstable (smaller is); NaN if no tested value was unstable
+    in that direction, and then margin_at_least = the largest stable ratio
+    tested.  The same walk the other way gives the other side's first
+    instability, if any (e.g. a servo gain too low to hold its target).
+    """
+    if worse not in ("larger", "smaller"):
+        raise ValueError(f"worse must be 'larger' or 'smaller', got {worse!r}")
+    pts = sorted((float(v), bool(s)) for v, s in zip(values, stable))
+
+    def walk(seq):
+        ok, bad = math.nan, math.nan
+        for v, s in seq:
+            if not s:
+                bad = v
+                break
+            ok = v
+        return ok, bad
+
+    up = walk([p for p in pts if p[0] >= default])
+    down = walk([p for p in reversed(pts) if p[0] <= default])
+    (ok, bad), (ok_o, bad_o) = (up, down) if worse == "larger" else (down, up)
+
+    def ratio(x):
+        return x / default if worse == "larger" else default / x
+
+    margin = ratio(bad) if not math.isnan(bad) else math.nan
+    at_least = ratio(ok) if math.isnan(bad) and not math.isnan(ok) else math.nan
+    if not math.isnan(margin):
+        meets = "yes" if margin >= REQUIRED_MARGIN else "no"
+    elif not math.isnan(at_least) and at_least >= REQUIRED_MARGIN:
+        meets = "yes (no instability found)"
+    else:
+        meets = "not shown (too few values beyond the default)"
+    return {"largest_stable": ok, "first_unstable": bad, "margin": margin,
+            "margin_at_least": at_least, "meets_2x": meets,
+            "other_side_last_stable": ok_o, "other_side_first_unstable": bad_o}
+
+
+def _g(x, fmt="{:g}") -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return fmt.format(x)
+
+
+def _ratio_text(x: float) -> str:
+    return f"{x:.2f}x" if x < 100 else f"{x:,.0f}x"
+
+
+def _margin_text(s: dict) -> str:
+    if not math.isnan(s["margin"]):
+        return _ratio_text(s["margin"])
+    if not math.isnan(s["margin_at_least"]):
+        return "> " + _ratio_text(s["margin_at_least"])
+    return "-"
+
+
+def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Path) -> list[Path]:
+    """index.md, stability.csv, stability_summary.csv and stability_<knob>.png per sweep.
+
+    `cases` is stability_cases(...); `job_jsons` the results of its jobs
+    (run_stability_case), one per job of stability_jobs(cases).
+    """
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
@@ -63,26 +423,61 @@ def stability_report(case_jsons: list[Path], out_dir: Path, default_f: float) ->
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    rows = [json.loads(Path(p).read_text()) for p in case_jsons]
-    df = pd.DataFrame(rows).sort_values(["contact", "shear_modulus", "f"])
-    # accuracy before blow-up: q at the end of the shear against the smallest f's
-    q_ref = df.groupby(["contact", "shear_modulus"]).q_end.transform("first")
-    df["q_end_rel_dev"] = (df.q_end - q_ref) / q_ref
+    results = {}
+    for p in job_jsons:
+        r = json.loads(Path(p).read_text())
+        results[r.get("job", Path(p).stem)] = r
+    missing = sorted({c["job"] for c in cases.values()} - set(results))
+    if missing:
+        raise ValueError(f"stability report: no result for jobs {missing}")
+    rows = []
+    for cid, c in sorted(cases.items()):
+        r = {k: v for k, v in results[c["job"]].items() if k not in ("knob", "value", "message")}
+        rows.append({"case": cid, "knob": c["knob"], "value": c["value"], "default": c["default"],
+                     "worse": KNOBS[c["knob"]].worse, **r})
+    df = pd.DataFrame(rows)
+    for col in ("n_steps", "p_end", "q_end", "overlap_max_series", "servo_error_max_series",
+                "inertial_number", "inertial_number_max_series", "wall_time_s", "cpu_time_s",
+                "fail_step"):
+        if col not in df:
+            df[col] = math.nan
+    for col in ("cause", "cause_kind", "stage"):
+        df[col] = df[col].fillna("") if col in df else ""
+    order = [k for k in KNOBS if k in set(df.knob)]
+    df["knob_order"] = df.knob.map(order.index)
+    df = df.sort_values(["knob_order", "run", "value"]).drop(columns="knob_order")
+    df["q_end_rel_to_default"] = math.nan
     summary = []
-    for (contact, g), grp in df.groupby(["contact", "shear_modulus"]):
-        unstable = grp[~grp.stable]
-        first_bad = float(unstable.f.min()) if len(unstable) else float("nan")
-        stable_below = grp[grp.f < first_bad] if len(unstable) else grp
-        summary.append({"contact": contact, "shear_modulus": g,
-                        "largest_stable_f": float(stable_below[stable_below.stable].f.max()),
-                        "first_unstable_f": first_bad,
-                        "cause": unstable.sort_values("f").cause.iloc[0] if len(unstable) else "",
-                        "default_f": default_f,
-                        "q_end_dev_at_default": float(grp[grp.f == default_f].q_end_rel_dev.iloc[0])
-                        if (grp.f == default_f).any() else float("nan"),
-                        "margin": first_bad / default_f if len(unstable) else float("nan")})
+    for knob in order:
+        spec = KNOBS[knob]
+        for rid, grp in df[df.knob == knob].groupby("run", sort=True):
+            d = float(grp.default.iloc[0])
+            lim = stability_limits(grp.value, grp.stable, d, spec.worse)
+            base = grp[grp.value == d]
+            q_def = float(base.q_end.iloc[0]) if len(base) else math.nan
+            if q_def == q_def and q_def != 0:
+                df.loc[grp.index, "q_end_rel_to_default"] = (grp.q_end - q_def) / q_def
+            first = grp[grp.value == lim["first_unstable"]]
+            other = grp[grp.value == lim["other_side_first_unstable"]]
+            row = {"knob": knob, "run": rid, "contact": grp.contact.iloc[0],
+                   "method": grp.method.iloc[0], "run_shear_modulus": grp.run_shear_modulus.iloc[0],
+                   "worse": spec.worse, "default": d, "n_values": len(grp),
+                   "tested_min": float(grp.value.min()), "tested_max": float(grp.value.max()),
+                   **lim,
+                   "cause": first.cause.iloc[0] if len(first) else "",
+                   "cause_kind": first.cause_kind.iloc[0] if len(first) else "",
+                   "stage": first.stage.iloc[0] if len(first) else "",
+                   "other_side_cause": other.cause.iloc[0] if len(other) else "",
+                   "q_end_dev_default_vs_reference": math.nan, "reference_value": math.nan}
+            if spec.reference == "smallest":
+                ref = grp[grp.stable].sort_values("value")
+                if len(ref) and len(base) and bool(base.stable.iloc[0]):
+                    q_ref = float(ref.q_end.iloc[0])
+                    row["reference_value"] = float(ref.value.iloc[0])
+                    row["q_end_dev_default_vs_reference"] = (q_def - q_ref) / q_ref
+            summary.append(row)
     summ = pd.DataFrame(summary)
-    written = []
+    written: list[Path] = []
 
     def atomic(path: Path, write):
         with netcdf_io.atomic_output(path) as tmp:
@@ -92,34 +487,199 @@ def stability_report(case_jsons: list[Path], out_dir: Path, default_f: float) ->
     atomic(out_dir / "stability.csv", lambda t: df.to_csv(t, index=False))
     atomic(out_dir / "stability_summary.csv", lambda t: summ.to_csv(t, index=False))
 
-    fig, ax = plt.subplots(figsize=(8.5, 3.2))
-    labels = []
-    for k, ((contact, g), grp) in enumerate(df.groupby(["contact", "shear_modulus"])):
-        labels.append(f"{contact}, G = {g / 1e9:g} GPa")
-        ok, bad = grp[grp.stable], grp[~grp.stable]
-        ax.scatter(ok.f, [k] * len(ok), marker="o", color="tab:green", label="stable" if k == 0 else None)
-        ax.scatter(bad.f, [k] * len(bad), marker="x", color="tab:red", s=60,
-                   label="stopped: unstable" if k == 0 else None)
-    ax.axvline(default_f, color="k", ls="--", lw=1, label=f"default f = {default_f:g}")
-    ax.set_yticks(range(len(labels)), labels)
-    ax.set_xscale("log")
-    ax.set_xlabel("time-step fraction f of the Rayleigh step")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    fig.tight_layout()
-    atomic(out_dir / "stability.png", lambda t: fig.savefig(t, format="png", dpi=150))
-    plt.close(fig)
+    markers = {"overlap": "X", "kinetic energy": "s", "servo": "^", "not settled": "v",
+               "non-finite stress": "D", "lost atoms": "P", "other": "*"}
+    for knob in order:
+        spec = KNOBS[knob]
+        sub = df[df.knob == knob]
+        groups = list(sub.groupby("run", sort=True))
+        fig, (ax, ax2) = plt.subplots(
+            2, 1, sharex=True, figsize=(8.5, 3.4 + 0.45 * len(groups)),
+            gridspec_kw={"height_ratios": [0.6 + 0.45 * len(groups), 2.2]})
+        seen = set()
+        for k, (rid, grp) in enumerate(groups):
+            ok, bad = grp[grp.stable], grp[~grp.stable]
+            ax.scatter(ok.value, [k] * len(ok), marker="o", color="tab:green",
+                       label=None if "stable" in seen else "stable")
+            seen.add("stable")
+            for kind, b in bad.groupby("cause_kind"):
+                lab = f"stopped: {kind}"
+                ax.scatter(b.value, [k] * len(b), marker=markers.get(kind, "*"), color="tab:red",
+                           s=60, label=None if lab in seen else lab)
+                seen.add(lab)
+            ax.plot([grp.default.iloc[0]] * 2, [k - 0.35, k + 0.35], color="k", lw=1.5,
+                    label=None if "default" in seen else "default of the run")
+            seen.add("default")
+            srow = summ[(summ.knob == knob) & (summ.run == rid)].iloc[0]
+            at = srow.first_unstable if not math.isnan(srow.first_unstable) else (
+                srow.tested_max if spec.worse == "larger" else srow.tested_min)
+            edge = "center" if not math.isnan(srow.first_unstable) else (
+                "right" if spec.worse == "larger" else "left")
+            ax.annotate(f"margin {_margin_text(srow)}", (at, k), xytext=(0, 9),
+                        textcoords="offset points", ha=edge, fontsize=7)
+            # the lower panel: what a stable case still shows
+            if spec.numerical:
+                y = 1.0 + ok.q_end_rel_to_default
+            else:
+                y = ok.overlap_max_series
+            ax2.plot(ok.value, y, marker="o", ms=4, lw=1, label=rid)
+        ax.set_yticks(range(len(groups)), [rid for rid, _ in groups])
+        ax.set_ylim(-0.7, len(groups) - 0.2)
+        ax.set_xscale("log")
+        ax.set_title(f"{spec.title}: {spec.worse} is less stable", fontsize=10)
+        if knob == "strain_rate":
+            # I = rate d50 sqrt(density / p'): one factor if every run has the same p', d50
+            factor = (sub.inertial_number / sub.value).round(12).unique()
+            if len(factor) == 1 and factor[0] > 0:
+                top = ax.secondary_xaxis("top", functions=(lambda x, c=factor[0]: x * c,
+                                                           lambda x, c=factor[0]: x / c))
+                top.set_xlabel("inertial number I (p' = consolidation stress)", fontsize=8)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        if spec.numerical:
+            ax2.axhline(1.0, color="0.6", lw=0.8)
+            ax2.set_ylabel("q at the end /\nq at the default", fontsize=8)
+        else:
+            ax2.set_ylabel("largest overlap_max\n/ mean radius", fontsize=8)
+        ax2.set_xlabel(spec.label)
+        ax2.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="stable cases",
+                   title_fontsize=8)
+        fig.tight_layout()
+        atomic(out_dir / f"stability_{knob}.png", lambda t: fig.savefig(t, format="png", dpi=130))
+        plt.close(fig)
 
-    lines = ["# Stability of the time step", "",
-             f"Every run sheared with each f (dt = f x Rayleigh step of the smallest particle and "
-             f"the run's G); the default is f = {default_f:g}. An unstable run is one that fix "
-             "triax or LAMMPS stopped, with the cause it named.", "",
-             "| contact | G [GPa] | largest stable f | first unstable f | margin of the default | "
-             "q at the end, default f vs smallest f | cause |",
-             "|---|---|---|---|---|---|---|"]
-    for r in summary:
-        lines.append(f"| {r['contact']} | {r['shear_modulus'] / 1e9:g} | {r['largest_stable_f']:g} | "
-                     f"{r['first_unstable_f']:g} | {r['margin']:.2f}x | "
-                     f"{100 * r['q_end_dev_at_default']:+.1f} % | {r['cause']} |")
-    lines += ["", "![stability](stability.png)", "", "All cases: `stability.csv`."]
-    atomic(out_dir / "index.md", lambda t: Path(t).write_text("\n".join(lines) + "\n"))
+    atomic(out_dir / "index.md", lambda t: Path(t).write_text(_index_md(df, summ, order)))
     return written
+
+
+def _index_md(df, summ, order) -> str:
+    jobs = df.drop_duplicates("job")
+    wall = float(jobs.wall_time_s.sum())
+    cpu = float(jobs.cpu_time_s.sum()) if "cpu_time_s" in jobs else math.nan
+    n_part = float(df.n_particles.max()) if "n_particles" in df else math.nan
+    lines = [
+        "# Stability stress test",
+        "",
+        f"Each case shears one run of the study's run table ({_g(n_part, '{:.0f}')} particles, "
+        f"{_g(float(df.n_steps.max()), '{:.0f}')} shear steps at most) from the one prepared "
+        "sample with one knob moved from its default, all else at the study's values (the "
+        "sweeps: `benchmark.stability` of the study's config). A case is unstable when fix triax or LAMMPS stopped it, "
+        "with the cause it named: an overlap above 30 % of the smaller radius, kinetic energy "
+        "above p' sum(d^3) (both checked every 20 steps), a servo error above 50 % for 5000 "
+        "steps in a row, a non-finite stress, lost atoms, or an isotropic stage that did not "
+        "settle. *Stage* says whether it stopped while consolidating to the run's stress with "
+        "the run's G and time step (the start of every run) or while shearing; *step* is the "
+        "step the cause names (shear steps count from the start of shearing).",
+        "",
+        f"{len(df)} cases from {len(jobs)} LAMMPS runs (a case at a run's default value is that "
+        f"run's baseline, run once); LAMMPS time {_g(cpu, '{:.0f}')} CPU-s, "
+        f"{wall:.0f} s wall, in all.",
+        "",
+        f"**Margin of the default**: first unstable / default for a knob where larger is less "
+        f"stable, default / first unstable where smaller is (G). Required: at least "
+        f"{REQUIRED_MARGIN:g}x. \"> x\" means that no tested value was unstable in that "
+        "direction and x is the largest stable ratio tested: the margin is larger, by how much "
+        "is not measured.",
+        "",
+        "## Summary",
+        "",
+        "| sweep | run | default | largest stable | first unstable | margin | >= 2x | stage | cause |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for _, s in summ.iterrows():
+        edge = s.tested_max if s.worse == "larger" else s.tested_min
+        lines.append(f"| {s.knob} ({s.worse} is worse) | {s.run} | {s.default:g} | "
+                     f"{_g(s.largest_stable)} | {_g(s.first_unstable)} | {_margin_text(s)} | "
+                     f"{s.meets_2x} | {s.stage or '-'} | "
+                     f"{s.cause_kind or 'none up to ' + _g(edge)} |")
+    for knob in order:
+        spec = KNOBS[knob]
+        sub, ss = df[df.knob == knob], summ[summ.knob == knob]
+        how = ("first unstable / default" if spec.worse == "larger"
+               else "default / first unstable")
+        lines += ["", f"## {spec.title}", "",
+                  f"Sweep `benchmark.stability.{spec.key}`: {spec.label}. {spec.worse.capitalize()} "
+                  f"is less stable; margin = {how}.", ""]
+        lines += ["| run | default | tested | largest stable | first unstable | margin | stage, step "
+                  "| cause | other side: first unstable, cause |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for _, s in ss.iterrows():
+            first = sub[(sub.run == s.run) & (sub.value == s.first_unstable)]
+            where = "-"
+            if len(first):
+                f0 = first.iloc[0]
+                step = f0.get("fail_step")
+                where = (f"{f0.stage}, {int(step)}" if step is not None and step == step
+                         else f0.stage)
+            other = "-" if math.isnan(s.other_side_first_unstable) else \
+                f"{s.other_side_first_unstable:g}: {s.other_side_cause}"
+            lines.append(f"| {s.run} | {s.default:g} | {s.tested_min:g} .. {s.tested_max:g} "
+                         f"({s.n_values}) | {_g(s.largest_stable)} | {_g(s.first_unstable)} | "
+                         f"{_margin_text(s)} | {where} | {s.cause or '-'} | {other} |")
+        quiet = ss[ss.first_unstable.isna()]
+        if len(quiet):
+            lines += ["", "Without an instability:", ""]
+            for _, s in quiet.iterrows():
+                g = sub[(sub.run == s.run) & sub.stable]
+                lo_n, hi_n = float(g.n_steps.min()), float(g.n_steps.max())
+                steps = (_g(lo_n, "{:.0f}") if lo_n == hi_n or math.isnan(lo_n)
+                         else f"{lo_n:.0f} to {hi_n:.0f}")
+                text = (f"- {s.run}: no check tripped from {s.tested_min:g} to {s.tested_max:g} "
+                        f"({len(g)} stable cases, {steps} shear steps)")
+                dev = g.q_end_rel_to_default.dropna()
+                if spec.numerical and len(dev):
+                    lo, hi = dev.idxmin(), dev.idxmax()
+                    text += (f"; q at the end against the default: {100 * dev[lo]:+.1f} % at "
+                             f"{g.value[lo]:g} to {100 * dev[hi]:+.1f} % at {g.value[hi]:g}")
+                lines.append(text + ".")
+        if spec.reference == "smallest":
+            lines += ["", f"q at the end of the shear, default against the smallest stable "
+                      f"{spec.name} tested (the accurate limit):", ""]
+            for _, s in ss.iterrows():
+                if not math.isnan(s.q_end_dev_default_vs_reference):
+                    lines.append(f"- {s.run}: {100 * s.q_end_dev_default_vs_reference:+.1f} % "
+                                 f"(reference {s.reference_value:g})")
+        lines += ["", "Per case: shear steps, the end of the shear, the largest overlap along the "
+                  "series (overlap_max, / mean radius; the 30 % check uses the smaller radius of "
+                  "each contact) and the largest servo error"
+                  + ("; I = rate d50 sqrt(density / p') with p' the consolidation stress "
+                     "(quasi-static below about 1e-3) and the largest I along the series"
+                     if knob == "strain_rate" else "") + ":", ""]
+        head = ["case", "value", "stable", "steps", "p' end [kPa]", "q end [kPa]"]
+        if spec.numerical:
+            head.append("q end vs default")
+        head += ["overlap_max / mean r", "servo error"]
+        if knob == "strain_rate":
+            head += ["I", "largest I"]
+        head.append("cause")
+        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for _, r in sub.iterrows():
+            cells = [r.case, f"{r.value:g}", "yes" if r.stable else "no",
+                     _g(r.get("n_steps", math.nan), "{:.0f}"),
+                     _g(r.get("p_end", math.nan) / 1e3, "{:.4g}"),
+                     _g(r.get("q_end", math.nan) / 1e3, "{:.4g}")]
+            if spec.numerical:
+                cells.append(_g(100 * r.q_end_rel_to_default, "{:+.1f} %"))
+            cells += [_g(r.get("overlap_max_series", math.nan), "{:.3f}"),
+                      _g(r.get("servo_error_max_series", math.nan), "{:.3g}")]
+            if knob == "strain_rate":
+                cells += [_g(r.inertial_number, "{:.2e}"),
+                          _g(r.get("inertial_number_max_series", math.nan), "{:.2e}")]
+            cells.append(r.cause_kind if isinstance(r.cause_kind, str) and r.cause_kind else "-")
+            lines.append("| " + " | ".join(cells) + " |")
+        lines += ["", f"![{knob}](stability_{knob}.png)"]
+    lines += ["", "## What the checks can see", "",
+              "- The overlap and kinetic-energy checks run with fix triax's stiffness estimate, "
+              "every 20 steps: a run of fewer steps (the fastest strain rates) is checked once "
+              "or not at all while shearing.",
+              "- The servo check needs 5000 steps in a row with an error above 50 %: it cannot "
+              "trip in a run of fewer shear steps (the steps column).",
+              "- fix triax accepts a gain alpha in (0, 1] only, and the schema allows the same: "
+              "the gain cannot be pushed past 1.",
+              "- The checks see instabilities, not inaccuracy: a case that ran to its end can "
+              "still be wrong (q against the default above).",
+              "", "All cases: `stability.csv`; per sweep and run: `stability_summary.csv`."]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -194,7 +194,11 @@ properties:
       stability:
         type: object
         additionalProperties: false
-        required: [timestep_fractions]
+        minProperties: 1
+        description: >
+          The stability stress test (demtriax/bench.py): each list is a sweep of one knob, every
+          other setting at the study's value; every run of the study is sheared with each value
+          (every BM run for bm_caps) unless `runs` names the runs of that sweep.
         properties:
           timestep_fractions:
             type: array
@@ -202,6 +206,47 @@ properties:
             uniqueItems: true
             items: {type: number, exclusiveMinimum: 0, maximum: 20}
             description: the f of dt = f dt_Rayleigh to sweep, for every run (beyond 1 to find the blow-up)
+          gains:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 1}
+            description: "the servo gain alpha (shear.gain) to sweep; fix triax accepts (0, 1]"
+          bm_caps:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 0.01}
+            description: "the BM cap bm.max_vol_strain_per_step to sweep, for the BM runs (per step of bm.reference_scene if given)"
+          strain_rates:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e6}
+            description: "the axial strain rate shear.strain_rate [1/s] to sweep (quasi-static to far too fast)"
+          shear_moduli:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
+            description: "the particle shear modulus G [Pa] to give the runs, at the study's timestep_fraction"
+          confining_stresses:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}
+            description: "the consolidation stress [Pa] of the runs (and the target of drained and constant-p' runs)"
+          runs:
+            type: object
+            additionalProperties: false
+            description: "per sweep, the run ids it shears (default: every run; every BM run for bm_caps)"
+            properties:
+              timestep_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              gains: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              bm_caps: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              strain_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
   slurm:
     type: object
     additionalProperties: false
