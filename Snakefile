@@ -18,6 +18,7 @@ include: "workflow/rules/shear.smk"
 include: "workflow/rules/gather.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/bench.smk"
+include: "workflow/rules/bench_accuracy.smk"
 
 # Under a cluster executor (profiles/slurm) these cheap steps run on the submitting
 # host; only the LAMMPS jobs (prepare, shear) are submitted.
@@ -28,7 +29,7 @@ rule all:
     default_target: True
     input:
         # a benchmark config's product is its benchmark report; a study's, its study.nc and report
-        [f"{REPORTS}/index.md"] if BENCH_STABILITY else [STUDY_NC, REPORT_INDEX],
+        [f"{REPORTS}/index.md"] if BENCH_STABILITY or BENCH_ACCURACY else [STUDY_NC, REPORT_INDEX],
 
 
 onerror:

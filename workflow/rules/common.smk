@@ -29,6 +29,7 @@ STUDY_NC = f"{RES}/study.nc"
 CS_CSV = f"{RES}/cs_summary.csv"
 REPORT_INDEX = f"{REPORTS}/index.html"
 BENCH_STABILITY = bool((CFG.get("benchmark") or {}).get("stability"))
+BENCH_ACCURACY = bool((CFG.get("benchmark") or {}).get("accuracy"))
 
 wildcard_constraints:
     run="|".join(re.escape(r) for r in RUNS) if RUNS else "^$",

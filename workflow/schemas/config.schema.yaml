@@ -247,6 +247,36 @@ properties:
               strain_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+      accuracy:
+        type: object
+        additionalProperties: false
+        required: [reference, cases]
+        description: >
+          Run time against error (configs/bench-accuracy.yaml, demtriax/bench_accuracy.py): every
+          case runs the study's runs with its overrides on top of the study's settings, against
+          a conservative reference. Overrides are dotted keys of the config, e.g.
+          shear.strain_rate: 10; each case's config is validated like a study's.
+        properties:
+          reference:
+            type: object
+            description: overrides of the reference case (conservative settings)
+            propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"}
+          cases:
+            type: object
+            minProperties: 1
+            description: case name -> overrides; the case 'baseline' (no overrides) is required
+            propertyNames:
+              pattern: "^[A-Za-z0-9_.-]+$"
+              not: {const: reference}
+            additionalProperties:
+              type: [object, "null"]
+              propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"}
+          chosen:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: string}
+            description: the cases proposed as the study's defaults, reported with their error and speed-up (default [baseline])
   slurm:
     type: object
     additionalProperties: false

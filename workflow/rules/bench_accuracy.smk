@@ -1,0 +1,100 @@
+# Run time against error (a config's `benchmark.accuracy`), e.g.
+#   snakemake --cores 2 --configfile configs/bench-accuracy.yaml
+# One sample per distinct sample/preparation/material/seed, one job per (case, run),
+# one report.  demtriax/bench_accuracy.py has the details.
+
+if BENCH_ACCURACY:
+    from demtriax import bench_accuracy as dtx_acc
+    from demtriax import resources as dtx_res
+
+    ACC = dtx_acc.plan(config)           # every case config validated; stops on a bad override
+    ACC_DIR = f"{RES}/bench/accuracy"
+    ACC_CASES = ACC["cases"]
+    ACC_RUNS = ACC["runs"]
+    ACC_SAMPLE_USERS = {k: sorted(c for c, v in ACC_CASES.items() if v["sample"] == k)
+                        for k in ACC["samples"]}
+
+    # a dry run shows the predicted cost of every case (full final strain; a run that stops
+    # at critical state costs less)
+    if workflow.dryrun or {"-n", "--dry-run", "--dryrun"} & set(sys.argv):
+        print(dtx_acc.cost_table(ACC), file=sys.stderr)
+
+    localrules: bench_accuracy_report
+
+    rule bench_accuracy_sample:
+        input:
+            plugin=PLUGIN,
+        output:
+            data=f"{ACC_DIR}/samples/{{sample}}/dense.data",
+            info=f"{ACC_DIR}/samples/{{sample}}/dense.json",
+            record=f"{ACC_DIR}/samples/{{sample}}/sample.json",
+        params:
+            cfg=lambda wc: {k: ACC["samples"][wc.sample][k] for k in dtx_acc.SAMPLE_SECTIONS},
+        log:
+            f"{RES}/logs/bench-accuracy/sample-{{sample}}.log",
+        wildcard_constraints:
+            sample="|".join(re.escape(s) for s in ACC["samples"]),
+        threads: CFG["lammps"]["ranks"]
+        resources:
+            **dtx_res.job_resources(CFG, "prepare"),
+        run:
+            dtx_acc.run_isolated("prepare-sample", {
+                "cfg": ACC["samples"][wildcards.sample], "key": wildcards.sample,
+                "plugin": input.plugin, "out_dir": str(Path(output.record).parent),
+                "log": log[0], "users": ACC_SAMPLE_USERS[wildcards.sample]}, Path(log[0]))
+
+    def _acc_run(wildcards, input, output, log):
+        c = ACC_CASES[wildcards.case]
+        dtx_acc.run_isolated("run-case", {
+            "cfg": c["config"], "case": wildcards.case, "overrides": c["overrides"],
+            "knob": c["knob"], "sample": c["sample"], "run": ACC_RUNS[wildcards.run],
+            "dense": input.data, "prep_json": input.info, "plugin": input.plugin,
+            "out_json": output.json, "out_series": output.series, "log": log[0]}, Path(log[0]))
+
+    # the reference's two runs are the longest: a rule of their own, to start them first
+    for _name, _cases, _priority in (("bench_accuracy_reference_run", [dtx_acc.REFERENCE], 10),
+                                     ("bench_accuracy_run",
+                                      [c for c in ACC_CASES if c != dtx_acc.REFERENCE], 0)):
+        rule:
+            name: _name
+            input:
+                data=lambda wc: f"{ACC_DIR}/samples/{ACC_CASES[wc.case]['sample']}/dense.data",
+                info=lambda wc: f"{ACC_DIR}/samples/{ACC_CASES[wc.case]['sample']}/dense.json",
+                plugin=PLUGIN,
+            output:
+                json=f"{ACC_DIR}/runs/{{case}}/{{run}}.json",
+                series=f"{ACC_DIR}/runs/{{case}}/{{run}}.series.txt",
+            params:
+                # a change to a case's settings reruns that case alone
+                cfg=lambda wc: dtx_study.config_hash(ACC_CASES[wc.case]["config"]),
+            log:
+                f"{RES}/logs/bench-accuracy/{{case}}/{{run}}.log",
+            wildcard_constraints:
+                case="|".join(re.escape(c) for c in _cases),
+                run="|".join(re.escape(r) for r in ACC_RUNS),
+            priority: _priority
+            threads: CFG["lammps"]["ranks"]
+            resources:
+                mem_mb=lambda wc: dtx_res.job_resources(ACC_CASES[wc.case]["config"], "shear",
+                                                        ACC_RUNS[wc.run])["mem_mb"],
+                runtime=lambda wc: dtx_res.job_resources(ACC_CASES[wc.case]["config"], "shear",
+                                                         ACC_RUNS[wc.run])["runtime"],
+            run:
+                _acc_run(wildcards, input, output, log)
+
+    rule bench_accuracy_report:
+        input:
+            runs=expand(f"{ACC_DIR}/runs/{{case}}/{{run}}.json", case=sorted(ACC_CASES),
+                        run=sorted(ACC_RUNS)),
+            samples=expand(f"{ACC_DIR}/samples/{{sample}}/sample.json",
+                           sample=sorted(ACC["samples"])),
+        output:
+            f"{REPORTS}/index.md",
+            f"{REPORTS}/cases.csv",
+            f"{REPORTS}/all_cases.png",
+            f"{REPORTS}/series.png",
+            expand(f"{REPORTS}/knobs_{{m}}.png", m=list(dtx_acc.MEASURES)),
+        run:
+            dtx_acc.accuracy_report([Path(p) for p in input.runs],
+                                    [Path(p) for p in input.samples], Path(output[0]).parent,
+                                    ACC["undrained"], ACC["drained"], ACC["chosen"])
