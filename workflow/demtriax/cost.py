@@ -19,12 +19,16 @@ import math
 from .study import CONTACT_LAW, run_timestep, sample_psd
 from .timestep import steps_for_strain
 
-# seconds per particle-step, one rank, including fix triax, damping and output,
-# by contact-law input file (workflow/lammps/contact_<law>.lmp), measured on the
-# 2-core reference machine: smoke scene (1000 particles, CV, 29 GPa) 1.75-1.94e-7 with
-# pair triax/contact, 2.9-3.9e-7 with stock pair granular; rough costs as smooth
-# (benchmarks/bench_contact.py: ratio 0.99)
-COST_PER_PARTICLE_STEP = {"hm_stock": 3.3e-7, "hm": 1.9e-7, "rough": 1.9e-7}
+# CPU seconds per particle-step, one rank, of a whole workflow run (consolidation, fix
+# triax, damping, contact statistics and output at the output interval, the critical-state
+# checks), by contact-law input file (workflow/lammps/contact_<law>.lmp), measured on the
+# 2-core reference machine: 2.53e-7 for pair triax/contact, least squares through the
+# origin over the 14 runs of the smoke study on an idle machine (smooth and rough, BM, CV,
+# drained, constant p', crushing; model/measured 0.80-1.22 with 2.5e-7), checked against the
+# 38 runs of the accuracy benchmark (N 600-2000, 8-100 /s, f 0.1-0.7; 35 within 30 %).
+# Stock pair granular: 2.9-3.9e-7 in the smoke scene (an older measurement).  The bare
+# force loop costs less (benchmarks/bench_contact.py: 1.73e-7 at 4000 particles).
+COST_PER_PARTICLE_STEP = {"hm_stock": 3.3e-7, "hm": 2.5e-7, "rough": 2.5e-7}
 PARALLEL_EFFICIENCY = 0.85
 # the isotropic consolidation of a run to its own stress, in servo checks
 CONSOLIDATION_CHECKS = 3
