@@ -10,6 +10,7 @@ so a change to a run's parameters reruns that run alone.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import math
@@ -61,7 +62,9 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def _schema() -> dict:
+    """The config schema, read once per process (a benchmark plan validates every case)."""
     return coerce_numbers(yaml.safe_load(SCHEMA.read_text()))
 
 
