@@ -159,8 +159,9 @@ def _fake_case(tmp, case, knob, overrides, m_u, m_d, p_cs, e_cs, cpu, sample="s1
                "method": "CV" if run == U else "drained", "strain_rate": rate,
                "timestep_fraction": 0.2, "output_strain": 0.0025, "cs_window": 0.05,
                "stop_at_cs": False, "neighbor": "bin", "skin_fraction": 0.3, "seed": 1,
-               "n_particles": 1000, "n_steps": 1000, "wall_time_s": 1.5 * cpu / 2,
-               "cpu_time_s": cpu / 2, "cpu_time_source": "runner",
+               "n_particles": 1000, "n_steps": 1000, "n_steps_planned": 1000, "stopped_at_cs": 0,
+               "wall_time_s": 1.5 * cpu / 2,
+               "cpu_time_s": cpu / 2,
                **acc.run_measures(series, 0.05, rate, 7e-4, 2675.0)}
         (d / f"{run}.json").write_text(json.dumps(rec))
         paths.append(d / f"{run}.json")

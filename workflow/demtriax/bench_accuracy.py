@@ -24,9 +24,8 @@ processes (and its wall time and steps); speed-ups are the reference's and the
 baseline's time over the case's.  Cases that change only the seed measure the
 sample-to-sample noise floor, drawn as a band on every figure.
 
-The LAMMPS stages run in a child Python process (`python -m
-demtriax.bench_accuracy`), so that their CPU time (getrusage of its children)
-is theirs alone whatever else the workflow runs at the same time.
+The CPU times are the runner's: user + system time of each LAMMPS process
+(runner.run_lammps), its own whatever else the workflow runs at the same time.
 """
 
 from __future__ import annotations
@@ -35,12 +34,7 @@ import copy
 import hashlib
 import json
 import math
-import os
-import resource
 import shutil
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -223,44 +217,18 @@ def cost_table(p: dict) -> str:
 
 
 # ----------------------------------------------------------------- running
-def _children_cpu() -> float:
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
-
-
-def run_isolated(command: str, args: dict, log: Path | None = None) -> None:
-    """Run `command` of this module's CLI in a child Python with `args` (JSON-able)."""
-    where = Path(args["out_json"]).parent if args.get("out_json") else None
-    fd, name = tempfile.mkstemp(prefix=".bench-accuracy.", suffix=".json", dir=where)
-    os.close(fd)
-    try:
-        Path(name).write_text(json.dumps(args, default=str))
-        env = dict(os.environ)
-        pkg_parent = str(Path(__file__).resolve().parents[1])
-        rest = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
-        env["PYTHONPATH"] = os.pathsep.join([pkg_parent, *rest])
-        proc = subprocess.run([sys.executable, "-m", "demtriax.bench_accuracy", command, name],
-                              env=env, capture_output=True, text=True)
-        if proc.returncode != 0:
-            tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-15:])
-            raise RuntimeError(f"bench_accuracy {command} failed (exit {proc.returncode})"
-                               + (f": log {log}" if log else "") + f"\n{tail}")
-    finally:
-        Path(name).unlink(missing_ok=True)
-
-
 def prepare_sample(cfg: dict, key: str, plugin: Path, out_dir: Path, log: Path,
                    users: list[str]) -> dict:
     """make_sample + prepare of one shared sample; sample.json adds their times and users."""
     out_dir = Path(out_dir)
-    t0, c0 = time.perf_counter(), _children_cpu()
+    t0 = time.perf_counter()
     runner.make_sample(cfg, out_dir / "loose.data", out_dir / "loose.json")
     info = runner.prepare(cfg, out_dir / "loose.data", out_dir / "loose.json", Path(plugin),
                           out_dir / "dense.data", out_dir / "dense.json", Path(log))
     rec = {"sample": key, "users": sorted(users), "n": info["n"], "seed": cfg["seed"],
            "dense_void_ratio": info["dense_void_ratio"], "p_eff": info["p_eff"],
            "coordination": info["coordination"], "prepare_wall_time_s": info["wall_time_s"],
-           "wall_time_s": time.perf_counter() - t0, "cpu_time_s": _children_cpu() - c0,
+           "wall_time_s": time.perf_counter() - t0, "cpu_time_s": info["cpu_time_s"],
            "timestep_s": info["timestep_s"],
            "sections": {k: cfg[k] for k in SAMPLE_SECTIONS}}
     runner.write_json(out_dir / "sample.json", rec)
@@ -321,34 +289,25 @@ def run_case(cfg: dict, case: str, overrides: dict, knob: str, sample: str, run:
     out_json = Path(out_json)
     work = out_json.parent / f".{out_json.stem}.work"
     work.mkdir(parents=True, exist_ok=True)
-    c0 = _children_cpu()
     meta = runner.shear(cfg, run, Path(dense), Path(prep_json), Path(plugin), work / "run.nc",
                         work / "run.series.txt", Path(log))
-    cpu_here = _children_cpu() - c0
     series = netcdf_io.read_series(work / "run.series.txt")
     sh = cfg["shear"]
     rec = {"case": case, "overrides": overrides, "knob": knob, "sample": sample,
            "run": run["run_id"], "method": run["method"], "path": run["path"],
            "strain_rate": sh["strain_rate"], "timestep_fraction": sh["timestep_fraction"],
            "output_strain": sh["output_strain"], "final_strain": sh["final_strain"],
-           "cs_window": sh["cs_window"], "stop_at_cs": bool(sh.get("stop_at_cs", False)),
+           "cs_window": sh["cs_window"], "stop_at_cs": bool(sh["stop_at_cs"]),
            "neighbor": cfg["lammps"]["neighbor"], "skin_fraction": cfg["lammps"]["skin_fraction"],
            "seed": cfg["seed"], "n_particles": meta["n_particles"],
            "timestep_s": meta["timestep_s"], "n_steps": meta["n_steps"],
-           "wall_time_s": meta["wall_time_s"], "resumed": meta.get("resumed", 0),
+           "wall_time_s": meta["wall_time_s"], "cpu_time_s": meta["cpu_time_s"],
+           "resumed": meta["resumed"], "n_steps_planned": meta["n_steps_planned"],
+           "stopped_at_cs": meta["stopped_at_cs"],
            "config_hash": meta["config_hash"], "lammps_version": meta["lammps_version"],
            "git_commit": meta["git_commit"]}
-    if "cpu_time_s" in meta:
-        rec.update(cpu_time_s=float(meta["cpu_time_s"]), cpu_time_source="runner")
-    else:
-        rec.update(cpu_time_s=cpu_here, cpu_time_source="getrusage of the LAMMPS process")
-    # stop_at_cs: the runner's own record of where the run ended (n_steps = steps run)
-    for k in ("n_steps_planned", "stopped_at_cs"):
-        if k in meta:
-            rec[k] = meta[k]
     rec.update(run_measures(series, sh["cs_window"], sh["strain_rate"], meta["d50"],
-                            meta["density"], rate_tol=sh.get("cs_rate_tol", cs_mod.DEFAULT_RATE_TOL),
-                            e_tol=sh.get("cs_e_tol", cs_mod.DEFAULT_E_TOL)))
+                            meta["density"], rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"]))
     with netcdf_io.atomic_output(Path(out_series)) as tmp:
         shutil.copyfile(work / "run.series.txt", tmp)
     runner.write_json(out_json, rec)
@@ -378,13 +337,12 @@ def case_table(run_records: list[dict], undrained: str, drained: str):
             "cs_reached_undrained": u["cs_reached"], "cs_reached_drained": d["cs_reached"],
             "strain_end_undrained": u["strain_end"], "strain_end_drained": d["strain_end"],
             "steps": u["n_steps"] + d["n_steps"],
-            "steps_planned": u.get("n_steps_planned", u["n_steps"]) + d.get("n_steps_planned", d["n_steps"]),
-            "stopped_at_cs_undrained": bool(u.get("stopped_at_cs", 0)),
-            "stopped_at_cs_drained": bool(d.get("stopped_at_cs", 0)),
+            "steps_planned": u["n_steps_planned"] + d["n_steps_planned"],
+            "stopped_at_cs_undrained": bool(u["stopped_at_cs"]),
+            "stopped_at_cs_drained": bool(d["stopped_at_cs"]),
             "e_start_undrained": u["e_start"], "e_start_drained": d["e_start"],
             "cpu_time_s": u["cpu_time_s"] + d["cpu_time_s"],
             "wall_time_s": u["wall_time_s"] + d["wall_time_s"],
-            "cpu_time_source": u["cpu_time_source"],
             "n_particles": u["n_particles"], "strain_rate": u["strain_rate"],
             "timestep_fraction": u["timestep_fraction"], "output_strain": u["output_strain"],
             "neighbor": u["neighbor"], "skin_fraction": u["skin_fraction"],
@@ -683,7 +641,8 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
     L += ["", "e_0: void ratio at the start of shearing, after the run's own consolidation to its "
           "stress from the shared sample. Steps: time steps of the two shear stages, as the "
           "runner counts them (without the consolidation). "
-          f"CPU time source: {ref['cpu_time_source']}. All columns, with more: `cases.csv`.", ""]
+          "CPU time: user + system time of the LAMMPS processes. All columns, with more: "
+          "`cases.csv`.", ""]
     bad = df[df["cs_note"].astype(str).str.len() > 0]
     for c, row in bad.iterrows():
         L += [f"`{c}`: no critical-state values ({row['cs_note']}).", ""]
@@ -879,22 +838,3 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
 
 
 # ----------------------------------------------------------------- CLI (child process)
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if len(argv) != 2 or argv[0] not in ("run-case", "prepare-sample"):
-        print("usage: python -m demtriax.bench_accuracy {run-case|prepare-sample} ARGS.json",
-              file=sys.stderr)
-        return 2
-    from . import env  # noqa: PLC0415
-
-    env.ensure_runtime_env()
-    args = json.loads(Path(argv[1]).read_text())
-    if argv[0] == "run-case":
-        run_case(**args)
-    else:
-        prepare_sample(**args)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -211,7 +211,7 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
                  **_convergence_vars(cfg, sample, sigma0),
                  "out_data": str(tmp), "thermo_every": cfg["preparation"]["check_every"]}
     try:
-        wall, _ = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg, ranks)
+        wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg, ranks)
     except RunFailed:
         tmp.unlink(missing_ok=True)
         raise
@@ -224,7 +224,7 @@ def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_da
     info = {**sample, "dense_void_ratio": float(m.group(1)), "p_eff": float(m.group(2)),
             "coordination": float(m.group(3)), "dense_volume": float(m.group(4)),
             "confining_stress": sigma0, "prep_shear_modulus": g, "timestep_s": dt,
-            "wall_time_s": wall, "lammps_version": lammps_version(log)}
+            "wall_time_s": wall, "cpu_time_s": cpu, "lammps_version": lammps_version(log)}
     os.replace(tmp, out_data)
     write_json(out_json, info)
     return info

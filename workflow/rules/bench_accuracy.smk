@@ -38,18 +38,16 @@ if BENCH_ACCURACY:
         resources:
             **dtx_res.job_resources(CFG, "prepare"),
         run:
-            dtx_acc.run_isolated("prepare-sample", {
-                "cfg": ACC["samples"][wildcards.sample], "key": wildcards.sample,
-                "plugin": input.plugin, "out_dir": str(Path(output.record).parent),
-                "log": log[0], "users": ACC_SAMPLE_USERS[wildcards.sample]}, Path(log[0]))
+            dtx_acc.prepare_sample(ACC["samples"][wildcards.sample], wildcards.sample,
+                                   Path(input.plugin), Path(output.record).parent, Path(log[0]),
+                                   ACC_SAMPLE_USERS[wildcards.sample])
 
     def _acc_run(wildcards, input, output, log):
         c = ACC_CASES[wildcards.case]
-        dtx_acc.run_isolated("run-case", {
-            "cfg": c["config"], "case": wildcards.case, "overrides": c["overrides"],
-            "knob": c["knob"], "sample": c["sample"], "run": ACC_RUNS[wildcards.run],
-            "dense": input.data, "prep_json": input.info, "plugin": input.plugin,
-            "out_json": output.json, "out_series": output.series, "log": log[0]}, Path(log[0]))
+        dtx_acc.run_case(c["config"], wildcards.case, c["overrides"], c["knob"], c["sample"],
+                         ACC_RUNS[wildcards.run], Path(input.data), Path(input.info),
+                         Path(input.plugin), Path(output.json), Path(output.series),
+                         Path(log[0]))
 
     # the reference's two runs are the longest: a rule of their own, to start them first
     for _name, _cases, _priority in (("bench_accuracy_reference_run", [dtx_acc.REFERENCE], 10),
