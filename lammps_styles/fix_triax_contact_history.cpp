@@ -437,14 +437,7 @@ int FixTriaxContactHistory::pack_reverse_comm(int n, int first, double *buf)
   if (commflag == NPARTNER) {
     for (int i = first; i < first + n; i++) buf[m++] = npartner[i];
   } else {
-    for (int i = first; i < first + n; i++) {
-      buf[m++] = npartner[i];
-      const int s = pstart[i];
-      for (int k = 0; k < npartner[i]; k++) {
-        buf[m++] = (double) ptag[s + k];
-        for (int d = 0; d < NVAL; d++) buf[m++] = pval[NVAL * (s + k) + d];
-      }
-    }
+    for (int i = first; i < first + n; i++) m += pack_partners(i, buf + m);
   }
   return m;
 }

@@ -44,6 +44,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from . import bm as bm_mod
 from . import netcdf_io, runner
 from .study import ConfigError, fmt_value, run_timestep
@@ -234,9 +236,10 @@ def _series_stats(path: Path, rate: float, d50: float, density: float) -> dict:
             out[name] = float(df[col].abs().max() if col == "servo_error" else df[col].max())
     if "p_eff" in df.columns and len(df):
         out["p_min_series"] = float(df.p_eff.min())
-        out["inertial_number_max_series"] = float(
-            max(inertial_number(rate, d50, density, float(p)) for p in df.p_eff
-                if p > 0) if (df.p_eff > 0).any() else math.nan)
+        p = df.p_eff.to_numpy(float)
+        out["inertial_number_max_series"] = (
+            float(np.max(inertial_number(rate, d50, density, p[p > 0]))) if (p > 0).any()
+            else math.nan)
     return out
 
 
@@ -287,7 +290,7 @@ def run_stability_case(cfg: dict, run: dict, knob: str | None, value: float | No
             last = netcdf_io.read_series(series).iloc[-1]
             result.update(stable=True, cause="", cause_kind="", stage="", fail_step=None,
                           wall_time_s=meta["wall_time_s"],
-                          cpu_time_s=meta.get("cpu_time_s", math.nan), timestep_s=meta["timestep_s"],
+                          cpu_time_s=meta["cpu_time_s"], timestep_s=meta["timestep_s"],
                           n_steps=meta["n_steps"], axial_strain_end=float(last["axial_strain"]),
                           p_end=float(last["p_eff"]), q_end=float(last["q"]))
         except runner.RunFailed as exc:
