@@ -52,3 +52,20 @@ def test_table_lists_every_run(paper):
     for rid in runs:
         assert rid in text
     assert "prepare" in text and "total" in text
+
+
+def test_predicted_cpu_for_the_steps_a_run_took():
+    from demtriax import cost, study
+    from demtriax.timestep import steps_for_strain
+
+    cfg = study.load_config(study.REPO / "configs" / "smoke.yaml")
+    run = study.run_table(cfg)["cv-smooth-G2.9e10"]
+    pred = cost.predict_run(cfg, run)
+    planned = steps_for_strain(cfg["shear"]["final_strain"], cfg["shear"]["strain_rate"],
+                               pred["timestep_s"])
+    # a run to its final strain costs what predict_run says, one rank
+    assert cost.predicted_cpu_seconds(cfg, run, planned) == pytest.approx(pred["seconds"])
+    # half the shear steps: the consolidation is still paid in full
+    consolidation = pred["steps"] - planned
+    half = cost.predicted_cpu_seconds(cfg, run, planned // 2)
+    assert half == pytest.approx(pred["seconds"] * (planned // 2 + consolidation) / pred["steps"])

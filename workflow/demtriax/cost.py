@@ -8,8 +8,9 @@ fines) and the run's G (demtriax.timestep), N the configured particle count (a
 crushing run's growth in N is not predicted).  c_law is the measured
 cost of one particle-step of a contact law on one rank of this project's
 2-core reference machine (see the README's performance section); efficiency
-is the parallel efficiency on more ranks.  `compare` checks the model against
-the wall times a finished study measured.
+is the parallel efficiency on more ranks.  `predicted_cpu_seconds` gives the
+prediction for the steps a finished run took, which the runner records beside
+the run's measured CPU time.
 """
 
 from __future__ import annotations
@@ -106,13 +107,11 @@ def _hms(seconds: float) -> str:
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
-def compare(cfg: dict, runs: dict, measured: dict) -> list[dict]:
-    """Predicted against measured wall time per run (measured: run id -> seconds)."""
-    out = []
-    for rid, wall in sorted(measured.items()):
-        if rid not in runs:
-            continue
-        pred = predict_run(cfg, runs[rid])
-        out.append({"run": rid, "predicted_s": pred["seconds"], "measured_s": wall,
-                    "ratio": pred["seconds"] / wall})
-    return out
+def predicted_cpu_seconds(cfg: dict, run: dict, shear_steps: int) -> float:
+    """The model's CPU time (core-seconds) of a run that sheared `shear_steps` steps
+    (fewer than predicted if it stopped at critical state), its consolidation included."""
+    pred = predict_run(cfg, run)
+    sh = cfg["shear"]
+    planned = steps_for_strain(sh["final_strain"], sh["strain_rate"], pred["timestep_s"])
+    core_s_per_step = pred["core_hours"] * 3600.0 / pred["steps"]
+    return core_s_per_step * (shear_steps + pred["steps"] - planned)

@@ -365,11 +365,6 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     if crush:
         clean_series(workdir / "crush.txt")
     done = sheared_line(log)
-    # the cost model's prediction for the steps this run took (consolidation included),
-    # in core-seconds, beside the measured CPU time (README "Cost model")
-    pred = cost.predict_run(cfg, run)
-    core_s_per_step = pred["core_hours"] * 3600.0 / pred["steps"]
-    predicted_cpu = core_s_per_step * (done["steps"] + pred["steps"] - nsteps)
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
                                "confining_stress", "crushing")},
@@ -380,7 +375,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "stopped_at_cs": int(done["stopped_at_cs"] and done["steps"] < nsteps),
         "strain_end": done["eps_a"],
         "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
-        "predicted_cpu_time_s": predicted_cpu,
+        # beside the measured CPU time (README "Cost model")
+        "predicted_cpu_time_s": cost.predicted_cpu_seconds(cfg, run, done["steps"]),
         "resumed": int(checkpoint is not None),
         "seed": cfg["seed"], "config_hash": config_hash(cfg),
         "lammps_version": lammps_version(log), "package_version": __version__,
