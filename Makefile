@@ -29,8 +29,10 @@ $(STAMP): requirements.txt
 	$(BIN)/pip install --quiet -r requirements.txt
 	touch $@
 
+# the checkout's plugin (tests, demtriax.plugin_lib), against the lammps wheel, through the
+# plugin cache build/styles/<key>/ that the studies use too (no Snakemake: it never locks)
 plugin: $(STAMP)
-	$(BIN)/snakemake $(PLUGIN) --cores $(CORES) --configfile $(CONFIG)
+	PYTHONPATH=workflow $(BIN)/python -m demtriax.styles --out $(PLUGIN) --jobs $(CORES)
 
 smoke: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES) --keep-going --configfile configs/smoke.yaml
@@ -77,5 +79,6 @@ cluster-deps:
 	  || { echo "cluster-deps: apt-get install$$missing failed" >&2; exit 1; }; \
 	fi
 
+# build/ holds the plugin cache (build/styles/<key>/)
 clean:
 	rm -rf build .snakemake

@@ -1,7 +1,5 @@
 """Tiny studies for the workflow and cluster tests: a config builder and a Snakemake runner."""
 import copy
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -35,17 +33,14 @@ def config(study: str, seed: int, runs: dict, **sections) -> dict:
 
 
 def study_dir(root: Path, cfg: dict) -> Path:
-    """A working directory with the config (study.yaml) and this checkout's plugin.
+    """A working directory with the config (study.yaml).
 
-    The plugin is copied with a fresh time stamp, so that Snakemake takes it as up
-    to date instead of compiling it again.
+    The study's build_styles job copies the plugin from the checkout's plugin cache
+    (`make plugin` fills it), which takes well under a second.
     """
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
     (root / "study.yaml").write_text(yaml.safe_dump(cfg))
-    (root / "build" / "styles").mkdir(parents=True, exist_ok=True)
-    shutil.copy2(PLUGIN, root / "build" / "styles" / "triaxstyles.so")
-    os.utime(root / "build" / "styles" / "triaxstyles.so")
     return root
 
 

@@ -24,7 +24,9 @@ STUDY = CFG["study"]
 
 RES = f"results/{STUDY}"
 REPORTS = f"reports/{STUDY}"
-PLUGIN = "build/styles/triaxstyles.so"
+# each study's own copy of the plugin (from the cache in build/styles/<key>/: demtriax/styles.py),
+# so that two studies never share an output
+PLUGIN = f"{RES}/plugin/triaxstyles.so"
 STUDY_NC = f"{RES}/study.nc"
 CS_CSV = f"{RES}/cs_summary.csv"
 REPORT_INDEX = f"{REPORTS}/index.html"

@@ -1,4 +1,6 @@
-# The project's LAMMPS plugin, compiled against the installed LAMMPS.
+# The project's LAMMPS plugin, compiled against the installed LAMMPS into the cache of the
+# checkout (build/styles/<key>/, keyed by the sources, LAMMPS and the compiler; compiled once
+# under a lock, however many studies need it at once), then copied to this study's PLUGIN.
 
 rule build_styles:
     input:
@@ -10,7 +12,7 @@ rule build_styles:
         prefix=CFG["lammps"]["prefix"] or "",
         lmp=CFG["lammps"]["executable"] or "",
     log:
-        "build/styles/build.log",
+        f"{RES}/logs/build_styles.log",
     shell:
         "{sys.executable} -m demtriax.styles --out {output}"
         " $( [ -n '{params.prefix}' ] && echo --lammps-dir '{params.prefix}' )"
