@@ -277,27 +277,19 @@ def clean_series(path: Path, up_to_step: int | None = None) -> None:
         tmp.write_text("\n".join(([header] if header else []) + [r for _, r in rows]) + "\n")
 
 
-def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
-          out_series: Path, log: Path, ranks: int | None = None) -> dict:
-    """One triaxial run: consolidate to its stress, then shear along its path.
+def shear_variables(cfg: dict, run: dict, sample: dict, dense_data: Path, plugin: Path,
+                    workdir: Path) -> dict:
+    """The LAMMPS variables of one shear run (shear.lmp, resume.lmp): everything it reads.
 
-    The run works in `<run>.work/` beside its outputs: the series grows there and
-    a checkpoint is written every `shear.checkpoint_strain`.  If a run with the
-    same parameters was killed, it continues from its last checkpoint.  The
-    outputs appear (atomically) only when the run has finished.
+    `sample` is the prepared sample's record (dense.json); the run's series and
+    checkpoints go to `workdir`.
     """
-    reason = unsupported_reason(run)
-    if reason:
-        raise RunFailed(reason)
-    sample = json.loads(Path(prep_json).read_text())
     sh = cfg["shear"]
     g = run["shear_modulus"]
     crush = crushing.settings(cfg.get("crushing")) if run["crushing"] else None
     dt = run_timestep(cfg, sample["d_min"], g, crushing=bool(crush))
     rate = sh["strain_rate"]
-    nsteps = steps_for_strain(sh["final_strain"], rate, dt)
-    workdir = Path(out_nc).with_suffix(".work")
-    series = workdir / "series.txt"
+    workdir = Path(workdir)
     variables = {
         **_common_vars(cfg, dense_data, plugin, sample, g, run["contact"], dt),
         **_convergence_vars(cfg, sample, run["consolidation_stress"]),
@@ -307,11 +299,11 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "maxrate": sh["max_rate"] or 10.0 * rate,
         "alpha": sh["gain"],
         "mu_shear": cfg["material"]["friction_shear"],
-        "nsteps": nsteps,
+        "nsteps": steps_for_strain(sh["final_strain"], rate, dt),
         "out_every": steps_for_strain(sh["output_strain"], rate, dt),
         "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
         "ckpt_every": steps_for_strain(sh["checkpoint_strain"], rate, dt),
-        "series": str(series),
+        "series": str(workdir / "series.txt"),
         "workdir": str(workdir),
         # stopping at critical state: the check at each segment end (cs_check.lmp)
         "stop_at_cs": int(bool(sh["stop_at_cs"])),
@@ -330,6 +322,28 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     if crush:
         variables.update(crushing.lammps_values(crush, rate, dt))
         variables["crush_series"] = str(workdir / "crush.txt")
+    return variables
+
+
+def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
+          out_series: Path, log: Path, ranks: int | None = None) -> dict:
+    """One triaxial run: consolidate to its stress, then shear along its path.
+
+    The run works in `<run>.work/` beside its outputs: the series grows there and
+    a checkpoint is written every `shear.checkpoint_strain`.  If a run with the
+    same parameters was killed, it continues from its last checkpoint.  The
+    outputs appear (atomically) only when the run has finished.
+    """
+    reason = unsupported_reason(run)
+    if reason:
+        raise RunFailed(reason)
+    sample = json.loads(Path(prep_json).read_text())
+    sh = cfg["shear"]
+    crush = crushing.settings(cfg.get("crushing")) if run["crushing"] else None
+    workdir = Path(out_nc).with_suffix(".work")
+    series = workdir / "series.txt"
+    variables = shear_variables(cfg, run, sample, dense_data, plugin, workdir)
+    dt, rate, nsteps = variables["dt"], variables["erate"], variables["nsteps"]
 
     # the same run (parameters and inputs) may continue from a checkpoint
     fingerprint = {"variables": {k: v for k, v in variables.items()},
@@ -382,7 +396,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": cfg["study"], "final_strain": sh["final_strain"],
         "n_particles": sample["n"], "d_min": sample["d_min"], "d_max": sample["d_max"],
-        "ranks": int(ranks or cfg["lammps"]["ranks"]), "contact_law": f"pair triax/contact ({CONTACT_LAW[run['contact']]})",
+        "ranks": int(ranks or cfg["lammps"]["ranks"]), "cpu_model": env.cpu_model(),
+        "contact_law": f"pair triax/contact ({CONTACT_LAW[run['contact']]})",
         "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
         "cs_window": sh["cs_window"],
     }
