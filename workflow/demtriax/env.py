@@ -77,6 +77,24 @@ def mpirun_executable() -> str:
     return tool("mpirun")
 
 
+def cpu_model() -> str:
+    """The CPU model of this machine (from /proc/cpuinfo, else the platform), for provenance.
+
+    A run is bit-identical only on the same CPU, build and rank count (README
+    "Reproducibility"); the run files record where they ran.
+    """
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform  # noqa: PLC0415
+
+    return platform.processor() or platform.machine() or "unknown"
+
+
 def in_slurm_job(environ: dict | None = None) -> bool:
     """True inside a SLURM allocation (a batch job or salloc): SLURM_JOB_ID is set."""
     return bool((os.environ if environ is None else environ).get("SLURM_JOB_ID"))

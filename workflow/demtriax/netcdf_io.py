@@ -206,7 +206,12 @@ _RUN_COORDS = {
     "confining_stress": ("Pa", "confining stress sigma'_0 (or the path's target)"),
     "crushing": ("1", "particle crushing enabled (1) or not (0)"),
 }
-_RUN_PROVENANCE = ("seed", "config_hash", "lammps_version", "package_version", "git_commit")
+_RUN_PROVENANCE = ("seed", "config_hash", "lammps_version", "package_version", "git_commit",
+                   "ranks", "cpu_model")
+# what a run's numbers can be compared with (README "Reproducibility")
+REPRODUCIBILITY = ("bit-identical for the same config, seed, rank count, CPU and build; "
+                   "on another CPU or rank count a run diverges by chaos (README \"Reproducibility\") "
+                   "and agrees only statistically, as ensembles")
 
 # Per-run variables of study.nc from the run's metadata (attribute -> name, units, long_name);
 # NaN when a run's metadata lacks them.
@@ -799,7 +804,7 @@ def gather(
     for name in _RUN_PROVENANCE:
         present = [r for r in order if name in runs[r][1].attrs]
         if len(present) == n:
-            data_vars[name] = ("run", per_run(name, np.int64 if name == "seed" else str))
+            data_vars[name] = ("run", per_run(name, np.int64 if name in ("seed", "ranks") else str))
     out = xr.Dataset(data_vars, coords=coords)
 
     out["axial_strain"].attrs.update(
@@ -838,6 +843,7 @@ def gather(
         "missing_runs": ",".join(missing),
         "n_missing_runs": len(missing),
         "unexpected_runs": ",".join(unexpected),
+        "reproducibility": REPRODUCIBILITY,
         "interpolation": "linear in axial strain; NaN outside each run's strain range (no extrapolation)",
     }
     attrs.update(_csl_attrs(out))
