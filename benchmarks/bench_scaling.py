@@ -31,7 +31,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow"))
 
-from demtriax import env, runner, study  # noqa: E402
+from demtriax import config, env, registry, runner, stages, study  # noqa: E402
+from demtriax.paths import LMPDIR  # noqa: E402
 
 WORK = REPO / "build" / "bench" / "scaling"
 PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
@@ -45,9 +46,7 @@ atom_modify map array
 read_data ${data}
 include ${lmpdir}/styles.lmp
 variable mu_now string ${mu}
-variable Sq equal 0.0
-variable sigma_mode string sqrt2
-include ${lmpdir}/contact_hm.lmp
+include ${lmpdir}/contact.lmp
 include ${lmpdir}/neighbor.lmp
 fix integrate all nve/sphere
 fix damping all damping/cundall 0.2 0.2
@@ -60,7 +59,7 @@ run ${steps}
 
 
 def scene_config() -> dict:
-    cfg = study.read_yaml(REPO / "configs" / "paper.yaml")
+    cfg = config.read_yaml(REPO / "configs" / "paper.yaml")
     cfg = copy.deepcopy(cfg)
     cfg["study"] = "bench-scaling"
     cfg["lammps"] = {"ranks": 2, "neighbor": "bin"}
@@ -78,9 +77,9 @@ def prepared_scene(cfg: dict) -> tuple[Path, dict]:
     dense, dense_info = WORK / "dense.data", WORK / "dense.json"
     if not dense.exists():
         print("preparing the 28k scene (once; several minutes) ...", flush=True)
-        runner.make_sample(cfg, loose, loose_info)
-        runner.prepare(cfg, loose, loose_info, PLUGIN, dense, dense_info, WORK / "prepare.log",
-                       ranks=2)
+        runner.make_sample(stages.sample_settings(cfg), loose, loose_info)
+        runner.prepare(stages.prepare_settings(cfg), loose, loose_info, PLUGIN, dense,
+                       dense_info, WORK / "prepare.log", ranks=2)
     return dense, json.loads(dense_info.read_text())
 
 
@@ -112,9 +111,10 @@ def main(argv=None) -> int:
     cfg = scene_config()
     dense, info = prepared_scene(cfg)
     dt = study.run_timestep(cfg, info["d_min"], 2.9e10)
-    variables = {"data": str(dense), "plugin": str(PLUGIN), "lmpdir": str(runner.LMPDIR),
+    variables = {"data": str(dense), "plugin": str(PLUGIN), "lmpdir": str(LMPDIR),
                  "mu": 0.25, "neigh": a.neighbor, "skin": 0.3 * info["d_min"], "dt": dt,
                  "G": 2.9e10, "nu": 0.2, "steps": a.steps,
+                 "pair_words": registry.pair_words("smooth", cfg),
                  **runner.multi_collections(info["d_min"], info["d_max"])}
     t = {1: [], 2: []}
     for _ in range(a.repeats):

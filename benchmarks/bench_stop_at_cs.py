@@ -27,7 +27,7 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow"))
 
-from demtriax import env, study  # noqa: E402
+from demtriax import config, env  # noqa: E402
 
 FULL = "smoke-fullstrain"
 
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cores", type=int, default=2)
     a = ap.parse_args(argv)
     smoke = REPO / "configs" / "smoke.yaml"
-    raw = study.read_yaml(smoke)
+    raw = config.read_yaml(smoke)
     if not raw["shear"].get("stop_at_cs"):
         raise SystemExit("configs/smoke.yaml has shear.stop_at_cs false: nothing to compare")
     full = copy.deepcopy(raw)

@@ -79,8 +79,11 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   ke_limit = 1.0;
   servo_limit = 0.5;
   servo_patience = 5000;
-  bm = TriaxBM::Params{2.2e9, 0.95, 1.0e5, 0.25, 0.0, 2.3e-9, 0.9999, 0.5};
-  bool bm_keyword = false;
+  // the BM constants have no defaults here: the workflow passes every one (its
+  // config schema holds the paper's values)
+  bm = TriaxBM::Params{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  int bm_given = 0;    // bit k: keyword k of bm_keywords given
+  static const char *bm_keywords[] = {"kw", "sr", "patm", "pmin", "cap", "dissipation", "ctf"};
 
   int iarg = 3;
   while (iarg < narg) {
@@ -162,7 +165,8 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
                key == "dissipation" || key == "ctf") {
       need(1);
       double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      bm_keyword = true;
+      for (int k = 0; k < 7; k++)
+        if (key == bm_keywords[k]) bm_given |= 1 << k;
       if (key == "kw") {
         if (!(v > 0.0)) error->all(FLERR, "Fix triax kw (bulk modulus of water) must be > 0 Pa, got {}", v);
         bm.kw = v;
@@ -211,8 +215,13 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix triax path iso servoes all three axes: erate is not allowed");
   if ((path == CV || path == BM) && target > 0.0)
     error->all(FLERR, "Fix triax path {} sets the volume: target is not allowed", path_names[path]);
-  if (bm_keyword && path != BM)
+  if (bm_given && path != BM)
     error->all(FLERR, "Fix triax keywords kw, sr, patm, pmin, cap, dissipation, ctf are for path bm only");
+  if (path == BM)
+    for (int k = 0; k < 7; k++)
+      if (!(bm_given & (1 << k)))
+        error->all(FLERR, "Fix triax path bm needs '{} <value>' (every one of kw, sr, patm, pmin, "
+                   "cap, dissipation, ctf)", bm_keywords[k]);
 
   estar = gmod / (1.0 - poisson);
 

@@ -17,8 +17,8 @@
      ke_limit X    kinetic energy allowed, in units of p' sum(d^3) (1.0; 0 = off)
      servo_limit E N  relative servo error above E for N steps running (0.5 5000; not on iso)
    a non-finite stress always ends the run.
-   bm only (the bulk-modulus method, air in the pore fluid; defaults from the paper):
-     kw K          bulk modulus of water [Pa] (2.2e9)
+   bm only (the bulk-modulus method, air in the pore fluid), every one required:
+     kw K          bulk modulus of water [Pa] (the paper: 2.2e9)
      sr S          degree of saturation, 0 < S <= 1 (0.95)
      patm P        atmospheric pressure [Pa] (1e5)
      pmin F        lower bound of P_a as a fraction of P_atm, 0 < F <= 1 (0.25)

@@ -116,7 +116,7 @@ def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
             "run_id": rid, "method": method, "contact": contact, "shear_modulus": g,
             "confining_stress": s0, "crushing": crush, "strain_rate": 50.0, "d50": 7.2e-4,
             "density": 2675.0, "timestep_s": 3e-8 if g > 1e10 else 1.4e-7, "n_steps": 160000,
-            "wall_time_s": 55.0, "seed": 11, "config_hash": "abc", "lammps_version": "22 Jul 2025",
+            "wall_time_s": 55.0, "seed": 11, "settings_digest": "abc", "lammps_version": "22 Jul 2025",
             "package_version": "0.1.0", "git_commit": "deadbeef", "study": "synthetic",
             "final_strain": FINAL, "n_particles": 1000, "d_min": 3.0e-4, "d_max": 1.0e-3,
             "cs_window": 0.05,

@@ -15,6 +15,7 @@ from lammps import LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, LMP_TYPE_VE
 from lammps_run import run_lmp
 
 from demtriax import contact_law, crushing
+from demtriax.config import fill_defaults, schema
 from demtriax.psd import PSD
 from demtriax.sample import make_loose_sample, write_lammps_data
 from demtriax.timestep import timestep
@@ -64,6 +65,10 @@ def box_lengths(lmp):
 
 
 # ---------------------------------------------------------------- the law
+# the paper's law (the config schema's defaults of the crushing section): m, sigma_0, d_0, P_s
+PAPER = fill_defaults({}, schema()["properties"]["crushing"])
+LAW = (PAPER["weibull_modulus"], PAPER["sigma0_Pa"], PAPER["d0_m"], PAPER["survival_at_sigma0"])
+SIZE = LAW[:3]
 
 def test_survival_line_is_the_constrained_least_squares_fit():
     a, b, xmin, xmax = crushing.survival_line(4.2, 0.37)
@@ -78,14 +83,14 @@ def test_survival_line_is_the_constrained_least_squares_fit():
     assert a == pytest.approx(-1.29919, abs=1e-5) and b == pytest.approx(1.66919, abs=1e-5)
     assert xmin == pytest.approx((1 - b) / a) and xmax == pytest.approx(-b / a)
     # size effect
-    assert crushing.sigma0_d(1.29e-3) == pytest.approx(7.6e8)
-    assert crushing.sigma0_d(2 * 1.29e-3) == pytest.approx(7.6e8 * 2 ** (-3 / 4.2))
+    assert crushing.sigma0_d(1.29e-3, *SIZE) == pytest.approx(7.6e8)
+    assert crushing.sigma0_d(2 * 1.29e-3, *SIZE) == pytest.approx(7.6e8 * 2 ** (-3 / 4.2))
 
 
 def test_redraw_exceeds_the_old_strength():
-    s_old = 0.9 * 1.2848 * crushing.sigma0_d(1e-3)     # a strong particle
+    s_old = 0.9 * 1.2848 * crushing.sigma0_d(1e-3, *SIZE)     # a strong particle
     for k in range(1, 50):
-        s_new = crushing.strength(0.98e-3, seed=5, tag=3, k=k, sigma_old=s_old)
+        s_new = crushing.strength(0.98e-3, 5, 3, *LAW, k=k, sigma_old=s_old)
         assert s_new > s_old
 
 
@@ -114,10 +119,10 @@ def ks_uniform(u):
 
 
 def test_strengths_follow_the_linear_survival_law(block):
-    a, b, xmin, xmax = crushing.survival_line()
+    a, b, xmin, xmax = crushing.survival_line(LAW[0], LAW[3])
     for lo, hi in ((0, 1000), (1000, 2000)):
         d = 2 * block["radius"][lo]
-        x = block["sigma"][lo:hi] / crushing.sigma0_d(d)
+        x = block["sigma"][lo:hi] / crushing.sigma0_d(d, *SIZE)
         assert x.min() >= xmin and x.max() <= xmax
         # P_s linear in sigma <=> sigma_f uniform on [xmin, xmax] sigma_0,d:
         # Kolmogorov-Smirnov statistic below its 1 % critical value 1.63/sqrt(n)
@@ -132,7 +137,7 @@ def test_strengths_follow_the_linear_survival_law(block):
 def test_strengths_are_keyed_by_seed_and_tag(block):
     for k in (0, 17, 1500, 1999):
         d = 2 * block["radius"][k]
-        ref = crushing.strength(d, seed=99, tag=int(block["tag"][k]))
+        ref = crushing.strength(d, 99, int(block["tag"][k]), *LAW)
         assert block["sigma"][k] == ref
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, lammps
 
+from demtriax.config import fill_defaults, schema
 from demtriax.psd import PSD
 from demtriax.sample import make_loose_sample, write_lammps_data
 from demtriax.timestep import timestep
@@ -199,6 +200,17 @@ def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):
 
 # ------------------------------------------------------------------ BM path
 PA, KF, STORED, CAPPED, VFLUID, VS = 21, 22, 23, 24, 25, 16
+# the paper's constants: the config schema's defaults of the bm section
+BM_PAPER = fill_defaults({}, schema()["properties"]["bm"])
+
+
+def bm_words(**over) -> str:
+    """Every bm keyword of fix triax (each is required), the paper's values but `over`."""
+    c = BM_PAPER
+    values = {"kw": c["K_w"], "sr": c["S_r"], "patm": c["P_atm"], "pmin": c["min_pressure_factor"],
+              "cap": c["max_vol_strain_per_step"], "dissipation": c["stored_strain_dissipation"],
+              "ctf": c["continuous_time_factor"], **over}
+    return " ".join(f"{k} {v}" for k, v in values.items())
 
 
 def test_bm_fix_applies_the_update_rule_step_by_step(triax_plugin, dense):
@@ -208,8 +220,8 @@ def test_bm_fix_applies_the_update_rule_step_by_step(triax_plugin, dense):
     sr, cap, dissipation = 0.95, 2.0e-6, 0.999
     lmp = new_lammps()
     lmp.commands_list(setup_commands(triax_plugin, dense[0], 0.25))
-    lmp.command(f"fix tx all triax path bm erate {ERATE} {SERVO} sr {sr} cap {cap} "
-                f"dissipation {dissipation}")
+    lmp.command(f"fix tx all triax path bm erate {ERATE} {SERVO} "
+                f"{bm_words(sr=sr, cap=cap, dissipation=dissipation)}")
     lmp.command("run 0")
     rows = [vector(lmp, "tx", 26)]
     for _ in range(300):
@@ -219,7 +231,8 @@ def test_bm_fix_applies_the_update_rule_step_by_step(triax_plugin, dense):
     rows = np.array(rows)
     s3 = 0.5 * (rows[:, SXX] + rows[:, SYY])
     vol, vs = rows[:, VOL], rows[0, VS]
-    params = bm.Params(sr=sr, cap=cap, dissipation=dissipation, p_max=s3[0] + 1.0e5)
+    params = bm.Params.from_config(BM_PAPER, s3[0] + 1.0e5, sr=sr, cap=cap,
+                                   dissipation=dissipation)
     applied, state = bm.steps(params, np.diff(s3), (vol[:-1] - vs) / vol[:-1])
     np.testing.assert_allclose(vol[1:], vol[:-1] * np.exp(-applied), rtol=1e-13)
     np.testing.assert_allclose(rows[1:, DU], state[:, 0], rtol=1e-9, atol=1e-6)
@@ -232,7 +245,7 @@ def test_bm_fix_applies_the_update_rule_step_by_step(triax_plugin, dense):
 
 
 def test_bm_full_saturation_is_near_cv(triax_plugin, dense):
-    rows = shear(triax_plugin, dense[0], f"path bm erate {ERATE} sr 1.0 cap 1e-6")
+    rows = shear(triax_plugin, dense[0], f"path bm erate {ERATE} {bm_words(sr=1.0, cap=1e-6)}")
     assert rows[-1, EPS_A] > 0.01
     assert np.max(np.abs(rows[:, EPS_V])) < 1e-4
     assert np.all(rows[:, KF] == pytest.approx(2.2e9))
@@ -253,6 +266,16 @@ def test_bm_bad_arguments(triax_plugin, loose_data, arg, message):
         lmp.command(f"fix tx all triax path bm erate 1 maxrate 1 stiffness 1e9 0.2 {arg}")
     lmp.close()
     assert message in str(err.value)
+
+
+def test_bm_needs_every_constant(triax_plugin, loose_data):
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    words = bm_words().replace("ctf 0.5", "")
+    with pytest.raises(Exception) as err:
+        lmp.command(f"fix tx all triax path bm erate 1 maxrate 1 stiffness 1e9 0.2 {words}")
+    lmp.close()
+    assert "path bm needs 'ctf <value>'" in str(err.value)
 
 
 def test_bm_keywords_only_on_the_bm_path(triax_plugin, loose_data):
@@ -282,7 +305,7 @@ def test_bm_servo_is_stable(triax_plugin, dense, gmod):
         lmp.command("unfix iso")
         lmp.command(f"pair_coeff * * hertz/material {e_hm} 0.0 {NU} tangential mindlin/force "
                     "NULL 0.0 0.25 damping viscoelastic")
-        lmp.command(f"fix tx all triax path bm erate 100 {servo} sr {sr} cap {cap}")
+        lmp.command(f"fix tx all triax path bm erate 100 {servo} {bm_words(sr=sr, cap=cap)}")
         lmp.command("run 0")
         rows = []
         for _ in range(30):

@@ -25,6 +25,7 @@ from lammps import (LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_
 
 from lammps_run import run_lmp
 
+from demtriax import registry
 from demtriax.psd import PSD
 from demtriax.sample import make_loose_sample, write_lammps_data
 from demtriax.timestep import timestep
@@ -463,17 +464,20 @@ def test_shear_curve_matches_stock(triax_plugin, packing, capsys):
 
 # ------------------------------------------------------------ MPI and restart
 
-def mpi_script(plugin, data, curve, nprocs):
+def mpi_script(plugin, data, curve, nprocs, perturb=False):
     return "\n".join([
         f"processors {nprocs} 1 1",
         *base_commands(plugin, data), *ours(), *integrate(),
+        # a 1-2 ulp change of one coordinate: the chaos envelope of the 1-rank run
+        *(['variable xp atom x*(1.0+2.0^-52)', "group one id 5", "set group one x v_xp"]
+          if perturb else []),
         f"fix tx all triax path cv erate 20 {SERVO}",
         "compute cp all pair triax/contact",
         "thermo_style custom step c_cp[1] c_cp[3] c_cp[4] c_cp[5]", "thermo 100",
         "variable ea equal f_tx[9]", "variable p equal f_tx[7]", "variable q equal f_tx[8]",
         "variable sxx equal f_tx[1]", "variable syy equal f_tx[2]", "variable szz equal f_tx[3]",
-        f'fix out all print 50 "${{ea}} ${{p}} ${{q}} ${{sxx}} ${{syy}} ${{szz}}" file {curve} '
-        "screen no",
+        f'fix out all print 50 "$(v_ea:%.17g) $(v_p:%.17g) $(v_q:%.17g) $(v_sxx:%.17g) '
+        f'$(v_syy:%.17g) $(v_szz:%.17g)" file {curve} screen no',
         # four runs; between them, on 2 ranks, the sub-domain boundary is moved to
         # 40 %, 60 % and back to 50 % of the box: hundreds of atoms migrate between
         # the ranks with their contact history (atoms rarely cross a fixed boundary:
@@ -486,26 +490,34 @@ def mpi_script(plugin, data, curve, nprocs):
 
 
 def test_two_ranks_match_one_and_keep_every_history(triax_plugin, packing, tmp_path, capsys):
+    """Migration with history under moving sub-domain boundaries.  The 1-vs-2-rank
+    difference of a 2000-step shear is chaos seeded by rounding, so it is bounded by ten
+    times the divergence of the 1-rank run from itself after a 1-2 ulp change of one
+    coordinate (tests/workflow/test_ranks.py has the one-step comparison at 1e-12)."""
     curves, stats = {}, {}
-    for n in (1, 2):
-        script = tmp_path / f"in.np{n}"
-        curve = tmp_path / f"curve.np{n}"
-        script.write_text(mpi_script(triax_plugin, packing, curve, n))
+    for n, tag, perturb in ((1, "np1", False), (2, "np2", False), (1, "ulp", True)):
+        script = tmp_path / f"in.{tag}"
+        curve = tmp_path / f"curve.{tag}"
+        script.write_text(mpi_script(triax_plugin, packing, curve, n, perturb))
         out = run_lmp(script, n, tmp_path)
         assert f"{n} by 1 by 1 MPI processor grid" in out
         line = [ln for ln in out.splitlines() if ln.startswith("STATS ")][-1]
-        stats[n] = np.array([float(v) for v in line.split()[1:]])
-        curves[n] = np.loadtxt(curve)
-    one, two = curves[1], curves[2]
-    assert one.shape == two.shape and one[-1, 0] > 0.02
+        stats[tag] = np.array([float(v) for v in line.split()[1:]])
+        curves[tag] = np.loadtxt(curve)
+    one, two, ulp = curves["np1"], curves["np2"], curves["ulp"]
+    assert one.shape == two.shape == ulp.shape and one[-1, 0] > 0.02
     dev = np.abs(one[:, 1:] - two[:, 1:]).max(axis=1) / one[:, 1]
-    assert dev.max() < 1e-6, dev.max()
+    envelope = np.abs(one[:, 1:] - ulp[:, 1:]).max(axis=1) / one[:, 1]
+    assert envelope.max() > 1e-14                     # the envelope grew above rounding
+    assert dev.max() <= 10 * envelope.max(), (dev.max(), envelope.max())
     # contacts, found-without-history, migrated-with-history, rebuilds
+    stats = {1: stats["np1"], 2: stats["np2"]}
     assert stats[2][1] == 0 and stats[1][1] == 0
     assert stats[2][2] > 100           # atoms did migrate between the ranks with their history
     assert stats[2][3] > 1
     assert abs(stats[2][0] - stats[1][0]) <= 0.01 * stats[1][0]
-    figure(capsys, f"1 vs 2 ranks, 2000 steps: max |d sigma|/p' = {dev.max():.1e}; 2 ranks: "
+    figure(capsys, f"1 vs 2 ranks, 2000 steps: max |d sigma|/p' = {dev.max():.1e} (chaos "
+           f"envelope {envelope.max():.1e}); 2 ranks: "
            f"{int(stats[2][1])} contacts lost, {int(stats[2][2])} atoms migrated with history, "
            f"{int(stats[2][3])} rebuilds")
 
@@ -750,14 +762,14 @@ def test_single_and_pair_local_give_the_applied_forces(triax_plugin, packing, sq
 
 
 def test_reissuing_the_pair_style_keeps_history(triax_plugin, packing):
-    """The workflow re-includes contact_hm.lmp / contact_rough.lmp to switch mu: the
-    tangential forces survive (mu 0.25 -> 0.5 caps none of them), and a lower mu caps
-    them at once."""
+    """The workflow re-includes contact.lmp to switch mu: the tangential forces survive
+    (mu 0.25 -> 0.5 caps none of them), and a lower mu caps them at once (here with the
+    rough law's keywords and Sq = 0, the smooth law)."""
     lmp = new_lammps()
     lmp.commands_list(base_commands(triax_plugin, packing) + [
         f"variable G equal {G!r}", f"variable nu equal {NU}", "variable mu_now string 0.25",
-        "variable Sq equal 0.0", "variable sigma_mode string sqrt2",
-        f"include {LMPDIR / 'contact_hm.lmp'}"] + integrate() + [
+        f"variable pair_words string \"{' '.join(registry.pair_words('smooth', {}))}\"",
+        f"include {LMPDIR / 'contact.lmp'}"] + integrate() + [
         f"fix tx all triax path cv erate 5 {SERVO}",
         *pair_local("p2 p3"),
         "compute cp all pair triax/contact", "thermo_style custom step c_cp[1] c_cp[2] c_cp[3]",
@@ -765,12 +777,13 @@ def test_reissuing_the_pair_style_keeps_history(triax_plugin, packing):
     # (after `run 0`: at the end of a step the ghost atoms still stand where they
     # were before fix triax remapped the owned atoms)
     before = sorted_by_pair(local_contacts(lmp, ncol=4))
-    lmp.commands_list(["variable mu_now string 0.5", f"include {LMPDIR / 'contact_hm.lmp'}",
+    lmp.commands_list(["variable mu_now string 0.5", f"include {LMPDIR / 'contact.lmp'}",
                        "run 0"])
     after = sorted_by_pair(local_contacts(lmp, ncol=4))
     assert pair_stats(lmp)[NLOST] == 0
-    lmp.commands_list(["variable mu_now string 0.05", f"include {LMPDIR / 'contact_rough.lmp'}",
-                       "run 0"])
+    lmp.commands_list(["variable mu_now string 0.05",
+                       'variable pair_words string "0.0 sigma sqrt2 affine yes"',
+                       f"include {LMPDIR / 'contact.lmp'}", "run 0"])
     low = sorted_by_pair(local_contacts(lmp, ncol=4))
     mu_low = lmp.extract_pair("mu")
     assert lmp.extract_pair("G") == G and lmp.extract_pair("nu") == NU

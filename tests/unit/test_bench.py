@@ -8,7 +8,8 @@ import pytest
 import yaml
 
 from demtriax import bench, study
-from demtriax.study import REPO, ConfigError
+from demtriax.config import ConfigError
+from demtriax.paths import REPO
 
 
 def bench_raw():
@@ -61,7 +62,7 @@ def test_a_sweep_without_runs_shears_every_run_and_the_cap_every_bm_run():
     gains = [c for c in cases.values() if c["knob"] == "gain"]
     caps = [c for c in cases.values() if c["knob"] == "bm_cap"]
     assert sorted({c["run"] for c in gains}) == sorted(runs) and len(gains) == 2 * len(runs)
-    assert sorted(c["run"] for c in caps) == sorted(r for r in runs if runs[r]["path"] == "bm")
+    assert sorted(c["run"] for c in caps) == sorted(r for r in runs if runs[r]["method"] == "BM")
     assert len(caps) == 4
 
 

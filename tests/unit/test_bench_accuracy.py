@@ -9,7 +9,8 @@ import pytest
 
 from demtriax import bench_accuracy as acc
 from demtriax import netcdf_io, study
-from demtriax.study import REPO, ConfigError
+from demtriax.config import ConfigError
+from demtriax.paths import REPO
 
 CONFIG = REPO / "configs" / "bench-accuracy.yaml"
 U, D = "cv-smooth-G2.9e10", "drained-s3_1.5e5"

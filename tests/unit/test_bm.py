@@ -4,6 +4,7 @@ import pytest
 
 from demtriax import bm
 from demtriax.bm import Params
+from demtriax.config import fill_defaults, schema, schema_default
 
 KW, SR, PATM = 2.2e9, 0.95, 1.0e5
 
@@ -81,11 +82,13 @@ def test_full_saturation_reduces_to_water():
 
 
 def test_step_scale_takes_the_constants_per_reference_step():
-    cfg = {"reference_scene": {"strain_rate": 1.0, "r_min": 5e-5}}
+    paper = schema_default("bm")
+    paper = fill_defaults(paper, schema()["properties"]["bm"])
+    cfg = {**paper, "reference_scene": {"strain_rate": 1.0, "r_min": 5e-5}}
     assert bm.step_scale(cfg, 50.0, 1.5e-4) == pytest.approx(150.0)
     v = bm.fix_values(cfg, 50.0, 1.5e-4)
-    assert v["bm_cap"] == pytest.approx(150 * 2.3e-9)
-    assert v["bm_dissipation"] == pytest.approx(0.9999 ** 150)
-    plain = bm.fix_values({}, 50.0, 1.5e-4)
-    assert plain["bm_cap"] == 2.3e-9 and plain["bm_dissipation"] == 0.9999
-    assert plain["bm_ctf"] == 0.5 and plain["bm_sr"] == 0.95 and plain["bm_kw"] == 2.2e9
+    assert v["cap"] == pytest.approx(150 * 2.3e-9)
+    assert v["dissipation"] == pytest.approx(0.9999 ** 150)
+    plain = bm.fix_values(paper, 50.0, 1.5e-4)       # the schema's defaults: the paper's
+    assert plain["cap"] == 2.3e-9 and plain["dissipation"] == 0.9999
+    assert plain["ctf"] == 0.5 and plain["sr"] == 0.95 and plain["kw"] == 2.2e9

@@ -4,8 +4,9 @@ import copy
 import pytest
 import yaml
 
-from demtriax import study
-from demtriax.study import ConfigError, REPO
+from demtriax import config, registry, study
+from demtriax.config import ConfigError
+from demtriax.paths import REPO
 
 
 def smoke():
@@ -21,7 +22,7 @@ def test_shipped_configs_load_and_fan_out():
     assert len(p) == 14           # CV/BM x smooth/rough x 2 G, 3 drained, 2 constant p', crushing
     assert p["crush-cv-smooth-G2.9e10"]["crushing"] == 1
     assert p["bm-rough-G1.46e9"] == {
-        "run_id": "bm-rough-G1.46e9", "method": "BM", "path": "bm", "contact": "rough",
+        "run_id": "bm-rough-G1.46e9", "method": "BM", "contact": "rough",
         "shear_modulus": 1.46e9, "confining_stress": 1.5e5, "consolidation_stress": 1.5e5,
         "target": None, "crushing": 0}
     assert p["drained-s3_3e5"]["target"] == 3e5
@@ -30,11 +31,11 @@ def test_shipped_configs_load_and_fan_out():
 @pytest.mark.parametrize("x, text", [(2.9e10, "2.9e10"), (1.46e9, "1.46e9"), (1.5e5, "1.5e5"),
                                      (3e5, "3e5"), (4.7e7, "4.7e7")])
 def test_run_ids_spell_the_values(x, text):
-    assert study.fmt_value(x) == text
+    assert config.fmt_value(x) == text
 
 
 def test_scientific_notation_strings_are_numbers():
-    assert study.coerce_numbers({"a": ["1.5e5", "x1e5", "abc"], "b": "2E-3"}) == {
+    assert config.coerce_numbers({"a": ["1.5e5", "x1e5", "abc"], "b": "2E-3"}) == {
         "a": [1.5e5, "x1e5", "abc"], "b": 2e-3}
 
 
@@ -114,9 +115,52 @@ def test_semantic_checks():
         study.load_config(cfg)
 
 
-def test_unimplemented_runs_say_so():
-    p = study.run_table(study.load_config(REPO / "configs" / "paper.yaml"))
-    assert study.unsupported_reason(p["cv-smooth-G2.9e10"]) is None
-    assert study.unsupported_reason(p["bm-smooth-G2.9e10"]) is None
-    assert study.unsupported_reason(p["cv-rough-G2.9e10"]) is None
-    assert study.unsupported_reason(p["crush-cv-smooth-G2.9e10"]) is None
+def test_schema_names_the_registry_paths_and_laws():
+    runs = config.schema()["properties"]["runs"]["properties"]
+    assert runs["undrained"]["properties"]["methods"]["items"]["enum"] == registry.undrained_paths()
+    assert runs["crushing"]["properties"]["method"]["enum"] == registry.undrained_paths()
+    contacts = list(registry.CONTACTS)
+    assert runs["undrained"]["properties"]["contacts"]["items"]["enum"] == contacts
+    for p in registry.targeted_paths():
+        sec = runs[p.runs_section]["properties"]
+        assert p.target_key in sec and sec["contact"]["enum"] == contacts
+    # every section a path or law reads exists
+    top = config.schema()["properties"]
+    for p in registry.PATHS.values():
+        assert all(r in top for r in p.reads)
+    for c in registry.CONTACTS.values():
+        assert all(r in top for r in c.reads)
+    # the sections of runs are the registry's (and crushing)
+    assert set(runs) == {"undrained", "crushing", *(p.runs_section for p in registry.targeted_paths())}
+
+
+def test_every_default_is_in_the_loaded_config():
+    cfg = study.load_config(smoke())
+    for key in config.leaf_keys():
+        try:
+            default = config.schema_default(key)
+        except KeyError:
+            continue
+        section = key.split(".")[0]
+        if section in ("runs", "benchmark"):
+            continue
+        assert config.get_dotted(cfg, key) is not None or default is None, key
+    # no section fills its own defaults afterwards: the loaded config already has them
+    assert cfg["bm"]["S_r"] == 0.95 and cfg["crushing"]["seed"] == 20150901
+    assert cfg["slurm"]["launcher"] == "auto" and cfg["rough"]["sigma"] == "sqrt2"
+    # a default that follows from another field is written in
+    assert cfg["runs"]["drained"]["shear_modulus"] == cfg["preparation"]["shear_modulus"]
+
+
+def test_reordered_config_is_the_same_config():
+    a = study.load_config(smoke())
+    raw = smoke()
+
+    def reorder(node):
+        if isinstance(node, dict):
+            return {k: reorder(node[k]) for k in sorted(node, reverse=True)}
+        return node
+
+    b = study.load_config(reorder(raw))
+    assert list(a) != list(b)
+    assert config.digest(a) == config.digest(b) and config.canonical(a) == config.canonical(b)

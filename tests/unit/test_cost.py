@@ -4,7 +4,7 @@ import math
 import pytest
 
 from demtriax import cost, resources, study
-from demtriax.study import REPO
+from demtriax.paths import REPO
 
 
 @pytest.fixture(scope="module")
@@ -58,14 +58,17 @@ def test_predicted_cpu_for_the_steps_a_run_took():
     from demtriax import cost, study
     from demtriax.timestep import steps_for_strain
 
-    cfg = study.load_config(study.REPO / "configs" / "smoke.yaml")
+    cfg = study.load_config(REPO / "configs" / "smoke.yaml")
     run = study.run_table(cfg)["cv-smooth-G2.9e10"]
     pred = cost.predict_run(cfg, run)
     planned = steps_for_strain(cfg["shear"]["final_strain"], cfg["shear"]["strain_rate"],
                                pred["timestep_s"])
+    consolidation = cost.consolidation_steps(cfg["preparation"])
+    assert pred["steps"] == planned + consolidation
     # a run to its final strain costs what predict_run says, one rank
-    assert cost.predicted_cpu_seconds(cfg, run, planned) == pytest.approx(pred["seconds"])
-    # half the shear steps: the consolidation is still paid in full
-    consolidation = pred["steps"] - planned
-    half = cost.predicted_cpu_seconds(cfg, run, planned // 2)
-    assert half == pytest.approx(pred["seconds"] * (planned // 2 + consolidation) / pred["steps"])
+    n = cost.particles(cfg)
+    assert cost.run_cpu_seconds(n, planned + consolidation, "smooth") == \
+        pytest.approx(pred["seconds"])
+    # on two ranks: the same work at the parallel efficiency
+    assert cost.run_cpu_seconds(n, 100, "smooth", ranks=2) == pytest.approx(
+        cost.run_cpu_seconds(n, 100, "smooth") / cost.PARALLEL_EFFICIENCY)

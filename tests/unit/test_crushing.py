@@ -6,15 +6,24 @@ import pytest
 from demtriax import crushing
 
 
+from demtriax.config import fill_defaults, schema
+
+PAPER = fill_defaults({}, schema()["properties"]["crushing"])
+
+
+def crushing_section(**over):
+    """A complete `crushing` section: the schema's defaults with `over`."""
+    return {**PAPER, **over}
+
+
 def test_defaults_are_the_papers():
-    c = crushing.settings(None)
+    c = crushing_section()
     assert (c["weibull_modulus"], c["sigma0_Pa"], c["d0_m"], c["survival_at_sigma0"],
             c["comminution_radius_m"]) == (4.2, 7.6e8, 1.29e-3, 0.37, 5.0e-5)
-    assert crushing.settings({"sigma0_Pa": 1e7})["sigma0_Pa"] == 1e7
 
 
 def test_lammps_values():
-    v = crushing.lammps_values({"insert_strain": 0.01, "seed": 5}, rate=50.0, dt=1e-8)
+    v = crushing.lammps_values(crushing_section(insert_strain=0.01, seed=5), rate=50.0, dt=1e-8)
     assert v["crush_insert_every"] == 20000 and v["crush_seed"] == 5
     assert v["crush_every"] == 100 and v["crush_rlim"] == 5.0e-5
 

@@ -61,7 +61,7 @@ def metadata(run_id="r1", final=0.3, **over):
         "shear_modulus": 29e9, "confining_stress": 300e3, "crushing": 0,
         "strain_rate": 0.1, "d50": 2.5e-4, "density": 2650.0,
         "timestep_s": 1e-8, "n_steps": 300000, "wall_time_s": 12.5, "seed": 7,
-        "config_hash": "abc123", "lammps_version": "22 Jul 2025",
+        "settings_digest": "abc123", "lammps_version": "22 Jul 2025",
         "package_version": "0.1.0", "git_commit": "deadbeef", "study": "unit",
         "final_strain": final,
     }
@@ -216,7 +216,7 @@ def test_gather(tmp_path):
     assert ds.attrs["n_missing_runs"] == 1
     assert ds.attrs["purpose"] == "test"
     assert ds.attrs["package_version"] == __version__
-    for key in ("lammps_version", "git_commit", "config_hash", "creation_time"):
+    for key in ("lammps_version", "git_commit", "creation_time"):
         assert ds.attrs[key]
     grid = ds["axial_strain"].values
     np.testing.assert_allclose(grid, np.linspace(0, 0.3, 61))

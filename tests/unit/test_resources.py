@@ -4,7 +4,7 @@ from types import SimpleNamespace
 import pytest
 
 from demtriax import env, resources, study
-from demtriax.study import REPO
+from demtriax.paths import REPO
 
 
 @pytest.fixture

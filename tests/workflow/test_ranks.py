@@ -32,7 +32,8 @@ import numpy as np
 import pytest
 
 import tiny_study as tiny
-from demtriax import runner, study
+from demtriax import runner, stages, study
+from demtriax.paths import LMPDIR
 
 # $TRIAX_PLUGIN: test another build of the plugin (as tests/styles do)
 PLUGIN = Path(os.environ.get("TRIAX_PLUGIN") or tiny.PLUGIN)
@@ -58,9 +59,9 @@ def cfg():
 def sample(cfg, tmp_path_factory):
     """The prepared sample (1 rank): its data file and record."""
     s = tmp_path_factory.mktemp("sample")
-    runner.make_sample(cfg, s / "loose.data", s / "loose.json")
-    runner.prepare(cfg, s / "loose.data", s / "loose.json", PLUGIN, s / "dense.data",
-                   s / "dense.json", s / "prepare.log", ranks=1)
+    runner.make_sample(stages.sample_settings(cfg), s / "loose.data", s / "loose.json")
+    runner.prepare(stages.prepare_settings(cfg), s / "loose.data", s / "loose.json", PLUGIN,
+                   s / "dense.data", s / "dense.json", s / "prepare.log", ranks=1)
     return s / "dense.data", json.loads((s / "dense.json").read_text())
 
 
@@ -70,25 +71,28 @@ def sheared(request, cfg, sample, tmp_path_factory):
     data, record = sample
     run = study.run_table(cfg)[request.param]
     work = tmp_path_factory.mktemp(request.param)
-    variables = runner.shear_variables(cfg, run, record, data, PLUGIN, work)
+    settings = stages.shear_settings(cfg, run)
+    variables = runner.shear_variables(settings, record, data, PLUGIN, work)
     variables.update(nsteps=SHEAR_STEPS, ckpt_every=SHEAR_STEPS, stop_at_cs=0)
-    runner.run_lammps(runner.LMPDIR / "shear.lmp", variables, work / "shear.log", cfg, ranks=1)
+    runner.run_lammps(LMPDIR / "shear.lmp", variables, work / "shear.log", settings["lammps"],
+                      ranks=1)
     restart = work / f"ckpt.{SHEAR_STEPS}.restart"
     assert restart.exists(), (work / "shear.log").read_text()[-2000:]
-    return request.param, variables, restart
+    return request.param, variables, restart, settings
 
 
 def continue_run(cfg, sheared, ranks: int, tag: str, nsteps: int, rebuild: int = 0,
                  shift: int = 0, perturb: int = 0, out_every: int = 20) -> dict:
     """Continue the sheared run from its restart on `ranks` ranks; its outputs."""
-    _, variables, restart = sheared
+    _, variables, restart, settings = sheared
     out = restart.parent / tag
     out.mkdir()
     runner.run_lammps(CONTINUE, {
         **variables, "restart": str(restart), "nsteps": nsteps, "rebuild_every_step": rebuild,
         "shift": shift, "perturb_id": perturb, "out_every": out_every,
         "stress_out": str(out / "stress.txt"), "atoms_out": str(out / "atoms.dump"),
-        "contacts_out": str(out / "contacts.dump")}, out / "log.lammps", cfg, ranks=ranks)
+        "contacts_out": str(out / "contacts.dump")}, out / "log.lammps", settings["lammps"],
+        ranks=ranks)
     log = (out / "log.lammps").read_text()
     assert f"on {ranks} procs" in log
     hist = re.search(r"^HISTORY contacts=(\S+) lost=(\S+) migrated=(\S+) rebuilds=(\S+)",

@@ -47,8 +47,9 @@ from pathlib import Path
 import numpy as np
 
 from . import bm as bm_mod
-from . import netcdf_io, runner
-from .study import ConfigError, fmt_value, run_timestep
+from . import netcdf_io, runner, stages
+from .config import ConfigError, fmt_value
+from .study import run_timestep
 from .timestep import inertial_number, steps_for_strain
 
 REQUIRED_MARGIN = 2.0
@@ -92,7 +93,7 @@ def knob_default(cfg: dict, run: dict, knob: str) -> float:
     if knob == "gain":
         return float(cfg["shear"]["gain"])
     if knob == "bm_cap":
-        return float({**bm_mod.DEFAULTS, **(cfg.get("bm") or {})}["max_vol_strain_per_step"])
+        return float(cfg["bm"]["max_vol_strain_per_step"])
     if knob == "strain_rate":
         return float(cfg["shear"]["strain_rate"])
     if knob == "shear_modulus":
@@ -113,7 +114,7 @@ def apply_knob(cfg: dict, run: dict, knob: str | None, value: float | None) -> t
     elif knob == "gain":
         c["shear"]["gain"] = v
     elif knob == "bm_cap":
-        c["bm"] = {**(c.get("bm") or {}), "max_vol_strain_per_step": v}
+        c["bm"]["max_vol_strain_per_step"] = v
     elif knob == "strain_rate":
         c["shear"]["strain_rate"] = v
     elif knob == "shear_modulus":
@@ -163,12 +164,12 @@ def stability_cases(cfg: dict, runs: dict) -> dict[str, dict]:
                 raise ConfigError(f"{field}.runs.{key}: {missing} not in the study's run table "
                                   f"(runs: {sorted(runs)})")
             if knob.bm_only:
-                not_bm = [r for r in chosen if runs[r]["path"] != "bm"]
+                not_bm = [r for r in chosen if runs[r]["method"] != "BM"]
                 if not_bm:
                     raise ConfigError(f"{field}.runs.{key}: {not_bm} are not BM runs; the cap "
                                       "acts on the bulk-modulus method only")
         else:
-            chosen = sorted(r for r in runs if not knob.bm_only or runs[r]["path"] == "bm")
+            chosen = sorted(r for r in runs if not knob.bm_only or runs[r]["method"] == "BM")
             if not chosen:
                 raise ConfigError(f"{field}.{key}: the study has no BM run to sweep the cap on; "
                                   "add BM to runs.undrained.methods")
@@ -277,14 +278,15 @@ def run_stability_case(cfg: dict, run: dict, knob: str | None, value: float | No
         "inertial_number": inertial_number(rate, sample["d50"], density,
                                            case_run["consolidation_stress"]),
     }
-    if run["path"] == "bm":
+    if run["method"] == "BM":
         vals = bm_mod.fix_values(case_cfg["bm"], rate, sample["d_min"] / 2.0)
-        result["bm_cap_applied"] = vals["bm_cap"]
-        result["bm_cap_strain_ratio"] = vals["bm_cap"] / (rate * dt)
+        result["bm_cap_applied"] = vals["cap"]
+        result["bm_cap_strain_ratio"] = vals["cap"] / (rate * dt)
     work = Path(tempfile.mkdtemp(dir=Path(out_json).parent, prefix=f".{Path(out_json).stem}."))
     try:
         try:
-            meta = runner.shear(case_cfg, case_run, dense, info, plugin, work / "run.nc",
+            meta = runner.shear(stages.shear_settings(case_cfg, case_run), dense, info, plugin,
+                                work / "run.nc",
                                 work / "run.series.txt", log)
             series = work / "run.series.txt"
             last = netcdf_io.read_series(series).iloc[-1]

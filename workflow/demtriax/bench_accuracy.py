@@ -41,8 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from . import critical_state as cs_mod
-from . import netcdf_io, runner, study
-from .study import ConfigError
+from . import netcdf_io, runner, stages, study
+from .config import ConfigError, coerce_numbers
 from .timestep import inertial_number
 
 REFERENCE = "reference"
@@ -116,7 +116,7 @@ def apply_overrides(raw: dict, overrides: dict | None, where: str) -> dict:
 
 def case_config(raw: dict, overrides: dict | None, where: str) -> dict:
     """A case's full config: overrides on the study's settings, validated by load_config."""
-    cfg_raw = apply_overrides(study.coerce_numbers(raw), study.coerce_numbers(overrides or {}), where)
+    cfg_raw = apply_overrides(coerce_numbers(raw), coerce_numbers(overrides or {}), where)
     try:
         return study.load_config(cfg_raw)
     except ConfigError as exc:
@@ -145,7 +145,7 @@ def plan(raw: dict) -> dict:
     config to prepare it with, "runs": run id -> run (the study's run table),
     "undrained": run id, "drained": run id, "chosen": [case names]}.
     """
-    raw = study.coerce_numbers(raw)
+    raw = coerce_numbers(raw)
     study_cfg = study.load_config(raw)
     spec = (study_cfg.get("benchmark") or {}).get("accuracy")
     if not spec:
@@ -222,8 +222,9 @@ def prepare_sample(cfg: dict, key: str, plugin: Path, out_dir: Path, log: Path,
     """make_sample + prepare of one shared sample; sample.json adds their times and users."""
     out_dir = Path(out_dir)
     t0 = time.perf_counter()
-    runner.make_sample(cfg, out_dir / "loose.data", out_dir / "loose.json")
-    info = runner.prepare(cfg, out_dir / "loose.data", out_dir / "loose.json", Path(plugin),
+    runner.make_sample(stages.sample_settings(cfg), out_dir / "loose.data",
+                       out_dir / "loose.json")
+    info = runner.prepare(stages.prepare_settings(cfg), out_dir / "loose.data", out_dir / "loose.json", Path(plugin),
                           out_dir / "dense.data", out_dir / "dense.json", Path(log))
     rec = {"sample": key, "users": sorted(users), "n": info["n"], "seed": cfg["seed"],
            "dense_void_ratio": info["dense_void_ratio"], "p_eff": info["p_eff"],
@@ -289,12 +290,12 @@ def run_case(cfg: dict, case: str, overrides: dict, knob: str, sample: str, run:
     out_json = Path(out_json)
     work = out_json.parent / f".{out_json.stem}.work"
     work.mkdir(parents=True, exist_ok=True)
-    meta = runner.shear(cfg, run, Path(dense), Path(prep_json), Path(plugin), work / "run.nc",
+    meta = runner.shear(stages.shear_settings(cfg, run), Path(dense), Path(prep_json), Path(plugin), work / "run.nc",
                         work / "run.series.txt", Path(log))
     series = netcdf_io.read_series(work / "run.series.txt")
     sh = cfg["shear"]
     rec = {"case": case, "overrides": overrides, "knob": knob, "sample": sample,
-           "run": run["run_id"], "method": run["method"], "path": run["path"],
+           "run": run["run_id"], "method": run["method"],
            "strain_rate": sh["strain_rate"], "timestep_fraction": sh["timestep_fraction"],
            "output_strain": sh["output_strain"], "final_strain": sh["final_strain"],
            "cs_window": sh["cs_window"], "stop_at_cs": bool(sh["stop_at_cs"]),
@@ -304,7 +305,7 @@ def run_case(cfg: dict, case: str, overrides: dict, knob: str, sample: str, run:
            "wall_time_s": meta["wall_time_s"], "cpu_time_s": meta["cpu_time_s"],
            "resumed": meta["resumed"], "n_steps_planned": meta["n_steps_planned"],
            "stopped_at_cs": meta["stopped_at_cs"],
-           "config_hash": meta["config_hash"], "lammps_version": meta["lammps_version"],
+           "settings_digest": meta["settings_digest"], "lammps_version": meta["lammps_version"],
            "git_commit": meta["git_commit"]}
     rec.update(run_measures(series, sh["cs_window"], sh["strain_rate"], meta["d50"],
                             meta["density"], rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"]))

@@ -17,18 +17,6 @@ from . import plugin_lib
 
 _D = ctypes.POINTER(ctypes.c_double)
 
-# The paper's constants (configs/reference/keishing2020.yaml, bulk_modulus_method)
-DEFAULTS = {
-    "K_w": 2.2e9,
-    "S_r": 0.95,
-    "P_atm": 1.0e5,
-    "min_pressure_factor": 0.25,
-    "max_vol_strain_per_step": 2.3e-9,
-    "stored_strain_dissipation": 0.9999,
-    "continuous_time_factor": 0.5,
-    "reference_scene": None,
-}
-
 
 def _lib():
     lib = plugin_lib.load()
@@ -39,7 +27,7 @@ def _lib():
     return lib
 
 
-def fluid_bulk_modulus(p_abs, s_r, k_w=DEFAULTS["K_w"]):
+def fluid_bulk_modulus(p_abs, s_r, k_w):
     """K_f [Pa] from 1/K_f = 1/K_w + (1 - S_r)/P_a (Eq. 7); vectorised over p_abs."""
     f = _lib().triax_bm_fluid_bulk_modulus
     p = np.asarray(p_abs, dtype=float)
@@ -51,14 +39,24 @@ def fluid_bulk_modulus(p_abs, s_r, k_w=DEFAULTS["K_w"]):
 class Params:
     """The constants of the update rule, per step (the fix's keywords)."""
 
-    kw: float = DEFAULTS["K_w"]
-    sr: float = DEFAULTS["S_r"]
-    patm: float = DEFAULTS["P_atm"]
-    pmin_factor: float = DEFAULTS["min_pressure_factor"]
-    p_max: float = 1.5e5 + DEFAULTS["P_atm"]
-    cap: float = DEFAULTS["max_vol_strain_per_step"]
-    dissipation: float = DEFAULTS["stored_strain_dissipation"]
-    ctf: float = DEFAULTS["continuous_time_factor"]
+    kw: float
+    sr: float
+    patm: float
+    pmin_factor: float
+    p_max: float
+    cap: float
+    dissipation: float
+    ctf: float
+
+    @classmethod
+    def from_config(cls, bm_cfg: dict, p_max: float, **overrides) -> "Params":
+        """From a (complete) config's `bm` section, per step as given (no rescaling)."""
+        c = bm_cfg
+        return cls(**{"kw": c["K_w"], "sr": c["S_r"], "patm": c["P_atm"],
+                      "pmin_factor": c["min_pressure_factor"], "p_max": p_max,
+                      "cap": c["max_vol_strain_per_step"],
+                      "dissipation": c["stored_strain_dissipation"],
+                      "ctf": c["continuous_time_factor"], **overrides})
 
     def array(self) -> np.ndarray:
         return np.array([self.kw, self.sr, self.patm, self.pmin_factor, self.p_max, self.cap,
@@ -96,18 +94,18 @@ def step_scale(bm_cfg: dict, strain_rate: float, r_min: float) -> float:
     so a larger step at the same f and G) applies them per equivalent step:
     scale = (rate/rate_ref) * (r_min/r_min_ref).  Without it, scale = 1.
     """
-    ref = bm_cfg.get("reference_scene")
+    ref = bm_cfg["reference_scene"]
     if not ref:
         return 1.0
     return (strain_rate / ref["strain_rate"]) * (r_min / ref["r_min"])
 
 
 def fix_values(bm_cfg: dict, strain_rate: float, r_min: float) -> dict:
-    """The values of fix triax's bm keywords for this run (LAMMPS variables bm_*)."""
-    c = {**DEFAULTS, **(bm_cfg or {})}
+    """fix triax's bm keywords (kw, sr, patm, pmin, cap, dissipation, ctf) for this run,
+    from a complete config's `bm` section, the per-step constants rescaled by step_scale."""
+    c = bm_cfg
     s = step_scale(c, strain_rate, r_min)
-    return {"bm_kw": c["K_w"], "bm_sr": c["S_r"], "bm_patm": c["P_atm"],
-            "bm_pmin": c["min_pressure_factor"],
-            "bm_cap": c["max_vol_strain_per_step"] * s,
-            "bm_dissipation": c["stored_strain_dissipation"] ** s,
-            "bm_ctf": c["continuous_time_factor"]}
+    return {"kw": c["K_w"], "sr": c["S_r"], "patm": c["P_atm"], "pmin": c["min_pressure_factor"],
+            "cap": c["max_vol_strain_per_step"] * s,
+            "dissipation": c["stored_strain_dissipation"] ** s,
+            "ctf": c["continuous_time_factor"]}

@@ -2,10 +2,9 @@
 
 The law lives once, in C++ (lammps_styles/crush_law.h), where fix crush
 inlines it; these wrappers call it through the plugin's C entry points
-(crush_api.cpp).  `fix_args` turns a study's `crushing` config into the
-arguments of `fix crush`, `lammps_values` into the variables of
-workflow/lammps/crush_stage.lmp, and `attach_outputs` adds a run's crush series
-and its PSDs (Fig. 6) to the run's netCDF file.
+(crush_api.cpp).  `lammps_values` turns a study's `crushing` config into the
+variables of workflow/lammps/crush_stage.lmp, and `attach_outputs` adds a run's
+crush series and its PSDs (Fig. 6) to the run's netCDF file.
 
 Intervals (see lammps_styles/fix_crush.h): `check_every` [steps] is how often
 the failure criterion is checked (late checks overshoot F_f and miss short
@@ -21,28 +20,6 @@ import ctypes
 from . import plugin_lib
 
 _D = ctypes.POINTER(ctypes.c_double)
-
-# The paper's constants (configs/reference/keishing2020.yaml, crushing);
-# check_every [steps], insert_strain, overlap_factor (epsilon) and seed are ours.
-DEFAULTS = {
-    "weibull_modulus": 4.2,
-    "sigma0_Pa": 7.6e8,
-    "d0_m": 1.29e-3,
-    "survival_at_sigma0": 0.37,
-    "comminution_radius_m": 5.0e-5,
-    "check_every": 100,
-    "insert_strain": 0.0025,
-    "overlap_factor": 0.01,
-    "seed": 20150901,
-    "psd_strains": [0.0, 0.15],
-}
-
-
-def settings(cfg: dict | None) -> dict:
-    """A study's `crushing` section with the defaults filled in."""
-    c = dict(DEFAULTS)
-    c.update(cfg or {})
-    return c
 
 
 def _lib():
@@ -61,32 +38,28 @@ def _law(m, sigma0, d0, s0):
     return (ctypes.c_double * 4)(m, sigma0, d0, s0)
 
 
-def survival_line(m=DEFAULTS["weibull_modulus"], s0=DEFAULTS["survival_at_sigma0"]):
+def survival_line(m, s0):
     """(a, b, x_min, x_max) of P_s = a x + b, x = sigma/sigma_0,d (crush_law.h fit_line)."""
     out = (ctypes.c_double * 4)()
     _lib().triax_crush_line(_law(m, 1.0, 1.0, s0), out)
     return tuple(out)
 
 
-def sigma0_d(d, m=DEFAULTS["weibull_modulus"], sigma0=DEFAULTS["sigma0_Pa"],
-             d0=DEFAULTS["d0_m"]):
+def sigma0_d(d, m, sigma0, d0):
     """Size-dependent characteristic strength sigma_0 (d/d_0)^(-3/m) [Pa]."""
     return _lib().triax_crush_sigma0_d(_law(m, sigma0, d0, 0.37), float(d))
 
 
-def strength(d, seed, tag, k=0, sigma_old=0.0, m=DEFAULTS["weibull_modulus"],
-             sigma0=DEFAULTS["sigma0_Pa"], d0=DEFAULTS["d0_m"],
-             s0=DEFAULTS["survival_at_sigma0"]):
+def strength(d, seed, tag, m, sigma0, d0, s0, k=0, sigma_old=0.0):
     """The sigma_f [Pa] fix crush draws for atom `tag` of diameter d at its k-th draw."""
     return _lib().triax_crush_strength(_law(m, sigma0, d0, s0), float(d), int(seed), int(tag),
                                        int(k), float(sigma_old))
 
 
-def lammps_values(cfg: dict | None, rate: float, dt: float) -> dict:
-    """The variables of workflow/lammps/crush_stage.lmp for a `crushing` config section."""
+def lammps_values(c: dict, rate: float, dt: float) -> dict:
+    """The variables of workflow/lammps/crush_stage.lmp for a complete `crushing` section."""
     from .timestep import steps_for_strain  # noqa: PLC0415
 
-    c = settings(cfg)
     return {
         "crush_m": float(c["weibull_modulus"]), "crush_sigma0": float(c["sigma0_Pa"]),
         "crush_d0": float(c["d0_m"]), "crush_s0": float(c["survival_at_sigma0"]),
@@ -94,14 +67,6 @@ def lammps_values(cfg: dict | None, rate: float, dt: float) -> dict:
         "crush_eps": float(c["overlap_factor"]), "crush_seed": int(c["seed"]),
         "crush_insert_every": steps_for_strain(c["insert_strain"], rate, dt),
     }
-
-
-def fix_args(cfg: dict | None) -> str:
-    """The keywords of `fix ID all crush ...` for a `crushing` config section."""
-    c = settings(cfg)
-    return (f"weibull {c['weibull_modulus']} sigma0 {c['sigma0_Pa']} d0 {c['d0_m']} "
-            f"survival {c['survival_at_sigma0']} rlim {c['comminution_radius_m']} "
-            f"every {int(c['check_every'])} eps {c['overlap_factor']} seed {int(c['seed'])}")
 
 
 # ----------------------------------------------------------------- run outputs

@@ -19,10 +19,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-import matplotlib
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from .critical_state import secant_shear_modulus, stress_ratio
 from .csl import SHEAR_METHODS, csl_void_ratio
@@ -74,8 +71,24 @@ class FigureSpec:
 
 
 # --------------------------------------------------------------------------- #
-# styles and helpers
+# styles and helpers (matplotlib is imported when a figure is drawn, not with the module:
+# the workflow reads FIGURES when it parses its rules)
 # --------------------------------------------------------------------------- #
+def _figure(**kw):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: PLC0415
+    from matplotlib.figure import Figure  # noqa: PLC0415
+
+    fig = Figure(**kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _colormap(name: str):
+    import matplotlib  # noqa: PLC0415
+
+    return matplotlib.colormaps[name]
+
+
 def run_styles(ds) -> list[dict]:
     """Line styles per run: colour by method family (darker = larger G), linestyle by
     contact (smooth solid, rough dashed; crushing dash-dotted)."""
@@ -89,7 +102,7 @@ def run_styles(ds) -> list[dict]:
     for fam in dict.fromkeys(method):
         members = [i for i in range(n) if method[i] == fam]
         members.sort(key=lambda i: (-g[i], contact[i] != "smooth", crush[i], -s0[i]))
-        cmap = matplotlib.colormaps[_FAMILY_CMAP.get(fam, "Greys")]
+        cmap = _colormap(_FAMILY_CMAP.get(fam, "Greys"))
         shades = [0.75] if len(members) == 1 else np.linspace(0.92, 0.45, len(members))
         for i, shade in zip(members, shades):
             styles[i] = {"color": cmap(float(shade)),
@@ -112,8 +125,7 @@ def display_order(ds) -> list[int]:
 
 
 def _new_figure(ncols, width=3.7, height=3.3):
-    fig = Figure(figsize=(width * ncols + 0.7, height), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _figure(figsize=(width * ncols + 0.7, height), layout="constrained")
     axes = [fig.add_subplot(1, ncols, k + 1) for k in range(ncols)]
     return fig, axes
 
@@ -214,7 +226,7 @@ def fig_fluid_bulk_modulus(ctx):
     p_abs = np.logspace(np.log10(0.25 * p_atm) - 0.3, 8.0, 160)
     fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
     s_values = sorted({0.90, 0.92, 0.94, 0.96, 0.98, 1.00, round(s_r_study, 6)})
-    cmap = matplotlib.colormaps["viridis"]
+    cmap = _colormap("viridis")
     for k, s_r in enumerate(s_values):
         kf = np.asarray(fluid_bulk_modulus(p_abs, s_r, k_w), dtype=float)
         bold = math.isclose(s_r, s_r_study, rel_tol=1e-9)
@@ -581,10 +593,9 @@ def build(spec: FigureSpec, ctx: Context):
     return spec.builder(ctx)
 
 
-def placeholder(spec: FigureSpec, reason: str) -> Figure:
+def placeholder(spec: FigureSpec, reason: str):
     """An image that says why the figure is absent (for outputs a workflow expects)."""
-    fig = Figure(figsize=(5.0, 1.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = _figure(figsize=(5.0, 1.6), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     ax.set_axis_off()
     ax.text(0.5, 0.62, f"Fig. {spec.number} – {spec.title}", ha="center", va="center",

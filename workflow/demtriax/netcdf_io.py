@@ -33,14 +33,12 @@ CLI::
 from __future__ import annotations
 
 import argparse
-import contextlib
 import datetime as _dt
 import json
 import math
 import numbers
 import os
 import sys
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -49,6 +47,7 @@ import pandas as pd
 import xarray as xr
 
 from . import __version__
+from .files import atomic_output
 from .critical_state import (
     DEFAULT_E_TOL,
     DEFAULT_RATE_TOL,
@@ -162,7 +161,7 @@ METADATA_FIELDS = {
     "n_steps": _INT,
     "wall_time_s": _NUM,
     "seed": _INT,
-    "config_hash": _STR,
+    "settings_digest": _STR,
     "lammps_version": _STR,
     "package_version": _STR,
     "git_commit": _STR,
@@ -206,7 +205,7 @@ _RUN_COORDS = {
     "confining_stress": ("Pa", "confining stress sigma'_0 (or the path's target)"),
     "crushing": ("1", "particle crushing enabled (1) or not (0)"),
 }
-_RUN_PROVENANCE = ("seed", "config_hash", "lammps_version", "package_version", "git_commit",
+_RUN_PROVENANCE = ("seed", "settings_digest", "lammps_version", "package_version", "git_commit",
                    "ranks", "cpu_model")
 # what a run's numbers can be compared with (README "Reproducibility")
 REPRODUCIBILITY = ("bit-identical for the same config, seed, rank count, CPU and build; "
@@ -265,30 +264,6 @@ DEFAULT_GRID_POINTS = 1001
 # --------------------------------------------------------------------------- #
 # atomic output
 # --------------------------------------------------------------------------- #
-@contextlib.contextmanager
-def atomic_output(out_path):
-    """Yield a temporary path next to ``out_path``; ``os.replace`` it on success.
-
-    On any exception the temporary file is removed and ``out_path`` is left
-    untouched. The parent directory is created if needed.
-    """
-    out_path = Path(out_path)
-    parent = out_path.parent
-    parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{out_path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, out_path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
 # --------------------------------------------------------------------------- #
 # reading
 # --------------------------------------------------------------------------- #
@@ -834,7 +809,6 @@ def gather(
         "runs_package_version": prov("package_version"),
         "lammps_version": prov("lammps_version"),
         "git_commit": prov("git_commit"),
-        "config_hash": prov("config_hash"),
         "creation_time": _now(),
         "created_by": f"demtriax.netcdf_io.gather {__version__}",
         "final_strain": final_strain,

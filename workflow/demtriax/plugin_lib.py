@@ -13,9 +13,7 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
-from .study import REPO
-
-DEFAULT_PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
+from .paths import CHECKOUT_PLUGIN as DEFAULT_PLUGIN
 
 
 def plugin_path() -> Path:

@@ -11,12 +11,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .study import REPO, coerce_numbers, read_yaml
+from .config import coerce_numbers, read_yaml
+from .paths import REFERENCE_VALUES
 
 __all__ = ["DEFAULT_REFERENCE", "ReferenceError", "load_reference", "paper_run",
            "bm_constants", "BM_ATTRS"]
 
-DEFAULT_REFERENCE = REPO / "configs" / "reference" / "keishing2020.yaml"
+DEFAULT_REFERENCE = REFERENCE_VALUES
 
 # required: section -> keys
 _REQUIRED = {
@@ -27,7 +28,7 @@ _REQUIRED = {
 }
 
 # study.nc attribute -> key of the reference file's bulk_modulus_method section
-# (gather writes them from the config's bm section, keys as in demtriax.bm.DEFAULTS)
+# (gather writes them from the config's bm section)
 BM_ATTRS = {"bm_K_w": "K_w_Pa", "bm_S_r": "S_r", "bm_P_atm": "P_atm_Pa",
             "bm_min_pressure_factor": "min_abs_pressure_factor"}
 

@@ -32,16 +32,20 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from . import __version__
 from . import csl as csl_mod
 from . import figures as figs
-from . import tables as tabs
-from .netcdf_io import atomic_output
+from .files import atomic_output
 from .reference import bm_constants, load_reference
+
+if TYPE_CHECKING:   # xarray and pandas (tables) are imported when a report is made
+    import xarray as xr
+
+    from . import tables as tabs
 
 __all__ = ["FIGURES", "TABLE_KEYS", "PAGES", "output_names", "make_report", "build_context",
            "run_labels", "format_stress", "format_modulus", "study_csl_attrs", "main"]
@@ -306,7 +310,9 @@ _INDEX = """<!DOCTYPE html>
 # --------------------------------------------------------------------------- #
 # the report
 # --------------------------------------------------------------------------- #
-def _load_study(study_nc: Path) -> xr.Dataset:
+def _load_study(study_nc: Path):
+    import xarray as xr  # noqa: PLC0415
+
     if not study_nc.exists():
         raise FileNotFoundError(f"study file not found: {study_nc}")
     with xr.open_dataset(study_nc, engine="netcdf4") as ds:
@@ -341,7 +347,9 @@ def make_report(study_nc, out_dir, reference=None, svg: bool = True) -> list[Pat
     ``reference``: the paper's values (default configs/reference/keishing2020.yaml);
     ``svg=False`` writes the PNG figures only (quicker; the workflow wants both).
     """
-    import matplotlib
+    import matplotlib  # noqa: PLC0415
+
+    from . import tables as tabs  # noqa: PLC0415  (pandas: only when a report is made)
 
     study_nc, out_dir = Path(study_nc), Path(out_dir)
     ds = _load_study(study_nc)

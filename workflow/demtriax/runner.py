@@ -1,8 +1,10 @@
 """The stages of a study, as plain functions the Snakemake rules call.
 
-make_sample -> prepare (isotropic compression, mu_prep) -> shear (one run) ;
-each writes its outputs under a temporary name and renames them at the end,
-so a failed stage leaves nothing that looks finished.
+make_sample -> prepare (isotropic compression, mu_prep) -> shear (one run).
+Each stage gets its settings (demtriax.stages: the config restricted to what the
+stage reads, and nothing else from the config) and the paths of its files; each
+writes its outputs under a temporary name and renames them at the end, so a
+failed stage leaves nothing that looks finished.
 """
 
 from __future__ import annotations
@@ -20,14 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, bm, cost, critical_state, crushing, env, netcdf_io
+from . import __version__, bm, cost, crushing, env, netcdf_io, registry
+from .config import digest
+from .files import atomic_output, write_json
+from .paths import LMPDIR, REPO
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
-from .study import (CONTACT_LAW, REPO, config_hash, run_timestep, sample_psd,
-                    unsupported_reason)
+from .study import r_min, run_timestep, sample_psd
 from .timestep import steps_for_strain
-
-LMPDIR = REPO / "workflow" / "lammps"
 
 
 class RunFailed(RuntimeError):
@@ -35,24 +37,6 @@ class RunFailed(RuntimeError):
 
 
 # ----------------------------------------------------------------- helpers
-def young_modulus(shear_modulus: float, poisson_ratio: float) -> float:
-    """E = 2G(1+nu) [Pa]: what stock hertz/material takes so that E* = G/(1-nu)."""
-    return 2.0 * shear_modulus * (1.0 + poisson_ratio)
-
-
-def _tmp_beside(path: Path, suffix: str = "") -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
-    os.close(fd)
-    return Path(name)
-
-
-def write_json(path: Path, data: dict) -> None:
-    """Write JSON atomically."""
-    with netcdf_io.atomic_output(path) as tmp:
-        tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=float) + "\n")
-
-
 def git_commit() -> str:
     """The commit of the project's checkout ('+dirty' if it has local changes), or 'unknown'."""
     try:
@@ -88,27 +72,34 @@ def failure_cause(log: Path) -> str:
 
 
 def lammps_vars(variables: dict) -> list[str]:
-    """-var NAME VALUE arguments (floats at full precision)."""
+    """-var NAME VALUE arguments (floats at full precision; word lists as one value)."""
     out: list[str] = []
     for k, v in variables.items():
-        s = repr(float(v)) if isinstance(v, float) else str(v)
+        if isinstance(v, float):
+            s = repr(v)
+        elif isinstance(v, (list, tuple)):
+            s = " ".join(str(w) for w in v)
+        else:
+            s = str(v)
         out += ["-var", k, s]
     return out
 
 
-def run_lammps(script: Path, variables: dict, log: Path, cfg: dict,
-               ranks: int | None = None) -> tuple[float, float]:
-    """Run a LAMMPS input script on `ranks` MPI ranks (default: the config's lammps.ranks).
+def run_lammps(script: Path, variables: dict, log: Path, lammps: dict,
+               ranks: int | None = None, slurm: dict | None = None) -> tuple[float, float]:
+    """Run a LAMMPS input script on `ranks` MPI ranks (default: lammps.ranks).
 
-    Returns (wall time, CPU time) [s]: the CPU time is user + system of the
-    LAMMPS processes (all ranks, via the launcher), which other work sharing
-    the machine disturbs less than the wall time.  Raises RunFailed with the cause.
+    `lammps` is the stage's `lammps` settings (executable, ranks); `slurm` the
+    config's slurm section (how ranks are started inside a job).  Returns (wall
+    time, CPU time) [s]: the CPU time is user + system of the LAMMPS processes
+    (all ranks, via the launcher), which other work sharing the machine disturbs
+    less than the wall time.  Raises RunFailed with the cause.
     """
-    lmp = env.lmp_executable(cfg["lammps"]["executable"])
-    ranks = int(ranks or cfg["lammps"]["ranks"])
+    lmp = env.lmp_executable(lammps["executable"])
+    ranks = int(ranks or lammps["ranks"])
     cmd = [lmp, "-in", str(script), "-log", str(log), "-screen", "none", *lammps_vars(variables)]
     if ranks > 1:
-        cmd = [*env.mpi_launcher(ranks, cfg.get("slurm")), *cmd]
+        cmd = [*env.mpi_launcher(ranks, slurm), *cmd]
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with tempfile.TemporaryFile(mode="w+") as out:
@@ -143,34 +134,30 @@ def multi_collections(d_min: float, d_max: float, n: int = 3) -> dict:
     return {f"coll{k + 1}": c for k, c in enumerate(cuts)}
 
 
-def _common_vars(cfg: dict, data: Path, plugin: Path, sample: dict, shear_modulus: float,
+def _common_vars(s: dict, data: Path, plugin: Path, sample: dict, shear_modulus: float,
                  contact: str, dt: float) -> dict:
-    mat = cfg["material"]
+    """The variables of setup.lmp: the packing, styles, contact law, damping, time step."""
+    mat = s["material"]
     return {
         "data": str(data),
         "plugin": str(Path(plugin).resolve()),
         "lmpdir": str(LMPDIR),
-        "skin": cfg["lammps"]["skin_fraction"] * sample["d_min"],
-        "neigh": cfg["lammps"]["neighbor"],
+        "skin": s["lammps"]["skin_fraction"] * sample["d_min"],
+        "neigh": s["lammps"]["neighbor"],
         **multi_collections(sample["d_min"], sample["d_max"]),
-        "E": young_modulus(shear_modulus, mat["poisson_ratio"]),
         "nu": mat["poisson_ratio"],
         "G": shear_modulus,
         "mu_prep": mat["friction_prep"],
-        "contact": CONTACT_LAW[contact],
-        "Sq": cfg["rough"]["Sq"] if contact == "rough" else 0.0,
-        "sigma_mode": cfg["rough"]["sigma"],
+        "pair_words": registry.pair_words(contact, s),
         "damping": mat["local_damping"],
         "dt": dt,
     }
 
 
-def _convergence_vars(cfg: dict, sample: dict, sigma: float) -> dict:
-    prep = cfg["preparation"]
+def _convergence_vars(prep: dict, sample: dict, sigma: float) -> dict:
+    """The variables of converge.lmp (the settling test of an isotropic stage)."""
     return {
         "sigma_iso": sigma,
-        "alpha": prep["gain"],
-        "maxrate": prep["max_rate"],
         "tol": prep["tolerance"],
         # kinetic energy small against the elastic energy scale p' d50^3 per particle
         "ke_max": prep["ke_tolerance"] * sample["n"] * sigma * sample["d50"] ** 3,
@@ -180,52 +167,49 @@ def _convergence_vars(cfg: dict, sample: dict, sigma: float) -> dict:
 
 
 # ----------------------------------------------------------------- stages
-def make_sample(cfg: dict, out_data: Path, out_json: Path) -> dict:
+def make_sample(s: dict, out_data: Path, out_json: Path) -> dict:
     """Draw the PSD and place the loose packing; write the data file and its grading."""
-    smp = cfg["sample"]
-    psd = sample_psd(cfg)
-    rng = np.random.default_rng(cfg["seed"])
-    loose = make_loose_sample(psd, rng, n_particles=smp.get("n_particles"),
-                              cell_size=smp.get("cell_size"),
+    smp = s["sample"]
+    psd = sample_psd(s)
+    rng = np.random.default_rng(s["seed"])
+    loose = make_loose_sample(psd, rng, n_particles=smp["n_particles"],
+                              cell_size=smp["cell_size"],
                               loose_solid_fraction=smp["loose_solid_fraction"])
-    write_lammps_data(out_data, loose, cfg["material"]["density"])
+    write_lammps_data(out_data, loose, s["material"]["density"])
     stats = asdict(grading_stats(loose.diameters))
     info = {**stats, "n": loose.n, "loose_cell_size": loose.cell_size,
             "solid_volume": loose.solid_volume,
             "loose_void_ratio": loose.cell_size**3 / loose.solid_volume - 1.0,
-            "seed": cfg["seed"], "config_hash": config_hash(cfg),
+            "seed": s["seed"], "settings_digest": digest(s),
             "psd_points_m": [list(p) for p in psd.points]}
     write_json(out_json, info)
     return info
 
 
-def prepare(cfg: dict, loose_data: Path, sample_json: Path, plugin: Path, out_data: Path,
-            out_json: Path, log: Path, ranks: int | None = None) -> dict:
+def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_data: Path,
+            out_json: Path, log: Path, ranks: int | None = None,
+            slurm: dict | None = None) -> dict:
     """Isotropic compression to sigma'_0 with mu_prep; writes the dense sample."""
     sample = json.loads(Path(sample_json).read_text())
-    g = cfg["preparation"]["shear_modulus"]
-    dt = run_timestep(cfg, sample["d_min"], g)
-    sigma0 = cfg["preparation"]["confining_stress"]
-    tmp = _tmp_beside(Path(out_data), ".data")
-    variables = {**_common_vars(cfg, loose_data, plugin, sample, g, "smooth", dt),
-                 **_convergence_vars(cfg, sample, sigma0),
-                 "out_data": str(tmp), "thermo_every": cfg["preparation"]["check_every"]}
-    try:
-        wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, cfg, ranks)
-    except RunFailed:
-        tmp.unlink(missing_ok=True)
-        raise
-    m = None
-    for line in Path(log).read_text().splitlines():
-        m = re.match(r"PREPARED e=(\S+) p=(\S+) Z=(\S+) V=(\S+)", line) or m
-    if m is None:
-        tmp.unlink(missing_ok=True)
-        raise RunFailed(f"prepare.lmp ended without its PREPARED line | log: {log}")
+    prep = s["preparation"]
+    g = prep["shear_modulus"]
+    dt = run_timestep(s, sample["d_min"], g)
+    sigma0 = prep["confining_stress"]
+    with atomic_output(out_data) as tmp:
+        variables = {**_common_vars(s, loose_data, plugin, sample, g, "smooth", dt),
+                     **_convergence_vars(prep, sample, sigma0),
+                     "alpha": prep["gain"], "maxrate": prep["max_rate"],
+                     "out_data": str(tmp), "thermo_every": prep["check_every"]}
+        wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, s["lammps"], ranks, slurm)
+        m = None
+        for line in Path(log).read_text().splitlines():
+            m = re.match(r"PREPARED e=(\S+) p=(\S+) Z=(\S+) V=(\S+)", line) or m
+        if m is None:
+            raise RunFailed(f"prepare.lmp ended without its PREPARED line | log: {log}")
     info = {**sample, "dense_void_ratio": float(m.group(1)), "p_eff": float(m.group(2)),
             "coordination": float(m.group(3)), "dense_volume": float(m.group(4)),
             "confining_stress": sigma0, "prep_shear_modulus": g, "timestep_s": dt,
             "wall_time_s": wall, "cpu_time_s": cpu, "lammps_version": lammps_version(log)}
-    os.replace(tmp, out_data)
     write_json(out_json, info)
     return info
 
@@ -273,32 +257,33 @@ def clean_series(path: Path, up_to_step: int | None = None) -> None:
         seen.add(step)
         rows.append((step, ln))
     rows.sort()
-    with netcdf_io.atomic_output(path) as tmp:
+    with atomic_output(path) as tmp:
         tmp.write_text("\n".join(([header] if header else []) + [r for _, r in rows]) + "\n")
 
 
-def shear_variables(cfg: dict, run: dict, sample: dict, dense_data: Path, plugin: Path,
+def shear_variables(s: dict, sample: dict, dense_data: Path, plugin: Path,
                     workdir: Path) -> dict:
     """The LAMMPS variables of one shear run (shear.lmp, resume.lmp): everything it reads.
 
-    `sample` is the prepared sample's record (dense.json); the run's series and
-    checkpoints go to `workdir`.
+    `s` is the run's settings (demtriax.stages.shear_settings), `sample` the prepared
+    sample's record (dense.json); the run's series and checkpoints go to `workdir`.
     """
-    sh = cfg["shear"]
+    run, sh = s["run"], s["shear"]
     g = run["shear_modulus"]
-    crush = crushing.settings(cfg.get("crushing")) if run["crushing"] else None
-    dt = run_timestep(cfg, sample["d_min"], g, crushing=bool(crush))
+    crush = bool(run["crushing"])
+    dt = run_timestep(s, sample["d_min"], g, crushing=crush)
     rate = sh["strain_rate"]
+    maxrate = sh["max_rate"] or 10.0 * rate
     workdir = Path(workdir)
+    scene = {"strain_rate": rate, "timestep": dt, "r_min": sample["d_min"] / 2.0}
     variables = {
-        **_common_vars(cfg, dense_data, plugin, sample, g, run["contact"], dt),
-        **_convergence_vars(cfg, sample, run["consolidation_stress"]),
-        "path": run["path"],
-        "target": run["target"] if run["target"] is not None else 0.0,
-        "erate": rate,
-        "maxrate": sh["max_rate"] or 10.0 * rate,
+        **_common_vars(s, dense_data, plugin, sample, g, run["contact"], dt),
+        **_convergence_vars(s["preparation"], sample, run["consolidation_stress"]),
+        # the consolidation's isotropic servo has the shear's gain and rate cap
         "alpha": sh["gain"],
-        "mu_shear": cfg["material"]["friction_shear"],
+        "maxrate": maxrate,
+        "triax_words": registry.triax_words(run, s, scene),
+        "mu_shear": s["material"]["friction_shear"],
         "nsteps": steps_for_strain(sh["final_strain"], rate, dt),
         "out_every": steps_for_strain(sh["output_strain"], rate, dt),
         "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
@@ -314,62 +299,62 @@ def shear_variables(cfg: dict, run: dict, sample: dict, dense_data: Path, plugin
         "cs_rate_tol": sh["cs_rate_tol"],
         "cs_e_tol": sh["cs_e_tol"],
         "python": sys.executable,
-        "cs_tool": str(Path(critical_state.__file__).resolve()),
+        "crushing": int(crush),
     }
-    if run["path"] == "bm":
-        variables.update(bm.fix_values(cfg["bm"], rate, sample["d_min"] / 2.0))
-    variables["crushing"] = int(run["crushing"])
     if crush:
-        variables.update(crushing.lammps_values(crush, rate, dt))
+        variables.update(crushing.lammps_values(s["crushing"], rate, dt))
         variables["crush_series"] = str(workdir / "crush.txt")
     return variables
 
 
-def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
-          out_series: Path, log: Path, ranks: int | None = None) -> dict:
+def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
+          out_series: Path, log: Path, ranks: int | None = None,
+          slurm: dict | None = None) -> dict:
     """One triaxial run: consolidate to its stress, then shear along its path.
 
-    The run works in `<run>.work/` beside its outputs: the series grows there and
-    a checkpoint is written every `shear.checkpoint_strain`.  If a run with the
-    same parameters was killed, it continues from its last checkpoint.  The
-    outputs appear (atomically) only when the run has finished.
+    `s` is the run's settings (demtriax.stages.shear_settings).  The run works in
+    `<run>.work/` beside its outputs: the series grows there and a checkpoint is
+    written every `shear.checkpoint_strain`.  If a run with the same settings and
+    inputs was killed, it continues from its last checkpoint.  The outputs appear
+    (atomically) only when the run has finished.
     """
-    reason = unsupported_reason(run)
-    if reason:
-        raise RunFailed(reason)
+    run, sh = s["run"], s["shear"]
     sample = json.loads(Path(prep_json).read_text())
-    sh = cfg["shear"]
-    crush = crushing.settings(cfg.get("crushing")) if run["crushing"] else None
+    crush = bool(run["crushing"])
     workdir = Path(out_nc).with_suffix(".work")
     series = workdir / "series.txt"
-    variables = shear_variables(cfg, run, sample, dense_data, plugin, workdir)
-    dt, rate, nsteps = variables["dt"], variables["erate"], variables["nsteps"]
+    variables = shear_variables(s, sample, dense_data, plugin, workdir)
+    dt, rate, nsteps = variables["dt"], sh["strain_rate"], variables["nsteps"]
+    ranks = int(ranks or s["lammps"]["ranks"])
 
-    # the same run (parameters and inputs) may continue from a checkpoint
-    fingerprint = {"variables": {k: v for k, v in variables.items()},
+    # the same run (settings, rank count and inputs) may continue from a checkpoint
+    fingerprint = {"settings": digest(s), "ranks": ranks,
                    "dense_data_mtime": Path(dense_data).stat().st_mtime_ns,
                    "plugin_mtime": Path(plugin).stat().st_mtime_ns}
     stamp = workdir / "run.json"
     previous = json.loads(stamp.read_text()) if stamp.exists() else None
-    checkpoint = _latest_checkpoint(workdir) if previous and previous["fingerprint"] == fingerprint else None
+    checkpoint = (_latest_checkpoint(workdir)
+                  if previous and previous["fingerprint"] == fingerprint else None)
     if checkpoint is None or not series.exists():
         shutil.rmtree(workdir, ignore_errors=True)
         workdir.mkdir(parents=True)
         previous, checkpoint = None, None
     past_wall = previous["wall_time_s"] if previous else 0.0
-    past_cpu = previous.get("cpu_time_s", 0.0) if previous else 0.0
-    write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall, "cpu_time_s": past_cpu})
+    past_cpu = previous["cpu_time_s"] if previous else 0.0
+    write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall,
+                       "cpu_time_s": past_cpu})
 
     try:
         if checkpoint is None:
-            wall, cpu = run_lammps(LMPDIR / "shear.lmp", variables, log, cfg, ranks)
+            wall, cpu = run_lammps(LMPDIR / "shear.lmp", variables, log, s["lammps"], ranks,
+                                   slurm)
         else:
             ckpt, step = checkpoint
             clean_series(series, up_to_step=step)
             if crush:
                 clean_series(workdir / "crush.txt", up_to_step=step)
             wall, cpu = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)},
-                                   log, cfg, ranks)
+                                   log, s["lammps"], ranks, slurm)
     except RunFailed as exc:
         write_json(stamp, {"fingerprint": fingerprint,
                            "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0),
@@ -379,31 +364,37 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     if crush:
         clean_series(workdir / "crush.txt")
     done = sheared_line(log)
+    law = registry.contact(run["contact"])
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
                                "confining_stress", "crushing")},
-        "path": run["path"], "strain_rate": rate, "d50": sample["d50"],
-        "density": cfg["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
+        "fix_triax_path": registry.path(run["method"]).fix_path,
+        "strain_rate": rate, "d50": sample["d50"],
+        "density": s["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
         "n_steps_planned": nsteps, "stop_at_cs": int(bool(sh["stop_at_cs"])),
         # stopped: ended at critical state before its final strain
         "stopped_at_cs": int(done["stopped_at_cs"] and done["steps"] < nsteps),
         "strain_end": done["eps_a"],
         "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
         # beside the measured CPU time (README "Cost model")
-        "predicted_cpu_time_s": cost.predicted_cpu_seconds(cfg, run, done["steps"]),
+        "predicted_cpu_time_s": cost.run_cpu_seconds(
+            sample["n"], done["steps"] + cost.consolidation_steps(s["preparation"]), law.name,
+            ranks),
         "resumed": int(checkpoint is not None),
-        "seed": cfg["seed"], "config_hash": config_hash(cfg),
+        "seed": s["seed"], "settings_digest": digest(s),
         "lammps_version": lammps_version(log), "package_version": __version__,
-        "git_commit": git_commit(), "study": cfg["study"], "final_strain": sh["final_strain"],
+        "git_commit": git_commit(), "study": s["study"], "final_strain": sh["final_strain"],
         "n_particles": sample["n"], "d_min": sample["d_min"], "d_max": sample["d_max"],
-        "ranks": int(ranks or cfg["lammps"]["ranks"]), "cpu_model": env.cpu_model(),
-        "contact_law": f"pair triax/contact ({CONTACT_LAW[run['contact']]})",
+        "r_min": r_min(s, sample["d_min"], crush),
+        "ranks": ranks, "cpu_model": env.cpu_model(),
+        "contact_law": f"pair triax/contact {' '.join(variables['pair_words'])}",
         "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
         "cs_window": sh["cs_window"],
     }
-    if run["path"] == "bm":
-        meta["bm_constants"] = json.dumps(
-            {k: variables[k] for k in variables if k.startswith("bm_")}, sort_keys=True)
+    meta["fix_triax_args"] = " ".join(variables["triax_words"])
+    if run["method"] == "BM":
+        meta["bm_constants"] = json.dumps(bm.fix_values(s["bm"], rate, sample["d_min"] / 2.0),
+                                          sort_keys=True)
     if crush:
         meta["crushing_constants"] = json.dumps(
             {k: variables[k] for k in variables if k.startswith("crush_") and k != "crush_series"},
@@ -413,7 +404,8 @@ def shear(cfg: dict, run: dict, dense_data: Path, prep_json: Path, plugin: Path,
     netcdf_io.write_run(series, meta_path, out_nc, window=sh["cs_window"],
                         rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"])
     if crush:
-        crushing.attach_outputs(out_nc, workdir, workdir / "crush.txt", crush["psd_strains"])
+        crushing.attach_outputs(out_nc, workdir, workdir / "crush.txt",
+                                s["crushing"]["psd_strains"])
     os.replace(series, out_series)
     shutil.rmtree(workdir, ignore_errors=True)
     return meta

@@ -26,7 +26,7 @@ import pandas as pd
 from .csl import SHEAR_METHODS, friction_angle_deg
 from .figures import display_order
 from .reference import paper_run
-from .study import REPO
+from .paths import REPO
 
 __all__ = ["Table", "fmt", "critical_state_table", "ratio_table", "csl_table", "scale_table",
            "provenance_table", "all_tables", "NOT_GIVEN"]

@@ -4,23 +4,40 @@ import os
 import sys
 import re
 
+import json
+
+from demtriax import config as dtx_config
 from demtriax import cost as dtx_cost
 from demtriax import env as dtx_env
 from demtriax import resources as dtx_resources
+from demtriax import stages as dtx_stages
 from demtriax import study as dtx_study
 
 # The default study is configs/smoke.yaml.  (Not a `configfile:` directive: that
 # would be merged key by key under a --configfile given on the command line.)
 if not config:
-    config.update(dtx_study.read_yaml(Path(workflow.basedir) / "configs" / "smoke.yaml"))
+    config.update(dtx_config.read_yaml(Path(workflow.basedir) / "configs" / "smoke.yaml"))
 
 dtx_env.ensure_runtime_env()
 # shell rules run `python -m demtriax...`: make the package importable there too
 os.environ["PYTHONPATH"] = os.pathsep.join(
     [str(Path(workflow.basedir) / "workflow")] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
-CFG = dtx_study.load_config(config)      # defaults filled, validated; stops on bad input
+CFG = dtx_study.load_config(config)      # complete: every default filled; validated
 RUNS = dtx_study.run_table(CFG)
 STUDY = CFG["study"]
+# where jobs run (not what they compute): handed to the runner apart from the settings
+SLURM = CFG["slurm"]
+
+
+def settings_param(settings):
+    """A stage's settings (demtriax.stages) as its rule's params: canonical JSON, so a
+    change to anything the stage reads reruns it and a reordered config reruns nothing.
+    The rule's job reads them back with `settings_of(params)`."""
+    return dtx_stages.as_param(settings)
+
+
+def settings_of(params):
+    return json.loads(params.settings)
 
 RES = f"results/{STUDY}"
 REPORTS = f"reports/{STUDY}"

@@ -6,14 +6,12 @@ import yaml as _yaml
 
 
 def _study_attrs():
-    from demtriax import bm as dtx_bm
-    attrs = {"study": STUDY, "config_hash": dtx_study.config_hash(CFG),
-             "config_yaml": _yaml.safe_dump(CFG, sort_keys=False, allow_unicode=True,
+    settings = dtx_stages.gather_settings(CFG)
+    attrs = {"study": STUDY, "config_hash": dtx_config.digest(settings),
+             "config_yaml": _yaml.safe_dump(settings, sort_keys=True, allow_unicode=True,
                                             default_flow_style=None, width=100)}
-    bm_cfg = {**dtx_bm.DEFAULTS, **(CFG.get("bm") or {})}
     for key in ("K_w", "S_r", "P_atm", "min_pressure_factor"):
-        if isinstance(bm_cfg.get(key), (int, float)):
-            attrs[f"bm_{key}"] = float(bm_cfg[key])
+        attrs[f"bm_{key}"] = float(CFG["bm"][key])
     return attrs
 
 
@@ -24,7 +22,8 @@ rule gather:
         nc=STUDY_NC,
         csv=CS_CSV,
     params:
-        config_hash=dtx_study.config_hash(CFG),   # the config (written into study.nc) changed
+        # gather writes the whole config into study.nc
+        settings=settings_param(dtx_stages.gather_settings(CFG)),
     run:
         from demtriax import netcdf_io
         netcdf_io.gather([Path(p) for p in input], Path(output.nc), Path(output.csv),

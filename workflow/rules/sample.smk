@@ -1,14 +1,16 @@
 # One sample per study: the loose random packing, then its isotropic compression.
+# Each job gets its stage's settings (demtriax.stages) as its params and nothing else
+# from the config.
 
 rule make_sample:
     output:
         data=f"{RES}/sample/loose.data",
         info=f"{RES}/sample/loose.json",
     params:
-        cfg=CFG["sample"] | {"seed": CFG["seed"], "density": CFG["material"]["density"]},
+        settings=settings_param(dtx_stages.sample_settings(CFG)),
     run:
         from demtriax import runner
-        runner.make_sample(CFG, Path(output.data), Path(output.info))
+        runner.make_sample(settings_of(params), Path(output.data), Path(output.info))
 
 
 rule prepare:
@@ -20,7 +22,7 @@ rule prepare:
         data=f"{RES}/sample/dense.data",
         info=f"{RES}/sample/dense.json",
     params:
-        cfg=CFG["preparation"] | {"material": CFG["material"], "lammps": CFG["lammps"]},
+        settings=settings_param(dtx_stages.prepare_settings(CFG)),
     log:
         f"{RES}/logs/prepare.log",
     threads: CFG["lammps"]["ranks"]
@@ -29,5 +31,6 @@ rule prepare:
         **dtx_resources.rule_resources(CFG, "prepare"),
     run:
         from demtriax import runner
-        runner.prepare(CFG, Path(input.data), Path(input.info), Path(input.plugin),
-                       Path(output.data), Path(output.info), Path(log[0]), ranks=threads)
+        runner.prepare(settings_of(params), Path(input.data), Path(input.info),
+                       Path(input.plugin), Path(output.data), Path(output.info), Path(log[0]),
+                       ranks=threads, slurm=SLURM)

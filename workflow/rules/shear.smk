@@ -1,4 +1,6 @@
 # The fan-out: every run of the run table starts from the one prepared sample.
+# A run's job gets its settings (demtriax.stages.shear_settings: the run and the fields
+# of the config it reads) as its params, and nothing else from the config.
 
 rule shear:
     input:
@@ -10,9 +12,7 @@ rule shear:
         meta=f"{RES}/runs/{{run}}.json",
         series=f"{RES}/runs/{{run}}.series.txt",
     params:
-        run=lambda wc: RUNS[wc.run],
-        shear=CFG["shear"],
-        material=CFG["material"],
+        settings=lambda wc: settings_param(dtx_stages.shear_settings(CFG, RUNS[wc.run])),
     log:
         f"{RES}/logs/{{run}}.log",
     threads: CFG["lammps"]["ranks"]
@@ -21,6 +21,6 @@ rule shear:
         **dtx_resources.rule_resources(CFG, "shear", RUNS),
     run:
         from demtriax import runner
-        runner.shear(CFG, RUNS[wildcards.run], Path(input.data), Path(input.info),
+        runner.shear(settings_of(params), Path(input.data), Path(input.info),
                      Path(input.plugin), Path(output.nc), Path(output.series), Path(log[0]),
-                     ranks=threads)
+                     ranks=threads, slurm=SLURM)

@@ -9,6 +9,7 @@ rule build_styles:
     output:
         PLUGIN,
     params:
+        settings=settings_param(dtx_stages.plugin_settings(CFG)),
         prefix=CFG["lammps"]["prefix"] or "",
         lmp=CFG["lammps"]["executable"] or "",
     log:

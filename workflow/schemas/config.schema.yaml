@@ -2,8 +2,10 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: demtriax study configuration
 description: >
   One study = one config file. SI units throughout: Pa, m, s, kg/m3.
-  Semantic checks that a schema cannot express (PSD shape, cell size against
-  d_max, ...) are made by demtriax.study.validate_config.
+  Every optional field has its default here (the one place defaults live):
+  demtriax.config.load_config fills them in, then validates the result and
+  makes the semantic checks a schema cannot express (PSD shape, cell size
+  against d_max, ...).
 type: object
 additionalProperties: false
 required: [study, seed, material, sample, preparation, shear, runs]
@@ -19,24 +21,30 @@ properties:
   lammps:
     type: object
     additionalProperties: false
+    default: {}
     properties:
       executable:
         type: [string, "null"]
+        default: null
         description: LAMMPS executable; null = lmp of the project's virtual environment
       prefix:
         type: [string, "null"]
+        default: null
         description: install prefix of your own LAMMPS build to compile the plugin against; null = the PyPI wheel
       ranks:
         type: integer
         minimum: 1
+        default: 1
         description: MPI ranks per LAMMPS run
       neighbor:
         enum: [bin, multi]
+        default: bin
         description: neighbour-list style; multi pays off for wide size ranges
       skin_fraction:
         type: number
         exclusiveMinimum: 0
         maximum: 1
+        default: 0.3
         description: neighbour skin as a fraction of d_min
   material:
     type: object
@@ -63,13 +71,14 @@ properties:
           items: {type: number}
         description: "(diameter [mm], percent passing by mass) points, log-linear between them"
       size_range_mm:
-        type: array
+        type: [array, "null"]
+        default: null
         minItems: 2
         maxItems: 2
         items: {type: number, exclusiveMinimum: 0}
         description: "truncate the PSD to [d_lo, d_hi] mm for a reduced-scale scene"
-      n_particles: {type: integer, minimum: 10}
-      cell_size: {type: number, exclusiveMinimum: 0, description: "dense cell side [m] (instead of n_particles)"}
+      n_particles: {type: [integer, "null"], minimum: 10, default: null, description: "number of particles (give it or cell_size)"}
+      cell_size: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "dense cell side [m] (instead of n_particles)"}
       loose_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.45}
   preparation:
     type: object
@@ -78,12 +87,12 @@ properties:
     properties:
       confining_stress: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: "sigma'_0 [Pa]"}
       shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, description: "G of the preparation [Pa]"}
-      max_rate: {type: number, exclusiveMinimum: 0, description: "servo strain-rate cap [1/s]"}
-      gain: {type: number, exclusiveMinimum: 0, maximum: 1}
-      tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.2, description: "relative stress error to accept"}
-      ke_tolerance: {type: number, exclusiveMinimum: 0, description: "kinetic energy / (N p' d50^3) to accept"}
-      check_every: {type: integer, minimum: 1}
-      max_steps: {type: integer, minimum: 1}
+      max_rate: {type: number, exclusiveMinimum: 0, default: 500.0, description: "servo strain-rate cap [1/s]"}
+      gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "servo gain alpha: fraction of the stress error removed per step"}
+      tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.2, default: 0.005, description: "relative stress error to accept"}
+      ke_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: "kinetic energy / (N p' d50^3) to accept"}
+      check_every: {type: integer, minimum: 1, default: 2000, description: "time steps between settling checks"}
+      max_steps: {type: integer, minimum: 1, default: 2000000, description: "step budget of a compression; beyond it the stage fails"}
   shear:
     type: object
     additionalProperties: false
@@ -91,17 +100,17 @@ properties:
     properties:
       strain_rate: {type: number, exclusiveMinimum: 0, description: "axial compressive strain rate [1/s]"}
       final_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
-      timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, description: "f in dt = f dt_Rayleigh"}
-      gain: {type: number, exclusiveMinimum: 0, maximum: 1}
-      max_rate: {type: number, exclusiveMinimum: 0}
-      output_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between outputs"}
-      thermo_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between log lines"}
-      cs_window: {type: number, exclusiveMinimum: 0, description: "final axial-strain window for critical state (its means are the critical-state values; reached when they equal the window before's)"}
-      cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, description: "critical state: largest relative change of the p' and q window means"}
-      cs_e_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1, description: "critical state: largest change of the void-ratio window means"}
-      stop_at_cs: {type: boolean, description: "end a run at the first segment end (checkpoint_strain) where critical state is reached, instead of at final_strain"}
-      cs_min_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "stop_at_cs: no stop before this axial strain"}
-      checkpoint_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between checkpoints (restart files)"}
+      timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "f in dt = f dt_Rayleigh"}
+      gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "lateral servo gain alpha"}
+      max_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "cap on the lateral servo's strain rate [1/s]; null = 10 x strain_rate"}
+      output_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between outputs"}
+      thermo_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between log lines"}
+      cs_window: {type: number, exclusiveMinimum: 0, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when they equal the window before's)"}
+      cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: "critical state: largest relative change of the p' and q window means"}
+      cs_e_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 0.005, description: "critical state: largest change of the void-ratio window means"}
+      stop_at_cs: {type: boolean, default: false, description: "end a run at the first segment end (checkpoint_strain) where critical state is reached, instead of at final_strain"}
+      cs_min_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.10, description: "stop_at_cs: no stop before this axial strain"}
+      checkpoint_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between checkpoints (restart files)"}
   runs:
     type: object
     additionalProperties: false
@@ -120,16 +129,16 @@ properties:
         required: [sigma3]
         properties:
           sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}}
-          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
-          contact: {enum: [smooth, rough]}
+          shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
+          contact: {enum: [smooth, rough], default: smooth}
       constant_p:
         type: object
         additionalProperties: false
         required: [p]
         properties:
           p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e10}}
-          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
-          contact: {enum: [smooth, rough]}
+          shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
+          contact: {enum: [smooth, rough], default: smooth}
       crushing:
         type: object
         additionalProperties: false
@@ -141,20 +150,22 @@ properties:
   bm:
     type: object
     additionalProperties: false
+    default: {}
     description: >
       Bulk-modulus (BM) method constants, the paper's values by default. The cap and the
       dissipation act per time step; with reference_scene they are taken as per step of
       that scene and scaled to the run's step (see README).
     properties:
-      K_w: {type: number, exclusiveMinimum: 0, description: "bulk modulus of water [Pa]"}
-      S_r: {type: number, exclusiveMinimum: 0, maximum: 1, description: "degree of saturation, (0, 1]"}
-      P_atm: {type: number, exclusiveMinimum: 0, description: "atmospheric pressure [Pa]"}
-      min_pressure_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "P_a >= factor * P_atm"}
-      max_vol_strain_per_step: {type: number, exclusiveMinimum: 0, description: "cap on |volumetric strain| per step"}
-      stored_strain_dissipation: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor on the stored excess per step"}
-      continuous_time_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor on Eq. 6 (Appendix A: 0.5)"}
+      K_w: {type: number, exclusiveMinimum: 0, default: 2.2e9, description: "bulk modulus of water [Pa]"}
+      S_r: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.95, description: "degree of saturation, (0, 1]"}
+      P_atm: {type: number, exclusiveMinimum: 0, default: 1.0e5, description: "atmospheric pressure [Pa]"}
+      min_pressure_factor: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25, description: "P_a >= factor * P_atm"}
+      max_vol_strain_per_step: {type: number, exclusiveMinimum: 0, default: 2.3e-9, description: "cap on |volumetric strain| per step"}
+      stored_strain_dissipation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9999, description: "factor on the stored excess per step"}
+      continuous_time_factor: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "factor on Eq. 6 (Appendix A: 0.5)"}
       reference_scene:
         type: [object, "null"]
+        default: null
         additionalProperties: false
         required: [strain_rate, r_min]
         description: "the scene the per-step constants were set for (the paper's: 1 /s, 5e-5 m)"
@@ -164,28 +175,30 @@ properties:
   rough:
     type: object
     additionalProperties: false
+    default: {}
     description: rough-surface contact law (Otsubo et al. 2017), used by the runs with contact rough
     properties:
-      Sq: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, description: "rms roughness of each particle [m] (paper 0.5e-6)"}
-      sigma: {enum: [sqrt2, sq], description: "combined roughness for the delta offsets: sqrt2 = sqrt(2) Sq (default), sq = Sq"}
+      Sq: {type: number, exclusiveMinimum: 0, maximum: 1.0e-4, default: 0.5e-6, description: "rms roughness of each particle [m] (paper 0.5e-6)"}
+      sigma: {enum: [sqrt2, sq], default: sqrt2, description: "combined roughness for the delta offsets: sqrt2 = sqrt(2) Sq (default), sq = Sq"}
   crushing:
     type: object
     additionalProperties: false
+    default: {}
     description: >
-      Particle crushing (physics.md section 5, fix crush), used by runs.crushing. Defaults are
-      the paper's (configs/reference/keishing2020.yaml) and ours for check_every,
-      insert_strain, overlap_factor and seed (demtriax/crushing.py DEFAULTS).
+      Particle crushing (fix crush), used by runs.crushing. Defaults are the paper's
+      (configs/reference/keishing2020.yaml) and ours for check_every, insert_strain,
+      overlap_factor and seed.
     properties:
-      weibull_modulus: {type: number, exclusiveMinimum: 0, description: "Weibull modulus m (paper 4.2)"}
-      sigma0_Pa: {type: number, exclusiveMinimum: 0, description: "characteristic strength at d0 [Pa] (paper 7.6e8)"}
-      d0_m: {type: number, exclusiveMinimum: 0, description: "reference diameter [m] (paper 1.29e-3)"}
-      survival_at_sigma0: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "survival at sigma_0,d, a + b of the trendline (paper 0.37)"}
-      comminution_radius_m: {type: number, exclusiveMinimum: 0, description: "radius of the fines; r <= it never crushes [m] (paper 5e-5)"}
-      check_every: {type: integer, minimum: 1, description: "time steps between checks of the failure criterion (default 100)"}
-      insert_strain: {type: number, exclusiveMinimum: 0, description: "axial strain between insertions of fines (default 0.0025)"}
-      overlap_factor: {type: number, minimum: 0, description: "epsilon of r' = r - (1 + epsilon) max overlap (default 0.01)"}
-      seed: {type: integer, minimum: 1, description: "seed of the strengths and of the fines' positions"}
-      psd_strains: {type: array, minItems: 1, items: {type: number, minimum: 0}, description: "axial strains of the PSDs kept (Fig. 6; 0 = before shearing; nearest checkpoint)"}
+      weibull_modulus: {type: number, exclusiveMinimum: 0, default: 4.2, description: "Weibull modulus m (paper 4.2)"}
+      sigma0_Pa: {type: number, exclusiveMinimum: 0, default: 7.6e8, description: "characteristic strength at d0 [Pa] (paper 7.6e8)"}
+      d0_m: {type: number, exclusiveMinimum: 0, default: 1.29e-3, description: "reference diameter [m] (paper 1.29e-3)"}
+      survival_at_sigma0: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.37, description: "survival at sigma_0,d, a + b of the trendline (paper 0.37)"}
+      comminution_radius_m: {type: number, exclusiveMinimum: 0, default: 5.0e-5, description: "radius of the fines; r <= it never crushes [m] (paper 5e-5)"}
+      check_every: {type: integer, minimum: 1, default: 100, description: "time steps between checks of the failure criterion"}
+      insert_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between insertions of fines"}
+      overlap_factor: {type: number, minimum: 0, default: 0.01, description: "epsilon of r' = r - (1 + epsilon) max overlap"}
+      seed: {type: integer, minimum: 1, default: 20150901, description: "seed of the strengths and of the fines' positions"}
+      psd_strains: {type: array, minItems: 1, items: {type: number, minimum: 0}, default: [0.0, 0.15], description: "axial strains of the PSDs kept (Fig. 6; 0 = before shearing; nearest checkpoint)"}
   benchmark:
     type: object
     additionalProperties: false
@@ -280,11 +293,12 @@ properties:
   slurm:
     type: object
     additionalProperties: false
+    default: {}
     description: >
       Cluster execution (profiles/slurm, README "Cluster (SLURM)"). Only how jobs are
       submitted and ranks started; no result depends on it.
     properties:
-      partition: {type: [string, "null"], description: "SLURM partition of the LAMMPS jobs; null = --default-resources slurm_partition=... or the cluster's default"}
-      account: {type: [string, "null"], description: "SLURM account of the LAMMPS jobs; null = --default-resources slurm_account=... or none"}
-      launcher: {enum: [auto, srun, mpirun], description: "how ranks > 1 are started: auto = srun inside a SLURM job, the MPICH wheel's mpirun elsewhere"}
-      srun_mpi: {type: string, pattern: "^[A-Za-z0-9_]+$", description: "srun --mpi=<this> (pmi2 for the MPICH wheel; pmix for an Open MPI build)"}
+      partition: {type: [string, "null"], default: null, description: "SLURM partition of the LAMMPS jobs; null = --default-resources slurm_partition=... or the cluster's default"}
+      account: {type: [string, "null"], default: null, description: "SLURM account of the LAMMPS jobs; null = --default-resources slurm_account=... or none"}
+      launcher: {enum: [auto, srun, mpirun], default: auto, description: "how ranks > 1 are started: auto = srun inside a SLURM job, the MPICH wheel's mpirun elsewhere"}
+      srun_mpi: {type: string, pattern: "^[A-Za-z0-9_]+$", default: pmi2, description: "srun --mpi=<this> (pmi2 for the MPICH wheel; pmix for an Open MPI build)"}
