@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from demtriax import netcdf_io as nio
+from demtriax import gather, runfile
 
 M_TRUE = 0.71
 LAMBDA = 0.012
@@ -85,6 +85,12 @@ def _series(method, contact, g, sigma0, p_cs, n=251, offset_e=0.0):
         "n_particles": np.full(n, 1000, dtype=np.int64),
         "ke": np.full(n, 1e-9),
     })
+    # fix triax gives P_a and K_f on the BM path alone (NaN elsewhere)
+    df["fluid_pressure_abs"] = np.nan
+    df["fluid_bulk_modulus"] = np.nan
+    df["bm_stored_strain"] = 0.0
+    df["bm_cap_active"] = 0.0
+    df["pore_volume"] = 1e-7 * e / (1 + e0)
     if method == "BM":
         u = -(p - p0)
         pa = np.clip(PATM + u, 0.25 * PATM, sigma0 + PATM)
@@ -124,7 +130,7 @@ def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
         s, m, nc = work / f"{rid}.series.txt", work / f"{rid}.json", work / f"{rid}.nc"
         _write_series(s, df)
         m.write_text(json.dumps(meta))
-        nio.write_run(s, m, nc)
+        runfile.write_run(s, m, nc, window=0.05, rate_tol=0.05, e_tol=0.005)
         if crush:  # a PSD before shearing and at 15 %
             with xr.open_dataset(nc) as ds:
                 ds = ds.load()
@@ -147,6 +153,6 @@ def make_study(work: Path, runs=FULL_RUNS, name="study.nc", study_attrs=None) ->
     attrs = {"study": "synthetic", "config_yaml": "study: synthetic\nseed: 11\n",
              "bm_K_w": KW, "bm_S_r": SR, "bm_P_atm": PATM}
     attrs.update(study_attrs or {})
-    nio.gather(paths, out, work / "cs_summary.csv", axial_grid_points=251,
+    gather.gather(paths, out, work / "cs_summary.csv", axial_grid_points=251,
                expected_runs=[r[0] for r in runs], study_attrs=attrs)
     return out

@@ -3,7 +3,7 @@ LAMMPS variables, the crush series and the PSDs a crushing run's netCDF gets."""
 import numpy as np
 import pytest
 
-from demtriax import crushing
+from demtriax import crushing, series
 
 
 from demtriax.config import fill_defaults, schema
@@ -44,5 +44,5 @@ def test_crush_series_keeps_the_last_of_repeated_steps(tmp_path):
                  "solid_volume void_ratio n_at_limit\n"
                  "0 0 10 0 0 0 1 0.5 0\n100 0.1 10 2 0 1e-3 0.999 0.6 0\n"
                  "100 0.1 12 2 2 0 1 0.5 2\n")
-    cs = crushing.read_crush_series(f)
+    cs = series.read(f, required=tuple(series.CRUSH_COLUMNS))
     assert list(cs["step"]) == [0, 100] and list(cs["n_particles"]) == [10, 12]

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from demtriax import csl
+from demtriax import csl, stats
 
 # Student's t 0.975 quantiles (tables)
 T975 = {1: 12.706204736, 2: 4.302652730, 5: 2.570581836, 6: 2.446911851, 10: 2.228138852,
@@ -13,18 +13,18 @@ T975 = {1: 12.706204736, 2: 4.302652730, 5: 2.570581836, 6: 2.446911851, 10: 2.2
 
 @pytest.mark.parametrize("dof,t", sorted(T975.items()))
 def test_student_t_quantiles(dof, t):
-    assert csl.student_t_ppf(0.975, dof) == pytest.approx(t, rel=1e-8)
-    assert csl.student_t_ppf(0.025, dof) == pytest.approx(-t, rel=1e-8)
+    assert stats.t_quantile(0.975, dof) == pytest.approx(t, rel=1e-8)
+    assert stats.t_quantile(0.025, dof) == pytest.approx(-t, rel=1e-8)
 
 
 def test_student_t_other_levels_and_errors():
-    assert csl.student_t_ppf(0.5, 3) == 0.0
-    assert csl.student_t_ppf(0.95, 4) == pytest.approx(2.131846786, rel=1e-8)
-    assert csl.student_t_ppf(0.995, 8) == pytest.approx(3.355387331, rel=1e-8)
+    assert stats.t_quantile(0.5, 3) == 0.0
+    assert stats.t_quantile(0.95, 4) == pytest.approx(2.131846786, rel=1e-8)
+    assert stats.t_quantile(0.995, 8) == pytest.approx(3.355387331, rel=1e-8)
     with pytest.raises(ValueError, match="prob"):
-        csl.student_t_ppf(1.0, 3)
+        stats.t_quantile(1.0, 3)
     with pytest.raises(ValueError, match="dof"):
-        csl.student_t_ppf(0.9, 0)
+        stats.t_quantile(0.9, 0)
 
 
 def test_friction_angle():
@@ -66,7 +66,7 @@ def test_confidence_interval_of_m_by_hand():
     ratios = np.array([0.70, 0.74, 0.71, 0.69, 0.76])
     fm = csl.fit_stress_ratio(P[:5], ratios * P[:5])
     mean, sd = ratios.mean(), ratios.std(ddof=1)
-    half = csl.student_t_ppf(0.975, 4) * sd / math.sqrt(5)
+    half = stats.t_quantile(0.975, 4) * sd / math.sqrt(5)
     assert fm["M"] == pytest.approx(mean, rel=1e-14)
     assert fm["se"] == pytest.approx(sd / math.sqrt(5), rel=1e-12)
     assert fm["ci_low"] == pytest.approx(mean - half, rel=1e-12)
@@ -180,3 +180,14 @@ def test_study_csl_partial_studies():
     und = [r for r in RUNS if r[1] == "CV" and not r[4]]
     b = csl.study_csl(**columns(und))
     assert b["csl_reference_G"] == 2.9e10 and b["csl_e_runs"] == "cv-s-29"
+
+
+def test_mean_ci_of_replicates():
+    v = [1.0, 2.0, 3.0, np.nan]
+    m = stats.mean_ci(v)
+    assert m["n"] == 3 and m["mean"] == 2.0 and m["sd"] == pytest.approx(1.0)
+    half = T975[2] * 1.0 / math.sqrt(3)
+    assert m["ci_low"] == pytest.approx(2.0 - half) and m["ci_high"] == pytest.approx(2.0 + half)
+    one = stats.mean_ci([5.0])
+    assert one["mean"] == 5.0 and math.isnan(one["se"]) and math.isnan(one["ci_low"])
+    assert stats.mean_ci([])["n"] == 0

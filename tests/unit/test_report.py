@@ -13,7 +13,7 @@ import xarray as xr
 import yaml
 
 from demtriax import figures, report, tables
-from demtriax.netcdf_io import OPTIONAL_STUDY_VARIABLES, gather
+from demtriax.gather import OPTIONAL_SERIES, gather
 
 import synthetic_study as syn
 
@@ -103,10 +103,11 @@ def test_study_nc_carries_the_csl_fit_and_the_new_variables(full):
                                               "drained-s3_3e5", "drained-s3_5e5", "constp-p4e7",
                                               "constp-p4.7e7"]
         assert "crush-cv-smooth-G2.9e10" not in a["csl_M_runs"]
-        for name in OPTIONAL_STUDY_VARIABLES:
+        for name in OPTIONAL_SERIES:
             assert ds[name].dims == ("run", "axial_strain") and ds[name].attrs["units"]
             assert np.isfinite(ds[name].sel(run="bm-smooth-G2.9e10")).any(), name
-            assert np.isnan(ds[name].sel(run="cv-smooth-G2.9e10")).all(), name
+            if name in ("fluid_pressure_abs", "fluid_bulk_modulus"):     # the BM path's alone
+                assert np.isnan(ds[name].sel(run="cv-smooth-G2.9e10")).all(), name
         assert ds["fluid_pressure_abs"].attrs["units"] == "Pa"
         assert ds["pore_volume"].attrs["units"] == "m3"
         assert (ds["sample_n_particles"] == 1000).all()

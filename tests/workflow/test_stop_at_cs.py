@@ -3,11 +3,12 @@ test of demtriax.critical_state passes, and not before."""
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 
 import tiny_study as tiny
-from demtriax import netcdf_io
+from demtriax import series
 from demtriax.critical_state import critical_state
 
 RUN = "cv-smooth-G1e8"
@@ -37,7 +38,7 @@ def test_run_stops_at_the_first_check_that_passes(study):
     assert meta["stop_at_cs"] == 1 and meta["stopped_at_cs"] == 1
     assert meta["n_steps"] < meta["n_steps_planned"]
     assert SHEAR["cs_min_strain"] <= meta["strain_end"] < SHEAR["final_strain"]
-    df = netcdf_io.read_series(study / "runs" / f"{RUN}.series.txt")
+    df = pd.DataFrame(series.read(study / "runs" / f"{RUN}.series.txt"))
     assert int(df["step"].iloc[-1]) == meta["n_steps"]
     assert df["axial_strain"].iloc[-1] == pytest.approx(meta["strain_end"], rel=1e-5)
     # the same test, applied afterwards to the whole series, agrees that it is reached ...

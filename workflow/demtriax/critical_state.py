@@ -25,11 +25,11 @@ pass; it is 0 by default so nothing is accepted that a relative test rejects.
 
 Stopping at critical state
 --------------------------
-``python critical_state.py check SERIES OUT ...`` (no package import, so LAMMPS
-can call it through its ``shell`` command between segments of a run) applies the
-same test to the series written so far and writes ``variable cs_stop equal 1``
-(reached) or ``0`` to OUT, a LAMMPS include file: the run stops at the first
-check that passes (from ``shear.cs_min_strain`` on; workflow/lammps/shear_stage.lmp).
+``python -m demtriax.critical_state check SERIES OUT ...`` (numpy alone: LAMMPS calls
+it through its ``shell`` command between segments of a run) applies the same test to
+the series written so far (read by demtriax.series) and writes ``variable cs_stop
+equal 1`` (reached) or ``0`` to OUT, a LAMMPS include file: the run stops at the
+first check that passes (from ``shear.cs_min_strain`` on; shear_stage.lmp).
 """
 
 from __future__ import annotations
@@ -248,30 +248,14 @@ def secant_shear_modulus(q, shear_strain) -> np.ndarray:
 
 
 # ----------------------------------------------------------- stop check (CLI)
-def read_columns(series_path, names=("axial_strain", "p_eff", "q", "void_ratio")) -> dict:
-    """Columns of a LAMMPS series file (header line "# name name ..."), by name."""
-    with open(series_path) as fh:
-        header = next((ln for ln in fh if ln.startswith("#")), None)
-    if header is None:
-        raise ValueError(f"{series_path}: no '# name ...' header line")
-    cols = header.lstrip("#").split()
-    missing = [n for n in names if n not in cols]
-    if missing:
-        raise ValueError(f"{series_path}: no column(s) {missing} in the header")
-    data = np.loadtxt(series_path, comments="#", ndmin=2)
-    if "step" in cols and data.shape[0]:
-        # each segment of a run prints its first step again: keep one row per step,
-        # the first, in order of step (as runner.clean_series does with the finished series)
-        _, first = np.unique(data[:, cols.index("step")], return_index=True)
-        data = data[first]
-    return {n: data[:, cols.index(n)] for n in names}
-
-
 def stop_check(series_path, window: float, rate_tol: float,
                e_tol: float) -> tuple[bool, dict | None]:
     """Has the run written to `series_path` reached critical state?"""
-    c = read_columns(series_path)
-    if c["axial_strain"].size == 0:
+    from . import series  # noqa: PLC0415
+
+    try:
+        c = series.read(series_path, required=("axial_strain", "p_eff", "q", "void_ratio"))
+    except ValueError:      # no row yet
         return False, None
     try:
         cs = critical_state(c["axial_strain"], c["p_eff"], c["q"], c["void_ratio"],

@@ -3,8 +3,9 @@
 The law lives once, in C++ (lammps_styles/crush_law.h), where fix crush
 inlines it; these wrappers call it through the plugin's C entry points
 (crush_api.cpp).  `lammps_values` turns a study's `crushing` config into the
-variables of workflow/lammps/crush_stage.lmp, and `attach_outputs` adds a run's
-crush series and its PSDs (Fig. 6) to the run's netCDF file.
+variables of workflow/lammps/crush_stage.lmp; `psd_by_number` and
+`read_radius_dump` give the particle-size distributions a crushing run's file
+keeps (demtriax.runfile).
 
 Intervals (see lammps_styles/fix_crush.h): `check_every` [steps] is how often
 the failure criterion is checked (late checks overshoot F_f and miss short
@@ -71,26 +72,6 @@ def lammps_values(c: dict, rate: float, dt: float) -> dict:
 
 # ----------------------------------------------------------------- run outputs
 
-CRUSH_SERIES = ("step axial_strain n_particles crush_events fines_inserted pool_volume "
-                "solid_volume void_ratio n_at_limit").split()
-
-
-def read_crush_series(path):
-    """The crush series of a run (crush_stage.lmp); of repeated steps (a resumed run)
-    the last row is kept."""
-    import numpy as np  # noqa: PLC0415
-
-    a = np.loadtxt(path, comments="#", ndmin=2)
-    if a.size == 0:
-        return {k: np.zeros(0) for k in CRUSH_SERIES}
-    steps = a[:, 0]
-    keep = np.array([i for i in range(len(steps)) if not np.any(steps[i + 1:] == steps[i])],
-                    dtype=int)
-    a = a[keep]
-    a = a[np.argsort(a[:, 0], kind="stable")]
-    return {k: a[:, j] for j, k in enumerate(CRUSH_SERIES)}
-
-
 def psd_by_number(diameters_by_stage, n_points=40):
     """(points [m], passing [%] per stage): percentage by number with d <= each point,
     on a log grid from the smallest to the largest diameter of every stage."""
@@ -110,55 +91,3 @@ def read_radius_dump(path):
     import numpy as np  # noqa: PLC0415
 
     return np.loadtxt(path, skiprows=9, ndmin=2)[:, 1]
-
-
-def attach_outputs(nc_path, workdir, series_path, psd_strains=(0.0, 0.15)):
-    """Add the crushing outputs of a run to its netCDF file: the crush series
-    (crush_* on dimension crush_row) and the PSDs (psd_diameter, psd_passing,
-    psd_stage_strain as demtriax.netcdf_io expects) at the checkpoints nearest to
-    `psd_strains` (0 = before shearing)."""
-    import os  # noqa: PLC0415
-    import re  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
-
-    import numpy as np  # noqa: PLC0415
-    import xarray as xr  # noqa: PLC0415
-
-    workdir = Path(workdir)
-    cs = read_crush_series(series_path)
-    dumps = {}
-    for f in workdir.glob("psd.*.dump"):
-        m = re.fullmatch(r"psd\.(\d+)\.dump", f.name)
-        if m:
-            dumps[int(m.group(1))] = f
-    if not dumps:
-        raise FileNotFoundError(f"no psd.<step>.dump in {workdir}")
-    steps = np.array(sorted(dumps))
-    # axial strain of each dump: from the crush series (step -> strain)
-    strain_of = np.interp(steps, cs["step"], cs["axial_strain"]) if cs["step"].size else steps * 0.0
-    strain_of[steps == 0] = 0.0
-    chosen = []
-    for target in psd_strains:
-        k = int(np.argmin(np.abs(strain_of - target)))
-        if k not in chosen:
-            chosen.append(k)
-    chosen.sort()
-    diam = [2.0 * read_radius_dump(dumps[steps[k]]) for k in chosen]
-    points, passing = psd_by_number(diam)
-    with xr.open_dataset(nc_path) as ds:
-        ds = ds.load()
-    ds["psd_diameter"] = (("psd_point",), points, {"units": "m"})
-    ds["psd_passing"] = (("psd_stage", "psd_point"), passing, {"units": "%"})
-    ds["psd_stage_strain"] = (("psd_stage",), strain_of[chosen], {"units": "1"})
-    units = {"axial_strain": "1", "n_particles": "1", "crush_events": "1", "fines_inserted": "1",
-             "pool_volume": "m3", "solid_volume": "m3", "void_ratio": "1", "n_at_limit": "1",
-             "step": "1"}
-    for k in CRUSH_SERIES:
-        ds[f"crush_{k}"] = (("crush_row",), cs[k], {"units": units[k]})
-    tmp = Path(str(nc_path) + ".tmp")
-    ds.to_netcdf(tmp)
-    os.replace(tmp, nc_path)
-    return {"psd_stage_strain": [float(x) for x in strain_of[chosen]],
-            "n_particles_start": int(cs["n_particles"][0]) if cs["n_particles"].size else None,
-            "n_particles_end": int(cs["n_particles"][-1]) if cs["n_particles"].size else None,
-            "crush_events": int(cs["crush_events"][-1]) if cs["crush_events"].size else 0}

@@ -8,7 +8,7 @@ Two fits, as in Keishing & Hanley (2020), Fig. 11:
   weighted by 1/p'^2.  End states at 0.2 MPa and at 50 MPa then have the same
   say; ordinary least squares (``weighting="absolute"``) would be decided by
   the highest-stress runs alone.  The confidence interval is Student's t with
-  n - 1 degrees of freedom.
+  n - 1 degrees of freedom (demtriax.stats).
 * e-log p' space: ``e = Gamma - lambda ln(p'/p_ref)``, ordinary least squares
   in (ln p', e).  **[choice]** p_ref = 1 kPa (the soil-mechanics convention:
   Gamma is the void ratio on the CSL at p' = 1 kPa).  Standard errors and
@@ -31,13 +31,15 @@ from collections import Counter
 
 import numpy as np
 
+from . import registry
+from .stats import DEFAULT_CONFIDENCE, check_confidence, t_half_width
+
 __all__ = [
     "DEFAULT_CONFIDENCE",
     "DEFAULT_P_REF",
     "SHEAR_METHODS",
     "REFERENCE_LINE_METHODS",
     "CSLError",
-    "student_t_ppf",
     "friction_angle_deg",
     "fit_stress_ratio",
     "fit_void_ratio_line",
@@ -46,106 +48,13 @@ __all__ = [
     "study_csl",
 ]
 
-DEFAULT_CONFIDENCE = 0.95
 DEFAULT_P_REF = 1.0e3  # Pa: Gamma is e on the CSL at p' = 1 kPa
-SHEAR_METHODS = ("CV", "BM", "drained", "constant_p")
-REFERENCE_LINE_METHODS = ("CV", "drained", "constant_p")
+SHEAR_METHODS = tuple(registry.PATHS)
+REFERENCE_LINE_METHODS = tuple(p.name for p in registry.PATHS.values() if p.reference_line)
 
 
 class CSLError(ValueError):
     """Too few or unusable end states for a critical-state-line fit."""
-
-
-# --------------------------------------------------------------------------- #
-# Student's t quantile (no scipy in the environment)
-# --------------------------------------------------------------------------- #
-def _betacf(a: float, b: float, x: float) -> float:
-    """Continued fraction of the regularised incomplete beta (modified Lentz)."""
-    tiny = 1e-300
-    qab, qap, qam = a + b, a + 1.0, a - 1.0
-    c, d = 1.0, 1.0 - qab * x / qap
-    d = 1.0 / (d if abs(d) > tiny else tiny)
-    h = d
-    for m in range(1, 500):
-        m2 = 2 * m
-        aa = m * (b - m) * x / ((qam + m2) * (a + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        c = 1.0 + aa / c
-        c = c if abs(c) > tiny else tiny
-        h *= d * c
-        aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        c = 1.0 + aa / c
-        c = c if abs(c) > tiny else tiny
-        delta = d * c
-        h *= delta
-        if abs(delta - 1.0) < 1e-15:
-            break
-    return h
-
-
-def _betainc(a: float, b: float, x: float) -> float:
-    """Regularised incomplete beta function I_x(a, b), 0 <= x <= 1."""
-    if x <= 0.0:
-        return 0.0
-    if x >= 1.0:
-        return 1.0
-    lbt = (math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b)
-           + a * math.log(x) + b * math.log1p(-x))
-    if x < (a + 1.0) / (a + b + 2.0):
-        return math.exp(lbt) * _betacf(a, b, x) / a
-    return 1.0 - math.exp(lbt) * _betacf(b, a, 1.0 - x) / b
-
-
-def _t_cdf(t: float, dof: float) -> float:
-    x = dof / (dof + t * t)
-    tail = 0.5 * _betainc(0.5 * dof, 0.5, x)
-    return 1.0 - tail if t >= 0 else tail
-
-
-def student_t_ppf(prob: float, dof: float) -> float:
-    """Quantile of Student's t distribution: t such that P(T <= t) = prob.
-
-    ``prob`` in (0, 1), ``dof`` > 0 (real).  Bisection on the CDF to 1e-12.
-    """
-    prob, dof = float(prob), float(dof)
-    if not 0.0 < prob < 1.0:
-        raise ValueError(f"student_t_ppf: prob must be in (0, 1), got {prob!r}")
-    if not (math.isfinite(dof) and dof > 0):
-        raise ValueError(f"student_t_ppf: dof must be > 0, got {dof!r}")
-    if prob == 0.5:
-        return 0.0
-    if prob < 0.5:
-        return -student_t_ppf(1.0 - prob, dof)
-    lo, hi = 0.0, 1.0
-    while _t_cdf(hi, dof) < prob:
-        hi *= 2.0
-        if hi > 1e12:
-            return math.inf
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if _t_cdf(mid, dof) < prob:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo <= 1e-12 * max(1.0, hi):
-            break
-    return 0.5 * (lo + hi)
-
-
-def _t_half_width(se: float, dof: int, confidence: float) -> float:
-    if dof < 1 or not math.isfinite(se):
-        return math.nan
-    return student_t_ppf(0.5 + 0.5 * confidence, dof) * se
-
-
-def _check_confidence(confidence):
-    c = float(confidence)
-    if not 0.0 < c < 1.0:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
-    return c
 
 
 def friction_angle_deg(m) -> float:
@@ -187,7 +96,7 @@ def fit_stress_ratio(p_cs, q_cs, confidence: float = DEFAULT_CONFIDENCE,
     Returns M, se, ci_low, ci_high, dof, n, confidence, weighting and
     phi_cs_deg; se and the interval are NaN for a single end state.
     """
-    confidence = _check_confidence(confidence)
+    confidence = check_confidence(confidence)
     if weighting not in ("relative", "absolute"):
         raise ValueError(f"weighting must be 'relative' or 'absolute', got {weighting!r}")
     v, n = _end_states("fit_stress_ratio", p_cs=p_cs, q_cs=q_cs)
@@ -205,7 +114,7 @@ def fit_stress_ratio(p_cs, q_cs, confidence: float = DEFAULT_CONFIDENCE,
         m = float(np.sum(p * q) / spp)
         se = float(math.sqrt(np.sum((q - m * p) ** 2) / (n - 1) / spp)) if n > 1 else math.nan
     dof = n - 1
-    half = _t_half_width(se, dof, confidence)
+    half = t_half_width(se, dof, confidence)
     return {"M": m, "se": se, "ci_low": m - half, "ci_high": m + half, "dof": dof, "n": n,
             "confidence": confidence, "weighting": weighting,
             "phi_cs_deg": friction_angle_deg(m)}
@@ -219,7 +128,7 @@ def fit_void_ratio_line(p_cs, e_cs, p_ref: float = DEFAULT_P_REF,
     (n - 2 degrees of freedom) need three.  Returns lambda, Gamma, their se,
     ci_low/ci_high, r2, n, dof, p_ref, confidence.
     """
-    confidence = _check_confidence(confidence)
+    confidence = check_confidence(confidence)
     p_ref = float(p_ref)
     if not (math.isfinite(p_ref) and p_ref > 0):
         raise ValueError(f"p_ref must be > 0 Pa, got {p_ref!r}")
@@ -246,8 +155,8 @@ def fit_void_ratio_line(p_cs, e_cs, p_ref: float = DEFAULT_P_REF,
         se_icpt = math.sqrt(s2 * (1.0 / n + xm * xm / sxx))
     else:
         se_slope = se_icpt = math.nan
-    h_l = _t_half_width(se_slope, dof, confidence)
-    h_g = _t_half_width(se_icpt, dof, confidence)
+    h_l = t_half_width(se_slope, dof, confidence)
+    h_g = t_half_width(se_icpt, dof, confidence)
     lam, gam = -slope, intercept
     return {"lambda": lam, "lambda_se": se_slope, "lambda_ci_low": lam - h_l,
             "lambda_ci_high": lam + h_l, "Gamma": gam, "Gamma_se": se_icpt,
@@ -270,8 +179,9 @@ def csl_void_ratio(p, lam, gamma, p_ref: float = DEFAULT_P_REF):
 def _reference_modulus(method, contact, g, usable):
     """G of the reference line: the most common G of the usable smooth drained /
     constant-p' runs, else the largest G of the usable smooth CV runs."""
+    targeted = {p.name for p in registry.targeted_paths()}
     csl = [g[i] for i in range(len(g)) if usable[i] and contact[i] == "smooth"
-           and method[i] in ("drained", "constant_p")]
+           and method[i] in targeted]
     if csl:
         counts = Counter(csl)
         top = max(counts.values())

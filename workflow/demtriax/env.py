@@ -49,12 +49,21 @@ def wheel_package_dir() -> Path | None:
 
 
 def lmp_executable(configured: str | None = None) -> str:
-    """The LAMMPS executable: the configured one, else `lmp` beside this Python."""
+    """The LAMMPS executable: the configured one, else the lammps wheel's own binary.
+
+    The wheel's `lmp` on PATH is a Python script that starts the binary as its child
+    (after putting the MPICH libraries on LD_LIBRARY_PATH, which runtime_env does):
+    calling the binary itself spares a Python start per run, lets a batch system's
+    SIGTERM reach LAMMPS, and counts its CPU time.
+    """
     if configured:
         found = shutil.which(configured)
         if not found:
             raise FileNotFoundError(f"lammps.executable: '{configured}' is not an executable on PATH")
         return found
+    pkg = wheel_package_dir()
+    if pkg is not None and (pkg / "lmp").is_file() and os.access(pkg / "lmp", os.X_OK):
+        return str(pkg / "lmp")
     beside = Path(sys.executable).parent / "lmp"
     if beside.exists():
         return str(beside)

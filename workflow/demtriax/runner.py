@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, bm, cost, crushing, env, netcdf_io, registry
+from . import __version__, bm, cost, crushing, env, gather, registry, runfile, series
 from .config import digest
 from .files import atomic_output, write_json
 from .paths import LMPDIR, REPO
@@ -238,29 +238,6 @@ def _latest_checkpoint(workdir: Path) -> tuple[Path, int] | None:
     return path, step
 
 
-def clean_series(path: Path, up_to_step: int | None = None) -> None:
-    """Keep one header, rows in order of step with no repeats, and none after `up_to_step`.
-
-    A resumed run appends to the series of the killed one: the rows the killed
-    run wrote after its last checkpoint are dropped (the resumed run writes
-    them again), and the row printed again at each segment start is dropped.
-    """
-    lines = Path(path).read_text().splitlines()
-    header = next((ln for ln in lines if ln.startswith("#")), None)
-    rows, seen = [], set()
-    for ln in lines:
-        if not ln.strip() or ln.startswith("#"):
-            continue
-        step = int(float(ln.split()[0]))
-        if (up_to_step is not None and step > up_to_step) or step in seen:
-            continue
-        seen.add(step)
-        rows.append((step, ln))
-    rows.sort()
-    with atomic_output(path) as tmp:
-        tmp.write_text("\n".join(([header] if header else []) + [r for _, r in rows]) + "\n")
-
-
 def shear_variables(s: dict, sample: dict, dense_data: Path, plugin: Path,
                     workdir: Path) -> dict:
     """The LAMMPS variables of one shear run (shear.lmp, resume.lmp): everything it reads.
@@ -322,7 +299,7 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
     sample = json.loads(Path(prep_json).read_text())
     crush = bool(run["crushing"])
     workdir = Path(out_nc).with_suffix(".work")
-    series = workdir / "series.txt"
+    series_path = workdir / "series.txt"
     variables = shear_variables(s, sample, dense_data, plugin, workdir)
     dt, rate, nsteps = variables["dt"], sh["strain_rate"], variables["nsteps"]
     ranks = int(ranks or s["lammps"]["ranks"])
@@ -335,7 +312,7 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
     previous = json.loads(stamp.read_text()) if stamp.exists() else None
     checkpoint = (_latest_checkpoint(workdir)
                   if previous and previous["fingerprint"] == fingerprint else None)
-    if checkpoint is None or not series.exists():
+    if checkpoint is None or not series_path.exists():
         shutil.rmtree(workdir, ignore_errors=True)
         workdir.mkdir(parents=True)
         previous, checkpoint = None, None
@@ -350,9 +327,9 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
                                    slurm)
         else:
             ckpt, step = checkpoint
-            clean_series(series, up_to_step=step)
+            series.clean(series_path, up_to_step=step)
             if crush:
-                clean_series(workdir / "crush.txt", up_to_step=step)
+                series.clean(workdir / "crush.txt", up_to_step=step)
             wall, cpu = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)},
                                    log, s["lammps"], ranks, slurm)
     except RunFailed as exc:
@@ -360,9 +337,9 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
                            "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0),
                            "cpu_time_s": past_cpu + getattr(exc, "cpu_time_s", 0.0)})
         raise
-    clean_series(series)
+    series.clean(series_path)
     if crush:
-        clean_series(workdir / "crush.txt")
+        series.clean(workdir / "crush.txt")
     done = sheared_line(log)
     law = registry.contact(run["contact"])
     meta = {
@@ -401,12 +378,11 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
             sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
-    netcdf_io.write_run(series, meta_path, out_nc, window=sh["cs_window"],
-                        rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"])
-    if crush:
-        crushing.attach_outputs(out_nc, workdir, workdir / "crush.txt",
-                                s["crushing"]["psd_strains"])
-    os.replace(series, out_series)
+    runfile.write_run(series_path, meta_path, out_nc, window=sh["cs_window"],
+                      rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"],
+                      crushing={"workdir": workdir, "series": workdir / "crush.txt",
+                                "psd_strains": s["crushing"]["psd_strains"]} if crush else None)
+    os.replace(series_path, out_series)
     shutil.rmtree(workdir, ignore_errors=True)
     return meta
 
@@ -428,6 +404,6 @@ def gather_available(runs: list[str], res_dir: Path, study_attrs: dict) -> Path 
             causes[r] = failure_cause(log) if log.exists() else "not run"
     attrs = {**study_attrs, "missing_run_causes": json.dumps(causes, sort_keys=True)}
     out = res_dir / "study.nc"
-    netcdf_io.gather(done, out, res_dir / "cs_summary.csv", expected_runs=list(runs),
-                     study_attrs=attrs)
+    gather.gather(done, out, res_dir / "cs_summary.csv", expected_runs=list(runs),
+                  study_attrs=attrs)
     return out

@@ -34,6 +34,8 @@ SHEAR_FIELDS = ("study", "seed", "material", "shear", *LAMMPS_FIELDS,
 PLUGIN_FIELDS = ("lammps.prefix", "lammps.executable")
 # not part of any stage's results
 WHERE_ONLY = ("slurm",)
+# the form of the run files a shear run writes (a new form reruns the runs)
+RUN_FILE_FORMAT = 2
 
 
 def restrict(cfg: dict, fields) -> dict:
@@ -61,6 +63,7 @@ def shear_settings(cfg: dict, run: dict) -> dict:
         fields.append("crushing")
     out = restrict(cfg, fields)
     out["run"] = copy.deepcopy(run)
+    out["run_file_format"] = RUN_FILE_FORMAT
     return out
 
 

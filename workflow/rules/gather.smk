@@ -1,6 +1,6 @@
 # All runs -> results/<study>/study.nc and cs_summary.csv.
 # study.nc also carries the config used (config_yaml), the BM constants (bm_*) for the
-# report's Fig. 1 and the critical-state-line fit (csl_*, computed by netcdf_io.gather).
+# report's Fig. 1 and the critical-state-line fit (csl_*, computed by demtriax.gather).
 
 import yaml as _yaml
 
@@ -25,6 +25,6 @@ rule gather:
         # gather writes the whole config into study.nc
         settings=settings_param(dtx_stages.gather_settings(CFG)),
     run:
-        from demtriax import netcdf_io
-        netcdf_io.gather([Path(p) for p in input], Path(output.nc), Path(output.csv),
-                         expected_runs=sorted(RUNS), study_attrs=_study_attrs())
+        from demtriax import gather
+        gather.gather([Path(p) for p in input], Path(output.nc), Path(output.csv),
+                      expected_runs=sorted(RUNS), study_attrs=_study_attrs())

@@ -1,0 +1,99 @@
+"""The series contract (demtriax.series): the LAMMPS scripts against it, its reader and the
+rule for repeated steps."""
+import re
+
+import numpy as np
+import pytest
+
+from demtriax import series
+from demtriax.paths import LMPDIR, STYLES_SOURCE
+from run_files import frame, write_series
+
+
+def lammps_print(script: str, fix: str):
+    """(variable name -> expression, the fix print's variables in order, its title names)."""
+    text = (LMPDIR / script).read_text().replace("&\n", " ")
+    exprs = dict(re.findall(r"^variable (\w+) equal (\S+)", text, re.M))
+    m = re.search(rf'^fix {fix} all print \S+ "([^"]*)".*title "# ([^"]*)"', text, re.M)
+    assert m, f"no fix {fix} print in {script}"
+    used = re.findall(r"\$\{(\w+)\}", m.group(1))
+    return exprs, used, m.group(2).split()
+
+
+@pytest.mark.parametrize("script, fix, columns", [
+    ("shear_stage.lmp", "series", series.COLUMNS),
+    ("crush_stage.lmp", "crush_series", series.CRUSH_COLUMNS)])
+def test_the_lammps_scripts_write_the_contract(script, fix, columns):
+    exprs, used, title = lammps_print(script, fix)
+    assert title == list(columns)
+    assert [exprs[v] for v in used] == [c[0] for c in columns.values()]
+
+
+def test_fix_triax_indices_are_the_fixs_own():
+    """f_triax[N] of the contract is the output fix_triax.h documents under that number."""
+    doc = (STYLES_SOURCE / "fix_triax.h").read_text()
+    block = doc[doc.index("Global vector"):doc.index("*/")].splitlines()[1:]
+    listed = {}
+    for line in block:
+        for chunk in re.split(r"\s{3,}", line.strip()):
+            m = re.match(r"^(\d+)(?:-\d+)?\s+(.*)$", chunk)
+            if m:
+                listed[int(m.group(1))] = m.group(2)
+    expect = {"axial_strain": "eps_a", "vol_strain": "eps_v", "shear_strain": "eps_q",
+              "p_eff": "p'", "q": "q", "volume": "V", "void_ratio": "void ratio",
+              "excess_pore_pressure": "excess pore pressure", "servo_error": "servo error",
+              "fluid_pressure_abs": "absolute fluid pressure", "fluid_bulk_modulus": "bulk modulus",
+              "bm_stored_strain": "stored excess", "bm_cap_active": "cap active",
+              "pore_volume": "pore-fluid volume", "sxx": "sigma xx"}
+    for name, word in expect.items():
+        n = int(re.fullmatch(r"f_triax\[(\d+)\]", series.COLUMNS[name][0]).group(1))
+        assert word in listed.get(n, ""), (name, n, listed.get(n))
+
+
+def test_read_gives_every_column(tmp_path):
+    cols = frame()
+    write_series(tmp_path / "s.txt", cols)
+    got = series.read(tmp_path / "s.txt")
+    assert list(got) == list(cols)
+    np.testing.assert_array_equal(got["p_eff"], cols["p_eff"])
+    assert got["step"].dtype == np.int64 and got["n_contacts"].dtype == np.int64
+    assert np.isnan(got["fluid_pressure_abs"]).all()
+
+
+def test_repeated_steps_keep_the_last_row(tmp_path):
+    path = tmp_path / "s.txt"
+    path.write_text("# step a b\n0 1 1\n10 2 2\n20 3 3\n10 9 9\n15 5 5\n20 4 4\n")
+    got = series.read(path, required=("step", "a"))
+    assert list(got["step"]) == [0, 10, 15, 20] and list(got["a"]) == [1, 9, 5, 4]
+    series.clean(path, up_to_step=15)
+    assert path.read_text() == "# step a b\n0 1 1\n10 9 9\n15 5 5\n"
+
+
+def test_bad_files_name_the_file_and_the_fault(tmp_path):
+    cols = frame(n=5)
+    del cols["mech_coordination"]
+    path = tmp_path / "bad.txt"
+    write_series(path, cols)
+    with pytest.raises(ValueError, match=r"bad\.txt: missing column\(s\): mech_coordination"):
+        series.read(path)
+    path.write_text("# step a\n0 1\n1 oops\n")
+    with pytest.raises(ValueError, match=r"bad\.txt"):
+        series.read(path, required=("step", "a"))
+    path.write_text("# step a\n0 1\n1 2 3\n")
+    with pytest.raises(ValueError, match=r"bad\.txt"):
+        series.read(path, required=("step", "a"))
+    path.write_text("step a\n0 1\n")
+    with pytest.raises(ValueError, match="title"):
+        series.read(path, required=())
+    path.write_text("# step a a\n0 1 1\n")
+    with pytest.raises(ValueError, match="repeated column name"):
+        series.read(path, required=())
+    with pytest.raises(FileNotFoundError):
+        series.read(tmp_path / "none.txt")
+
+
+def test_lammps_nan_is_kept(tmp_path):
+    path = tmp_path / "s.txt"
+    path.write_text("# step a\n0 -nan\n1 inf\n")
+    got = series.read(path, required=("step", "a"))
+    assert np.isnan(got["a"][0]) and np.isinf(got["a"][1])

@@ -1,0 +1,146 @@
+"""The measures of one run, from its series: the one place they are computed.
+
+`run_measures(series, ...)` gives the critical state (demtriax.critical_state), the
+micro-scale means over the critical-state window, peaks, the initial secant shear
+modulus, the inertial number and the extremes the stability benchmark looks at.  The
+run file stores them (demtriax.runfile), gather copies them into study.nc, and the
+benchmarks read them from the same function.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from .critical_state import (InsufficientDataError, critical_state, secant_shear_modulus,
+                             stress_ratio)
+from .timestep import inertial_number
+
+# the quasi-static limit of the inertial number the paper cites
+I_QUASI_STATIC = 1.0e-4
+
+# name: (units, long name) of every measure
+MEASURES: dict[str, tuple[str, str]] = {
+    "p_cs": ("Pa", "mean effective stress at critical state"),
+    "q_cs": ("Pa", "deviator stress at critical state"),
+    "M_cs": ("1", "critical-state stress ratio q_cs/p_cs"),
+    "e_cs": ("1", "void ratio at critical state"),
+    "cs_reached": ("1", "critical state reached (1) or not (0)"),
+    "cs_strain_start": ("1", "axial strain where the critical-state window starts"),
+    "cs_n_samples": ("1", "outputs in the critical-state window"),
+    "cs_dp_rel": ("1", "change of the p' window means, relative"),
+    "cs_dq_rel": ("1", "change of the q window means, relative"),
+    "cs_de_abs": ("1", "change of the void-ratio window means"),
+    "coordination_cs": ("1", "coordination number Z, mean over the critical-state window"),
+    "mech_coordination_cs": ("1", "mechanical coordination number Z_m, mean over the "
+                                  "critical-state window"),
+    "fabric_dev_cs": ("1", "deviatoric fabric, mean over the critical-state window"),
+    "overlap_mean_cs": ("1", "mean overlap / mean radius, mean over the critical-state window"),
+    "overlap_max_cs": ("1", "largest overlap / mean radius, mean over the critical-state window"),
+    "vol_strain_cs": ("1", "volumetric strain, mean over the critical-state window"),
+    "fabric_dev_peak": ("1", "largest deviatoric fabric of the run"),
+    "fabric_dev_peak_strain": ("1", "axial strain of the largest deviatoric fabric"),
+    "overlap_max_peak": ("1", "largest maximum overlap / mean radius of the run"),
+    "stress_ratio_peak": ("1", "largest stress ratio q/p' of the run"),
+    "stress_ratio_peak_strain": ("1", "axial strain of the largest stress ratio"),
+    "q_peak": ("Pa", "largest deviator stress of the run"),
+    "G_sec_initial": ("Pa", "secant shear modulus (1/3) dq/deps_q at the first output after "
+                            "the start of shearing"),
+    "G_sec_initial_strain": ("1", "triaxial shear strain of G_sec_initial"),
+    "inertial_number_max": ("1", "largest inertial number during shearing"),
+    "inertial_number_min": ("1", "smallest inertial number during shearing"),
+    "inertial_number_cs": ("1", "inertial number, mean over the critical-state window"),
+    "inertial_fraction_above_limit": ("1", "fraction of outputs with I above 1e-4"),
+    "inertial_below_limit_from_strain": ("1", "axial strain after which I stays at or below "
+                                              "1e-4"),
+    "series_strain_step": ("1", "median axial-strain step between outputs of the series"),
+    "strain_end": ("1", "axial strain of the last output"),
+    "e_start": ("1", "void ratio at the start of shearing"),
+    "p_start": ("Pa", "mean effective stress at the start of shearing"),
+    "p_min": ("Pa", "smallest mean effective stress of the series"),
+    "overlap_mean_max": ("1", "largest mean overlap / mean radius of the series"),
+    "servo_error_max": ("1", "largest relative servo error of the series"),
+}
+
+
+def _stat(fn, values) -> float:
+    values = np.asarray(values, dtype=float)
+    if not np.isfinite(values).any():
+        return math.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(fn(values))
+
+
+def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
+                 strain_rate: float, d50: float, density: float) -> dict:
+    """Every measure of MEASURES for one run's series (column name -> values).
+
+    A series too short for the critical-state window has NaN critical-state values,
+    cs_reached 0 and the reason in `cs_status` (else "ok").
+    """
+    col = {k: np.asarray(v, dtype=float) for k, v in series.items()}
+    ea, p, q = col["axial_strain"], col["p_eff"], col["q"]
+    out = {}
+    try:
+        cs = critical_state(ea, p, q, col["void_ratio"], window=window, rate_tol=rate_tol,
+                            e_tol=e_tol)
+        out["cs_status"] = "ok"
+        in_window = ea >= cs["strain_start"] - 1e-12
+    except InsufficientDataError as exc:
+        cs = {k: math.nan for k in ("p_cs", "q_cs", "M_cs", "e_cs", "strain_start", "dp_rel",
+                                    "dq_rel", "de_abs")}
+        cs.update(cs_reached=False, n_samples=0)
+        out["cs_status"] = f"not determined: {exc}"
+        in_window = np.zeros(ea.size, dtype=bool)
+    out.update(p_cs=cs["p_cs"], q_cs=cs["q_cs"], M_cs=cs["M_cs"], e_cs=cs["e_cs"],
+               cs_reached=int(bool(cs["cs_reached"])), cs_strain_start=cs["strain_start"],
+               cs_n_samples=int(cs["n_samples"]), cs_dp_rel=cs["dp_rel"],
+               cs_dq_rel=cs["dq_rel"], cs_de_abs=cs["de_abs"])
+    for name in ("coordination", "mech_coordination", "fabric_dev", "overlap_mean",
+                 "overlap_max", "vol_strain"):
+        out[f"{name}_cs"] = (_stat(np.nanmean, col[name][in_window]) if in_window.any()
+                             else math.nan)
+
+    def peak(values):
+        if not np.isfinite(values).any():
+            return math.nan, math.nan
+        i = int(np.nanargmax(values))
+        return float(values[i]), float(ea[i])
+
+    out["fabric_dev_peak"], out["fabric_dev_peak_strain"] = peak(col["fabric_dev"])
+    out["overlap_max_peak"] = _stat(np.nanmax, col["overlap_max"])
+    out["stress_ratio_peak"], out["stress_ratio_peak_strain"] = peak(
+        np.asarray(stress_ratio(q, p), dtype=float))
+    out["q_peak"] = _stat(np.nanmax, q)
+    eq = col["shear_strain"]
+    g = secant_shear_modulus(q, eq) if q.size else np.array([])
+    ok = np.flatnonzero(np.isfinite(g))
+    out["G_sec_initial"] = float(g[ok[0]]) if ok.size else math.nan
+    out["G_sec_initial_strain"] = float(eq[ok[0]] - eq[0]) if ok.size else math.nan
+
+    i_num = np.asarray(inertial_number(strain_rate, d50, density, p), dtype=float)
+    sheared = np.isfinite(i_num) & (ea > 0)
+    over = sheared & (i_num > I_QUASI_STATIC)
+    above = np.flatnonzero(over)
+    out["inertial_number_max"] = _stat(np.nanmax, i_num)
+    out["inertial_number_min"] = _stat(np.nanmin, i_num[sheared]) if sheared.any() else math.nan
+    out["inertial_number_cs"] = (_stat(np.nanmean, i_num[in_window & sheared])
+                                 if (in_window & sheared).any() else math.nan)
+    out["inertial_fraction_above_limit"] = (float(over.sum() / sheared.sum()) if sheared.any()
+                                            else math.nan)
+    out["inertial_below_limit_from_strain"] = (
+        (float(ea[above[-1] + 1]) if above[-1] + 1 < ea.size else math.nan) if above.size
+        else 0.0)
+    steps = np.diff(ea)
+    steps = steps[steps > 0]
+    out["series_strain_step"] = float(np.median(steps)) if steps.size else math.nan
+    out["strain_end"] = float(ea[-1])
+    out["e_start"] = float(col["void_ratio"][0])
+    out["p_start"] = float(p[0])
+    out["p_min"] = _stat(np.nanmin, p)
+    out["overlap_mean_max"] = _stat(np.nanmax, col["overlap_mean"])
+    out["servo_error_max"] = _stat(np.nanmax, np.abs(col["servo_error"]))
+    return out

@@ -1,0 +1,209 @@
+"""A run's netCDF file: its series at full resolution, its metadata and its measures.
+
+`write_run(series, meta, out, ...)` writes runs/<run>.nc: every column of the series
+(demtriax.series) on dimension `step` with its units and long name, the inertial
+number, the run's metadata (the JSON the runner writes, checked against
+METADATA_FIELDS) and its measures (demtriax.measures) as global attributes, and for a
+crushing run its crush series and particle-size distributions.  `load_run(path)`
+reads one back for gather, checking what gather needs.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import numbers
+import re
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import __version__, registry, series
+from .files import atomic_output
+from .measures import MEASURES, run_measures
+from .timestep import inertial_number
+
+# required fields of the run metadata and their kinds
+METADATA_FIELDS = {
+    "run_id": str, "method": str, "contact": str, "shear_modulus": numbers.Real,
+    "confining_stress": numbers.Real, "crushing": numbers.Integral,
+    "strain_rate": numbers.Real, "d50": numbers.Real, "density": numbers.Real,
+    "timestep_s": numbers.Real, "n_steps": numbers.Integral, "wall_time_s": numbers.Real,
+    "seed": numbers.Integral, "settings_digest": str, "lammps_version": str,
+    "package_version": str, "git_commit": str, "study": str, "final_strain": numbers.Real,
+}
+INERTIAL_NUMBER = ("1", "inertial number I = strain_rate * d50 * sqrt(density / p')")
+# the particle-size distributions of a crushing run (dimensions psd_stage, psd_point)
+PSD_VARIABLES = {
+    "psd_diameter": ("m", "particle diameter of the PSD points"),
+    "psd_passing": ("%", "percentage passing by number at psd_diameter"),
+    "psd_stage_strain": ("1", "axial strain at which the PSD was taken (0: before shearing)"),
+}
+
+
+def now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def read_metadata(path) -> dict:
+    """A run's metadata JSON, checked: every field of METADATA_FIELDS of its kind, the
+    method and contact known to the registry; a ValueError names the file and field."""
+    path = Path(path)
+    try:
+        meta = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"metadata file not found: {path}") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: invalid JSON: {exc}") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: metadata must be a JSON object")
+    missing = [k for k in METADATA_FIELDS if k not in meta]
+    if missing:
+        raise ValueError(f"{path}: missing metadata field(s): {', '.join(missing)}")
+    for name, kind in METADATA_FIELDS.items():
+        value = meta[name]
+        ok = isinstance(value, kind) and not isinstance(value, bool)
+        if kind is numbers.Integral and isinstance(value, float) and value.is_integer():
+            ok = True
+        if not ok:
+            raise ValueError(f"{path}: metadata field {name!r} must be "
+                             f"{'a string' if kind is str else 'a number'}, got {value!r}")
+    if meta["method"] not in registry.PATHS:
+        raise ValueError(f"{path}: metadata field 'method' must be one of "
+                         f"{', '.join(registry.PATHS)}, got {meta['method']!r}")
+    if meta["contact"] not in registry.CONTACTS:
+        raise ValueError(f"{path}: metadata field 'contact' must be one of "
+                         f"{', '.join(registry.CONTACTS)}, got {meta['contact']!r}")
+    if int(meta["crushing"]) not in (0, 1):
+        raise ValueError(f"{path}: metadata field 'crushing' must be 0 or 1, got "
+                         f"{meta['crushing']!r}")
+    for name in ("crushing", "n_steps", "seed"):
+        meta[name] = int(meta[name])
+    for name in ("d50", "density", "strain_rate"):
+        if not (math.isfinite(meta[name]) and meta[name] > 0):
+            raise ValueError(f"{path}: metadata field {name!r} must be > 0, got {meta[name]!r}")
+    if not meta["run_id"]:
+        raise ValueError(f"{path}: metadata field 'run_id' is empty")
+    return meta
+
+
+def attr_value(value):
+    """A value as something netCDF can store as an attribute."""
+    if isinstance(value, bool):
+        return int(value)
+    if isinstance(value, (str, numbers.Integral, numbers.Real)):
+        return value
+    if value is None:
+        return "null"
+    if isinstance(value, (list, tuple)) and value and all(
+            isinstance(v, numbers.Real) and not isinstance(v, bool) for v in value):
+        return np.asarray(value)
+    return json.dumps(value, sort_keys=True)
+
+
+def _crush_variables(workdir: Path, crush_series: Path, psd_strains) -> dict:
+    """The crush series (crush_* on crush_row) and the PSDs at the checkpoints nearest to
+    `psd_strains` (0: before shearing) of a crushing run's work folder."""
+    from .crushing import psd_by_number, read_radius_dump  # noqa: PLC0415
+
+    cs = series.read(crush_series, required=tuple(series.CRUSH_COLUMNS))
+    dumps = {}
+    for f in Path(workdir).glob("psd.*.dump"):
+        m = re.fullmatch(r"psd\.(\d+)\.dump", f.name)
+        if m:
+            dumps[int(m.group(1))] = f
+    if not dumps:
+        raise FileNotFoundError(f"no psd.<step>.dump in {workdir}")
+    steps = np.array(sorted(dumps))
+    # the axial strain of each dump, from the crush series (step -> strain)
+    strain_of = np.interp(steps, cs["step"], cs["axial_strain"])
+    strain_of[steps == 0] = 0.0
+    chosen = sorted({int(np.argmin(np.abs(strain_of - t))) for t in psd_strains})
+    points, passing = psd_by_number([2.0 * read_radius_dump(dumps[steps[k]]) for k in chosen])
+    out = {
+        "psd_diameter": (("psd_point",), points),
+        "psd_passing": (("psd_stage", "psd_point"), passing),
+        "psd_stage_strain": (("psd_stage",), strain_of[chosen]),
+    }
+    for name, values in cs.items():
+        out[f"crush_{name}"] = (("crush_row",), values)
+    return out
+
+
+def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, e_tol: float,
+              crushing: dict | None = None) -> dict:
+    """Write the run's netCDF file; return its measures.
+
+    `crushing`: for a crushing run, {"workdir", "series", "psd_strains"} (its work
+    folder with the PSD dumps, its crush series, the strains of the PSDs kept).
+    """
+    cols = series.read(series_path)
+    extra = [c for c in cols if c not in series.COLUMNS]
+    if extra:
+        raise ValueError(f"{series_path}: column(s) {', '.join(extra)} not in the series contract "
+                         "(demtriax.series.COLUMNS)")
+    meta = read_metadata(meta_path)
+    measures = run_measures(cols, window, rate_tol, e_tol, meta["strain_rate"], meta["d50"],
+                            meta["density"])
+    p = cols["p_eff"].astype(float)
+    data_vars = {name: ("step", values) for name, values in cols.items()
+                 if name not in ("step", "axial_strain")}
+    data_vars["inertial_number"] = (
+        "step", np.asarray(inertial_number(meta["strain_rate"], meta["d50"], meta["density"], p),
+                           dtype=float))
+    if crushing:
+        data_vars.update(_crush_variables(Path(crushing["workdir"]), Path(crushing["series"]),
+                                          crushing["psd_strains"]))
+    ds = xr.Dataset(data_vars, coords={"step": cols["step"],
+                                       "axial_strain": ("step", cols["axial_strain"])})
+    for name in ds.variables:
+        if name == "inertial_number":
+            units, long = INERTIAL_NUMBER
+        elif name in PSD_VARIABLES:
+            units, long = PSD_VARIABLES[name]
+        elif name.startswith("crush_"):
+            units, long = (series.units(name[6:]), series.long_name(name[6:]))
+        else:
+            units, long = series.units(name), series.long_name(name)
+        ds[name].attrs.update(units=units, long_name=long)
+    attrs = {"title": f"DEM triaxial run {meta['run_id']}",
+             "created_by": f"demtriax.runfile.write_run {__version__}", "creation_time": now(),
+             "cs_window": float(window), "cs_rate_tol": float(rate_tol),
+             "cs_e_tol": float(e_tol)}
+    for key, value in meta.items():
+        attrs[key] = attr_value(value)
+    for key, value in measures.items():
+        attrs[key] = attr_value(value)
+    ds.attrs = attrs
+    with atomic_output(out_path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+    return measures
+
+
+def load_run(path) -> xr.Dataset:
+    """A run file, loaded and checked for what gather needs."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"run file not found: {path}")
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    for name in ("axial_strain", "p_eff", "q", "void_ratio"):
+        if name not in ds.variables:
+            raise ValueError(f"{path}: missing variable {name!r}")
+    needed = ["run_id", "method", "contact", "shear_modulus", "confining_stress", "crushing",
+              "final_strain", *MEASURES]
+    missing = [a for a in needed if a not in ds.attrs]
+    if missing:
+        raise ValueError(f"{path}: missing global attribute(s): {', '.join(missing)}")
+    x = ds["axial_strain"].to_numpy().astype(float)
+    if x.size == 0:
+        raise ValueError(f"{path}: empty series")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{path}: variable 'axial_strain' has non-finite values")
+    if (np.diff(x) < 0).any():
+        i = int(np.flatnonzero(np.diff(x) < 0)[0])
+        raise ValueError(f"{path}: variable 'axial_strain' decreases at output {i + 1} "
+                         f"({x[i]:.6g} -> {x[i + 1]:.6g}); it must be non-decreasing")
+    return ds

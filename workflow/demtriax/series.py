@@ -1,0 +1,156 @@
+"""The series a run writes while it shears: its columns, and its one reader and writer.
+
+`COLUMNS` is the contract of a run's series (workflow/lammps/shear_stage.lmp writes it
+with `fix print`, its title line giving the names): for every column, in file order,
+the LAMMPS expression it prints, its units and its long name.  `CRUSH_COLUMNS` is the
+same for a crushing run's crush series (crush_stage.lmp).  A unit test checks both
+LAMMPS scripts against these tables, and the f_triax[N] indices against fix triax's
+own list of its outputs (lammps_styles/fix_triax.h).
+
+The rule for repeated steps, the same for every series: rows are ordered by step, and of
+the rows of one step the last one written is kept.  A run prints the first step of each
+segment again; a resumed run writes again the rows after its checkpoint; a crushing
+run's row after an insertion of fines supersedes the one before it.
+
+This module needs numpy alone (the critical-state check imports it between segments of a
+run).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+OVERLAP_UNITS = "1"   # divided by the mean particle radius (the long name says so)
+
+# name: (LAMMPS expression, units, long name)
+COLUMNS: dict[str, tuple[str, str, str]] = {
+    "step": ("step", "1", "LAMMPS time step number"),
+    "time_s": ("time", "s", "simulated time"),
+    "axial_strain": ("f_triax[9]", "1", "axial strain (logarithmic, compression positive)"),
+    "vol_strain": ("f_triax[11]", "1", "volumetric strain -ln(V/V0) (compression positive)"),
+    "shear_strain": ("f_triax[12]", "1", "triaxial shear strain (2/3)(eps_a - eps_r)"),
+    "sxx": ("f_triax[1]", "Pa", "normal stress sigma_xx (compression positive)"),
+    "syy": ("f_triax[2]", "Pa", "normal stress sigma_yy (compression positive)"),
+    "szz": ("f_triax[3]", "Pa", "normal stress sigma_zz (compression positive)"),
+    "p_eff": ("f_triax[7]", "Pa", "mean effective stress p'"),
+    "q": ("f_triax[8]", "Pa", "deviator stress q"),
+    "excess_pore_pressure": ("f_triax[15]", "Pa", "excess pore pressure"),
+    "void_ratio": ("f_triax[14]", "1", "void ratio e"),
+    "volume": ("f_triax[13]", "m3", "cell volume"),
+    "servo_error": ("f_triax[16]", "1", "servo-control error (relative)"),
+    "coordination": ("c_stats[1]", "1", "coordination number Z"),
+    "mech_coordination": ("c_stats[2]", "1",
+                          "mechanical coordination number Z_m (rattlers excluded)"),
+    "fabric_dev": ("c_stats[3]", "1", "deviatoric fabric (contact-normal anisotropy)"),
+    "overlap_mean": ("c_stats[4]", OVERLAP_UNITS, "mean contact overlap / mean particle radius"),
+    "overlap_max": ("c_stats[5]", OVERLAP_UNITS,
+                    "largest contact overlap / mean particle radius"),
+    "rattler_fraction": ("c_stats[6]", "1", "fraction of particles that are rattlers"),
+    "n_contacts": ("c_stats[7]", "1", "number of contacts"),
+    "n_particles": ("c_stats[8]", "1", "number of particles"),
+    "ke": ("ke", "J", "kinetic energy"),
+    # the BM path's pore fluid (NaN on other paths for P_a and K_f)
+    "fluid_pressure_abs": ("f_triax[22]", "Pa", "absolute pore-fluid pressure P_a (BM method)"),
+    "fluid_bulk_modulus": ("f_triax[23]", "Pa", "pore-fluid bulk modulus K_f (BM method, Eq. 7)"),
+    "bm_stored_strain": ("f_triax[24]", "1",
+                         "stored excess volumetric strain carried to the next step (BM method)"),
+    "bm_cap_active": ("f_triax[25]", "1",
+                      "per-step volumetric-strain cap active (1) or not (0) (BM method)"),
+    "pore_volume": ("f_triax[26]", "m3", "pore volume V - V_s"),
+}
+
+CRUSH_COLUMNS: dict[str, tuple[str, str, str]] = {
+    "step": ("step", "1", "LAMMPS time step number"),
+    "axial_strain": ("f_triax[9]", "1", "axial strain (logarithmic, compression positive)"),
+    "n_particles": ("f_crush[1]", "1", "number of particles"),
+    "crush_events": ("f_crush[2]", "1", "crushing events so far"),
+    "fines_inserted": ("f_crush[3]", "1", "fines inserted so far"),
+    "pool_volume": ("f_crush[4]", "m3", "crushed-off solid volume not yet inserted as fines"),
+    "solid_volume": ("f_crush[5]", "m3", "solid volume of the particles"),
+    "void_ratio": ("f_crush[7]", "1", "void ratio e (pool counted as solid)"),
+    "n_at_limit": ("f_crush[8]", "1", "particles at the comminution limit"),
+}
+
+# counts: stored as integers when every value is one
+INTEGER_COLUMNS = ("step", "n_contacts", "n_particles", "crush_events", "fines_inserted",
+                   "n_at_limit")
+
+
+def units(name: str) -> str:
+    return (COLUMNS.get(name) or CRUSH_COLUMNS[name])[1]
+
+
+def long_name(name: str) -> str:
+    return (COLUMNS.get(name) or CRUSH_COLUMNS[name])[2]
+
+
+def _rows(path: Path) -> tuple[list[str], list[str]]:
+    """(column names, the data lines by the rule for repeated steps) of a series file."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"series file not found: {path}") from None
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if not lines or not lines[0].lstrip().startswith("#"):
+        raise ValueError(f"{path}: the first line must be the '# step ...' title written by "
+                         "fix print")
+    names = lines[0].lstrip()[1:].split()
+    by_step: dict[int, str] = {}
+    for ln in lines[1:]:
+        if ln.lstrip().startswith("#"):
+            continue
+        try:
+            step = float(ln.split()[0])
+        except ValueError:
+            raise ValueError(f"{path}: a row starts with {ln.split()[0]!r}, not a step") from None
+        if step != int(step):
+            raise ValueError(f"{path}: column 'step' has non-integer values")
+        by_step[int(step)] = ln          # the last row of a step wins
+    return names, [by_step[k] for k in sorted(by_step)]
+
+
+def read(path, required=tuple(COLUMNS)) -> dict[str, np.ndarray]:
+    """A series file (title line `# name name ...`) as column name -> values.
+
+    Rows are ordered by step; of repeated steps the last row written is kept.  A
+    missing required column, a repeated name, a row of another length or a
+    non-numeric value is a ValueError naming the file.  LAMMPS's nan/inf are kept.
+    """
+    path = Path(path)
+    names, rows = _rows(path)
+    dups = sorted({n for n in names if names.count(n) > 1})
+    if dups:
+        raise ValueError(f"{path}: repeated column name(s) in the title: {', '.join(dups)}")
+    missing = [c for c in required if c not in names]
+    if missing:
+        raise ValueError(f"{path}: missing column(s): {', '.join(missing)}")
+    if not rows:
+        raise ValueError(f"{path}: the series has a title but no rows")
+    try:
+        data = np.loadtxt(rows, ndmin=2)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    if data.shape[1] != len(names):
+        raise ValueError(f"{path}: {data.shape[1]} fields per row but the title names "
+                         f"{len(names)} columns")
+    out = {}
+    for j, name in enumerate(names):
+        col = data[:, j]
+        if name in INTEGER_COLUMNS and np.isfinite(col).all() and (col == np.round(col)).all():
+            col = col.astype(np.int64)
+        out[name] = col
+    return out
+
+
+def clean(path, up_to_step: int | None = None) -> None:
+    """Rewrite a series file by the rule for repeated steps, without the rows after
+    `up_to_step` (a run resumed from the checkpoint at that step); rows keep their text."""
+    from .files import write_text  # noqa: PLC0415
+
+    path = Path(path)
+    names, rows = _rows(path)
+    if up_to_step is not None:
+        rows = [r for r in rows if int(float(r.split()[0])) <= up_to_step]
+    write_text(path, "\n".join(["# " + " ".join(names), *rows]) + "\n")
