@@ -1,4 +1,5 @@
-"""The stability benchmark's cases and report (demtriax.bench), on made-up case results."""
+"""The stability benchmark's cases and report (demtriax.bench.stability), on made-up case
+results."""
 import copy
 import json
 import math
@@ -7,7 +8,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from demtriax import bench, study
+from demtriax import stages, study
+from demtriax.bench import stability as bench
 from demtriax.config import ConfigError
 from demtriax.paths import REPO
 
@@ -66,22 +68,52 @@ def test_a_sweep_without_runs_shears_every_run_and_the_cap_every_bm_run():
     assert len(caps) == 4
 
 
-def test_apply_knob_changes_one_setting_on_copies():
+def test_a_knob_overrides_the_runs_shear_settings_on_a_copy():
     cfg, runs = loaded(bench_raw())
     before = copy.deepcopy((cfg, runs))
-    c, r = bench.apply_knob(cfg, runs["constp-p1.5e5"], "confining_stress", 3e8)
-    assert r["consolidation_stress"] == r["confining_stress"] == r["target"] == 3e8
-    c, r = bench.apply_knob(cfg, runs["cv-smooth-G1.46e9"], "confining_stress", 1e7)
-    assert r["consolidation_stress"] == 1e7 and r["target"] is None
-    c, r = bench.apply_knob(cfg, runs["cv-smooth-G1.46e9"], "shear_modulus", 1e8)
-    assert r["shear_modulus"] == 1e8 and r["run_id"] == "cv-smooth-G1.46e9"
-    c, _ = bench.apply_knob(cfg, runs["bm-smooth-G1.46e9"], "bm_cap", 2.3e-6)
-    assert c["bm"]["max_vol_strain_per_step"] == 2.3e-6
-    c, _ = bench.apply_knob(cfg, runs["cv-smooth-G1.46e9"], "gain", 0.5)
-    assert c["shear"]["gain"] == 0.5 and c["shear"]["timestep_fraction"] == 0.2
-    c, _ = bench.apply_knob(cfg, runs["cv-smooth-G1.46e9"], "strain_rate", 500.0)
-    assert c["shear"]["strain_rate"] == 500.0
+
+    def changed(run_id, knob, value):
+        """The dotted keys of the shear settings the case changes, with their new values."""
+        base = stages.shear_settings(cfg, runs[run_id])
+        case = bench.case_settings(cfg, runs[run_id], knob, value)
+        assert set(case) == set(base)
+        return {f"{sec}.{k}": v for sec in base if isinstance(base[sec], dict)
+                for k, v in case[sec].items() if base[sec].get(k) != v}
+
+    assert changed("constp-p1.5e5", "confining_stress", 3e8) == {
+        "run.consolidation_stress": 3e8, "run.confining_stress": 3e8, "run.target": 3e8}
+    # a run without a target keeps none
+    assert changed("cv-smooth-G1.46e9", "confining_stress", 1e7) == {
+        "run.consolidation_stress": 1e7, "run.confining_stress": 1e7}
+    assert changed("cv-smooth-G1.46e9", "shear_modulus", 1e8) == {"run.shear_modulus": 1e8}
+    assert changed("bm-smooth-G1.46e9", "bm_cap", 2.3e-6) == {"bm.max_vol_strain_per_step": 2.3e-6}
+    assert changed("cv-smooth-G1.46e9", "gain", 0.5) == {"shear.gain": 0.5}
+    assert changed("cv-smooth-G1.46e9", "strain_rate", 500.0) == {"shear.strain_rate": 500.0}
+    assert changed("cv-smooth-G1.46e9", "timestep_fraction", 0.4) == {
+        "shear.timestep_fraction": 0.4}
+    assert changed("cv-smooth-G1.46e9", "gain", 0.2) == {}      # the default: the baseline
+    assert bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], None, None) == \
+        stages.shear_settings(cfg, runs["cv-smooth-G1.46e9"])
+    # a CV run's settings have no BM section: the cap cannot be set on one
+    with pytest.raises(ConfigError, match="bm.max_vol_strain_per_step is not among the settings"):
+        bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], "bm_cap", 1e-8)
     assert (cfg, runs) == before
+
+
+def test_a_new_sweep_value_changes_no_other_cases_settings():
+    cfg, runs = loaded(bench_raw())
+    raw = bench_raw()
+    raw["benchmark"]["stability"]["gains"].append(0.7)
+    cfg2, runs2 = loaded(raw)
+    jobs, jobs2 = (bench.stability_jobs(bench.stability_cases(c, r))
+                   for c, r in ((cfg, runs), (cfg2, runs2)))
+    assert set(jobs2) - set(jobs) == {"cv-smooth-G2.9e10-gain7e-1", "constp-p1.5e5-gain7e-1"}
+
+    def settings(c, r, job):
+        return bench.case_settings(c, r[job["run"]], job["knob"], job["value"])
+
+    for jid, job in jobs.items():
+        assert settings(cfg, runs, job) == settings(cfg2, runs2, jobs2[jid]), jid
 
 
 def _with_stability(block):
@@ -252,17 +284,17 @@ def test_report_needs_every_job(tmp_path):
         bench.stability_report(cases, [], tmp_path)
 
 
-def test_the_case_command_rejects_an_unknown_run_and_a_lone_knob(tmp_path, capsys):
-    cfg, _ = loaded(bench_raw())
-    cj = tmp_path / "config.json"
-    cj.write_text(json.dumps(bench.case_config(cfg)))
-    assert "benchmark" not in json.loads(cj.read_text())
+def test_the_case_command_rejects_settings_without_a_run_a_lone_knob_and_another_value(
+        tmp_path, capsys):
+    cfg, runs = loaded(bench_raw())
+    settings = json.dumps(bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], "gain", 0.5))
     files = [a for n in ("dense", "info", "plugin", "out", "log") for a in (f"--{n}", str(tmp_path / n))]
-    with pytest.raises(SystemExit):
-        bench.main(["case", "--config", str(cj), "--run", "cv-smooth-G9e9", *files])
-    assert "--run cv-smooth-G9e9: not in the study's run table" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        bench.main(["case", "--config", str(cj), "--run", "cv-smooth-G1.46e9", "--knob", "gain",
-                    *files])
-    assert "--knob and --value go together" in capsys.readouterr().err
+    for args, message in [
+            (["--settings", json.dumps(cfg["shear"])], "--settings: not the JSON of a run's shear"),
+            (["--settings", settings, "--knob", "gain"], "--knob and --value go together"),
+            (["--settings", settings, "--knob", "gain", "--value", "1.0"],
+             "--value 1: the settings have shear.gain = 0.5")]:
+        with pytest.raises(SystemExit):
+            bench.main(["case", *args, "--run-shear-modulus", "1.46e9", *files])
+        assert message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

@@ -1,25 +1,30 @@
-"""Benchmarks run as part of the workflow (a config's `benchmark:` section).
+"""The stability stress test (configs/bench-stability.yaml).
 
-The stability stress test (configs/bench-stability.yaml): runs of the study's
-run table are sheared, from the one prepared sample, with one knob moved away
-from its default at a time.  A case is (run, knob, value):
+Runs of the study's run table are sheared, from the one prepared sample, with one
+knob moved away from its default at a time.  A case is (run, knob, value); a knob
+is a set of dotted-key overrides of the run's shear settings
+(demtriax.stages.shear_settings: the config restricted to what the shear stage
+reads, plus `run`), applied by demtriax.bench.cases:
 
 =================  ===========================  =====================================  =======
-knob               list in benchmark.stability  what it sets                           worse
+knob               list in benchmark.stability  what it sets (shear settings)          worse
 =================  ===========================  =====================================  =======
 timestep_fraction  timestep_fractions           shear.timestep_fraction (dt = f dt_R)  larger
 gain               gains                        shear.gain (alpha of fix triax)        larger
 bm_cap             bm_caps                      bm.max_vol_strain_per_step (BM runs)   larger
 strain_rate        strain_rates                 shear.strain_rate (inertial number)    larger
-shear_modulus      shear_moduli                 the run's particle shear modulus G     smaller
-confining_stress   confining_stresses           the run's consolidation stress / p'    larger
+shear_modulus      shear_moduli                 run.shear_modulus (the particles' G)   smaller
+confining_stress   confining_stresses           run.consolidation_stress and           larger
+                                                run.confining_stress (and run.target
+                                                where the run has a target)
 =================  ===========================  =====================================  =======
 
 Each list shears every run of the study (every BM run for bm_caps) unless
-`benchmark.stability.runs.<list>` names the runs.  A case whose value is the
-run's default is the run's baseline: it is computed once (job `<run>-default`)
-and shared by every sweep of that run.  Each job runs in its own process,
-`python -m demtriax.bench case ...` (main), as a Snakemake shell job.
+`benchmark.stability.runs.<list>` names the runs.  A case whose settings are the
+run's own is the run's baseline: it is computed once (job `<run>-default`) and
+shared by every sweep of that run.  A job's params are its settings, so a new
+sweep value reruns no other case.  Each job runs in its own process,
+`python -m demtriax.bench.stability case ...` (main), as a Snakemake shell job.
 
 A run that fix triax or LAMMPS stops (an overlap above 30 % of the smaller
 radius, kinetic energy above p' sum(d^3), a servo that cannot hold its target,
@@ -34,7 +39,6 @@ default / first_unstable where smaller is.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import math
 import re
@@ -44,13 +48,13 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from . import bm as bm_mod
-from . import netcdf_io, runner, stages
-from .config import ConfigError, fmt_value
-from .study import run_timestep
-from .timestep import inertial_number, steps_for_strain
+from .. import bm as bm_mod
+from .. import runner, series, stages
+from ..config import ConfigError, fmt_value, get_dotted
+from ..files import atomic_output, write_json
+from ..measures import run_measures
+from ..timestep import inertial_number
+from . import cases as case_mod
 
 REQUIRED_MARGIN = 2.0
 
@@ -63,70 +67,52 @@ class Knob:
     title: str       # section title of the report
     label: str       # axis label
     worse: str       # "larger" or "smaller": the direction towards instability
+    keys: tuple[str, ...]   # the dotted keys of the shear settings it sets (the first: its default)
+    where_set: tuple[str, ...] = ()   # keys it sets only where the run has a value for them
     reference: str | None = None   # "smallest": the tested value taken as the accurate limit
     bm_only: bool = False
     numerical: bool = True   # a setting of the method (q should not depend on it) or physics
 
+    def overrides(self, settings: dict, value: float) -> dict:
+        """The dotted-key overrides of a run's shear settings that set this knob to `value`."""
+        keys = [*self.keys, *(k for k in self.where_set if get_dotted(settings, k) is not None)]
+        return {k: float(value) for k in keys}
+
+    def default(self, settings: dict) -> float:
+        """The knob's value in a run's shear settings."""
+        return float(get_dotted(settings, self.keys[0]))
+
 
 KNOBS: dict[str, Knob] = {k.name: k for k in [
     Knob("timestep_fraction", "timestep_fractions", "f", "Time-step fraction f",
-         "time-step fraction f of the Rayleigh step", "larger", reference="smallest"),
+         "time-step fraction f of the Rayleigh step", "larger", ("shear.timestep_fraction",),
+         reference="smallest"),
     Knob("gain", "gains", "gain", "Servo gain alpha",
-         "servo gain alpha of fix triax (shear.gain)", "larger"),
+         "servo gain alpha of fix triax (shear.gain)", "larger", ("shear.gain",)),
     Knob("bm_cap", "bm_caps", "cap", "BM cap on the volumetric strain per step",
-         "bm.max_vol_strain_per_step", "larger", bm_only=True),
+         "bm.max_vol_strain_per_step", "larger", ("bm.max_vol_strain_per_step",), bm_only=True),
     Knob("strain_rate", "strain_rates", "rate", "Strain rate (inertial number)",
-         "axial strain rate [1/s]", "larger", reference="smallest"),
+         "axial strain rate [1/s]", "larger", ("shear.strain_rate",), reference="smallest"),
     Knob("shear_modulus", "shear_moduli", "G", "Particle shear modulus G (default f)",
-         "particle shear modulus G [Pa]", "smaller", numerical=False),
+         "particle shear modulus G [Pa]", "smaller", ("run.shear_modulus",), numerical=False),
+    # drained sigma_3, constant p': the target moves with the stress
     Knob("confining_stress", "confining_stresses", "sig", "Confining stress (overlap)",
-         "consolidation stress sigma'_0 or target p' [Pa]", "larger", numerical=False),
+         "consolidation stress sigma'_0 or target p' [Pa]", "larger",
+         ("run.consolidation_stress", "run.confining_stress"), where_set=("run.target",),
+         numerical=False),
 ]}
 BY_KEY = {k.key: k for k in KNOBS.values()}
 
 
 # ------------------------------------------------------------------ the cases
-def knob_default(cfg: dict, run: dict, knob: str) -> float:
-    """The value a run has for `knob` when nothing is swept."""
-    if knob == "timestep_fraction":
-        return float(cfg["shear"]["timestep_fraction"])
-    if knob == "gain":
-        return float(cfg["shear"]["gain"])
-    if knob == "bm_cap":
-        return float(cfg["bm"]["max_vol_strain_per_step"])
-    if knob == "strain_rate":
-        return float(cfg["shear"]["strain_rate"])
-    if knob == "shear_modulus":
-        return float(run["shear_modulus"])
-    if knob == "confining_stress":
-        return float(run["consolidation_stress"])
-    raise KeyError(f"unknown stability knob {knob!r} (known: {sorted(KNOBS)})")
-
-
-def apply_knob(cfg: dict, run: dict, knob: str | None, value: float | None) -> tuple[dict, dict]:
-    """The config and run of one case: copies of cfg and run with `knob` set to `value`."""
-    c, r = copy.deepcopy(cfg), copy.deepcopy(run)
+def case_settings(cfg: dict, run: dict, knob: str | None, value: float | None) -> dict:
+    """What one case runs with: the run's shear settings with `knob` set to `value`
+    (None: the run's own settings, its baseline)."""
+    base = stages.shear_settings(cfg, run)
     if knob is None:
-        return c, r
-    v = float(value)
-    if knob == "timestep_fraction":
-        c["shear"]["timestep_fraction"] = v
-    elif knob == "gain":
-        c["shear"]["gain"] = v
-    elif knob == "bm_cap":
-        c["bm"]["max_vol_strain_per_step"] = v
-    elif knob == "strain_rate":
-        c["shear"]["strain_rate"] = v
-    elif knob == "shear_modulus":
-        r["shear_modulus"] = v
-    elif knob == "confining_stress":
-        r["consolidation_stress"] = v
-        r["confining_stress"] = v
-        if r.get("target") is not None:      # drained sigma_3, constant p'
-            r["target"] = v
-    else:
-        raise KeyError(f"unknown stability knob {knob!r} (known: {sorted(KNOBS)})")
-    return c, r
+        return base
+    return case_mod.apply(base, KNOBS[knob].overrides(base, value),
+                          f"stability knob {knob} of {run['run_id']}", known=True)
 
 
 def default_job(run_id: str) -> str:
@@ -137,9 +123,9 @@ def stability_cases(cfg: dict, runs: dict) -> dict[str, dict]:
     """case id -> {run, knob, value, default, job}, for every sweep of benchmark.stability.
 
     `job` is the computation the case's result comes from: the case itself, or
-    `<run>-default` when the value is the run's default.  Raises ConfigError
-    naming the field for a sweep that names an unknown run, a cap sweep without
-    a BM run, or values that spell the same case id.
+    `<run>-default` when the case runs with the run's own settings.  Raises
+    ConfigError naming the field for a sweep that names an unknown run, a cap
+    sweep without a BM run, or values that spell the same case id.
     """
     spec = (cfg.get("benchmark") or {}).get("stability") or {}
     sel = spec.get("runs") or {}
@@ -181,11 +167,13 @@ def stability_cases(cfg: dict, runs: dict) -> dict[str, dict]:
                                   f"(...-{knob.tag}{s}); make them differ in the first 5 digits")
             spelled[s] = float(v)
         for rid in chosen:
-            d = knob_default(cfg, runs[rid], knob.name)
+            base = stages.shear_settings(cfg, runs[rid])
             for s, v in spelled.items():
                 cid = f"{rid}-{knob.tag}{s}"
-                cases[cid] = {"run": rid, "knob": knob.name, "value": v, "default": d,
-                              "job": default_job(rid) if v == d else cid}
+                same = case_settings(cfg, runs[rid], knob.name, v) == base
+                cases[cid] = {"run": rid, "knob": knob.name, "value": v,
+                              "default": knob.default(base),
+                              "job": default_job(rid) if same else cid}
     return cases
 
 
@@ -212,6 +200,11 @@ _CAUSE_KINDS = [
     ("non-finite stress", re.compile(r"not finite", re.I)),
     ("lost atoms", re.compile(r"lost atoms", re.I)),
 ]
+# the record's names of the measures (demtriax.measures) of a (possibly partial) series
+SERIES_MEASURES = {"overlap_max_series": "overlap_max_peak",
+                   "overlap_mean_series": "overlap_mean_max",
+                   "servo_error_max_series": "servo_error_max", "p_min_series": "p_min",
+                   "inertial_number_max_series": "inertial_number_max"}
 
 
 def cause_kind(cause: str) -> str:
@@ -222,26 +215,6 @@ def cause_kind(cause: str) -> str:
         if pat.search(cause):
             return name
     return "other"
-
-
-def _series_stats(path: Path, rate: float, d50: float, density: float) -> dict:
-    """Extremes of a (possibly partial) series: overlaps, servo error, inertial number."""
-    try:
-        df = netcdf_io.read_series(path)
-    except (OSError, ValueError):
-        return {}
-    out = {"series_rows": int(len(df))}
-    for col, name in [("overlap_max", "overlap_max_series"), ("overlap_mean", "overlap_mean_series"),
-                      ("servo_error", "servo_error_max_series")]:
-        if col in df.columns:
-            out[name] = float(df[col].abs().max() if col == "servo_error" else df[col].max())
-    if "p_eff" in df.columns and len(df):
-        out["p_min_series"] = float(df.p_eff.min())
-        p = df.p_eff.to_numpy(float)
-        out["inertial_number_max_series"] = (
-            float(np.max(inertial_number(rate, d50, density, p[p > 0]))) if (p > 0).any()
-            else math.nan)
-    return out
 
 
 def _failure_place(log: Path) -> tuple[str, int | None]:
@@ -256,47 +229,51 @@ def _failure_place(log: Path) -> tuple[str, int | None]:
     return stage, int(m.group(1)) if m else None
 
 
-def run_stability_case(cfg: dict, run: dict, knob: str | None, value: float | None, dense: Path,
-                       info: Path, plugin: Path, out_json: Path, log: Path) -> dict:
-    """Shear one run with `knob` set to `value` (None: the baseline); record whether it held."""
-    case_cfg, case_run = apply_knob(cfg, run, knob, value)
+def run_stability_case(settings: dict, knob: str | None, value: float | None,
+                       run_shear_modulus: float, dense: Path, info: Path, plugin: Path,
+                       out_json: Path, log: Path) -> dict:
+    """Shear one run with the case's settings (case_settings); record whether it held.
+
+    `knob` and `value` name the case (None: the baseline), `run_shear_modulus` is the
+    run's own G (before the case's overrides).
+    """
+    s, run = settings, settings["run"]
+    sh = s["shear"]
     sample = json.loads(Path(info).read_text())
-    rate = float(case_cfg["shear"]["strain_rate"])
-    g = float(case_run["shear_modulus"])
-    dt = run_timestep(case_cfg, sample["d_min"], g)
-    density = float(case_cfg["material"]["density"])
-    result = {
-        "job": Path(out_json).stem, "run": run["run_id"], "contact": run["contact"],
-        "method": run["method"], "run_shear_modulus": float(run["shear_modulus"]),
-        "knob": knob or "default", "value": float(value) if value is not None else math.nan,
-        # the case's settings, whatever was swept
-        "timestep_fraction": float(case_cfg["shear"]["timestep_fraction"]),
-        "gain": float(case_cfg["shear"]["gain"]), "strain_rate": rate, "shear_modulus": g,
-        "confining_stress": float(case_run["consolidation_stress"]),
-        "timestep_s": dt, "n_steps": steps_for_strain(case_cfg["shear"]["final_strain"], rate, dt),
-        "d50": float(sample["d50"]), "density": density, "n_particles": int(sample["n"]),
-        "inertial_number": inertial_number(rate, sample["d50"], density,
-                                           case_run["consolidation_stress"]),
-    }
-    if run["method"] == "BM":
-        vals = bm_mod.fix_values(case_cfg["bm"], rate, sample["d_min"] / 2.0)
-        result["bm_cap_applied"] = vals["cap"]
-        result["bm_cap_strain_ratio"] = vals["cap"] / (rate * dt)
+    rate, g = float(sh["strain_rate"]), float(run["shear_modulus"])
+    density = float(s["material"]["density"])
     work = Path(tempfile.mkdtemp(dir=Path(out_json).parent, prefix=f".{Path(out_json).stem}."))
     try:
+        # the time step and shear steps the run gets (the runner's own variables)
+        lmp_vars = runner.shear_variables(s, sample, dense, plugin, work / "run.work")
+        dt = lmp_vars["dt"]
+        result = {
+            "job": Path(out_json).stem, "run": run["run_id"], "contact": run["contact"],
+            "method": run["method"], "run_shear_modulus": float(run_shear_modulus),
+            "knob": knob or "default", "value": float(value) if value is not None else math.nan,
+            # the case's settings, whatever was swept
+            "timestep_fraction": float(sh["timestep_fraction"]),
+            "gain": float(sh["gain"]), "strain_rate": rate, "shear_modulus": g,
+            "confining_stress": float(run["consolidation_stress"]),
+            "timestep_s": dt, "n_steps": lmp_vars["nsteps"],
+            "d50": float(sample["d50"]), "density": density, "n_particles": int(sample["n"]),
+            "inertial_number": inertial_number(rate, sample["d50"], density,
+                                               run["consolidation_stress"]),
+        }
+        if run["method"] == "BM":
+            vals = bm_mod.fix_values(s["bm"], rate, sample["d_min"] / 2.0)
+            result["bm_cap_applied"] = vals["cap"]
+            result["bm_cap_strain_ratio"] = vals["cap"] / (rate * dt)
         try:
-            meta = runner.shear(stages.shear_settings(case_cfg, case_run), dense, info, plugin,
-                                work / "run.nc",
+            meta = runner.shear(s, dense, info, plugin, work / "run.nc",
                                 work / "run.series.txt", log)
-            series = work / "run.series.txt"
-            last = netcdf_io.read_series(series).iloc[-1]
+            cols = series.read(work / "run.series.txt")
             result.update(stable=True, cause="", cause_kind="", stage="", fail_step=None,
                           wall_time_s=meta["wall_time_s"],
                           cpu_time_s=meta["cpu_time_s"], timestep_s=meta["timestep_s"],
-                          n_steps=meta["n_steps"], axial_strain_end=float(last["axial_strain"]),
-                          p_end=float(last["p_eff"]), q_end=float(last["q"]))
+                          n_steps=meta["n_steps"], p_end=float(cols["p_eff"][-1]),
+                          q_end=float(cols["q"][-1]))
         except runner.RunFailed as exc:
-            series = work / "run.work" / "series.txt"
             cause = runner.failure_cause(log)
             stage, step = _failure_place(log)
             result.update(stable=False, cause=cause, cause_kind=cause_kind(cause), stage=stage,
@@ -305,49 +282,59 @@ def run_stability_case(cfg: dict, run: dict, knob: str | None, value: float | No
                           cpu_time_s=getattr(exc, "cpu_time_s", math.nan))
             if stage == "shear" and step is not None:
                 result["fail_axial_strain"] = step * rate * dt
-        result.update(_series_stats(series, rate, sample["d50"], density))
+            try:   # the series as far as it got
+                cols = series.read(work / "run.work" / "series.txt")
+            except (OSError, ValueError):
+                cols = None
+        if cols is not None:
+            m = run_measures(cols, sh["cs_window"], sh["cs_rate_tol"], sh["cs_e_tol"], rate,
+                             sample["d50"], density)
+            result["series_rows"] = int(cols["step"].size)
+            result.update({name: m[measure] for name, measure in SERIES_MEASURES.items()})
+            if result["stable"]:
+                result["axial_strain_end"] = m["strain_end"]
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    runner.write_json(Path(out_json), result)
+    write_json(Path(out_json), result)
     return result
 
 
-def case_config(cfg: dict) -> dict:
-    """The part of the study config a case depends on: all but the `benchmark` section
-    (so that adding a value to a sweep reruns no case of the others)."""
-    return {k: v for k, v in cfg.items() if k != "benchmark"}
-
-
 def main(argv: list[str] | None = None) -> int:
-    """python -m demtriax.bench case --config CFG.json --run RUN [--knob K --value V] ...
+    """python -m demtriax.bench.stability case --settings JSON [--knob K --value V] ...
 
-    One case in its own process (a Snakemake shell job, cheaper than a spawned
-    `run:` job): CFG.json is the study's validated config (case_config).
+    One case in its own process (a Snakemake shell job, cheaper than a spawned `run:`
+    job): JSON is what the case runs with (case_settings), the rule's params.
     """
-    ap = argparse.ArgumentParser(prog="python -m demtriax.bench",
+    ap = argparse.ArgumentParser(prog="python -m demtriax.bench.stability",
                                  description="Run one case of the stability stress test.")
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("case", help="shear one run with one knob moved")
-    c.add_argument("--config", required=True, type=Path, help="the study's config as JSON")
-    c.add_argument("--run", required=True, help="run id of the study's run table")
+    c.add_argument("--settings", required=True,
+                   help="the case's shear settings as JSON text (case_settings)")
     c.add_argument("--knob", default="default", choices=["default", *KNOBS],
-                   help="the knob to move (default: none, the run's baseline)")
+                   help="the knob the case moves (default: none, the run's baseline)")
     c.add_argument("--value", type=float, default=None, help="the knob's value")
+    c.add_argument("--run-shear-modulus", required=True, type=float,
+                   help="the run's own G, before the case's overrides (for the report)")
     for name in ("dense", "info", "plugin", "out", "log"):
         c.add_argument(f"--{name}", required=True, type=Path)
     a = ap.parse_args(argv)
-    from . import env  # noqa: PLC0415
-    from .study import run_table  # noqa: PLC0415
+    from .. import env  # noqa: PLC0415
 
-    env.ensure_runtime_env()
-    cfg = json.loads(a.config.read_text())
-    runs = run_table(cfg)
-    if a.run not in runs:
-        ap.error(f"--run {a.run}: not in the study's run table (runs: {sorted(runs)})")
+    try:
+        settings = json.loads(a.settings)
+        get_dotted(settings, "run.run_id")
+    except (ValueError, KeyError):
+        ap.error("--settings: not the JSON of a run's shear settings (no run.run_id)")
     knob = None if a.knob == "default" else a.knob
     if (knob is None) != (a.value is None):
         ap.error("--knob and --value go together (neither for the baseline)")
-    run_stability_case(cfg, runs[a.run], knob, a.value, a.dense, a.info, a.plugin, a.out, a.log)
+    if knob is not None and KNOBS[knob].default(settings) != a.value:
+        ap.error(f"--value {a.value:g}: the settings have {KNOBS[knob].keys[0]} = "
+                 f"{KNOBS[knob].default(settings):g}")
+    env.ensure_runtime_env()
+    run_stability_case(settings, knob, a.value, a.run_shear_modulus, a.dense, a.info, a.plugin,
+                       a.out, a.log)
     return 0
 
 
@@ -485,7 +472,7 @@ def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Pat
     written: list[Path] = []
 
     def atomic(path: Path, write):
-        with netcdf_io.atomic_output(path) as tmp:
+        with atomic_output(path) as tmp:
             write(tmp)
         written.append(path)
 
