@@ -1,4 +1,4 @@
-"""The accuracy benchmark (demtriax.bench_accuracy): case configs, errors, Pareto fronts and the
+"""The accuracy benchmark (demtriax.bench.accuracy): case configs, errors, Pareto fronts and the
 report, on the shipped config and on made-up case results (no LAMMPS)."""
 import json
 import math
@@ -7,9 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from demtriax import bench_accuracy as acc
-from demtriax import netcdf_io, study
-from demtriax.config import ConfigError
+from demtriax.bench import accuracy as acc
+from demtriax.bench import cases
+from demtriax import series, stages, study
+from demtriax.config import ConfigError, digest
 from demtriax.paths import REPO
 
 CONFIG = REPO / "configs" / "bench-accuracy.yaml"
@@ -107,7 +108,7 @@ def test_samples_are_shared_unless_sample_preparation_or_seed_differ(shipped_pla
     ({"shear.strain_rat": 10}, r"cases\.typo.*strain_rat"),
     ({"shear.strain_rate": -1.0}, r"cases\.typo.*shear\.strain_rate"),
     ({"sample.n_particles": 100}, r"cases\.typo.*sample\.n_particles"),
-    ({"material.density.x": 1}, r"material\.density' is not a section"),
+    ({"material.density.x": 1}, r"material\.density is not a section"),
     ({"runs.drained.sigma3": [2e5]}, r"cannot change 'runs'"),
 ])
 def test_a_bad_override_is_rejected_with_the_case_and_the_field_named(override, message):
@@ -124,13 +125,34 @@ def test_the_baseline_is_required_and_has_no_overrides():
 
 def test_overrides_do_not_touch_the_studys_config():
     raw = raw_config()
-    out = acc.apply_overrides(raw, {"shear.strain_rate": 1.0}, "x")
+    out = acc.case_config(raw, {"shear.strain_rate": 1.0}, "x")
     assert out["shear"]["strain_rate"] == 1.0 and raw["shear"]["strain_rate"] == 50.0
     assert "benchmark" not in out
+    over = cases.apply(raw, {"shear.strain_rate": 1.0, "bm.cap.x": 2}, "x")
+    assert over["shear"]["strain_rate"] == 1.0 and over["bm"]["cap"] == {"x": 2}
+    assert raw == raw_config()
+    with pytest.raises(ConfigError, match="'shear..strain_rate' is not a dotted key"):
+        cases.apply(raw, {"shear..strain_rate": 1.0}, "x")
+
+
+def test_a_samples_key_is_the_digest_of_its_settings_and_a_run_job_has_its_cases_settings(
+        shipped_plan):
+    p = shipped_plan
+    for key, made_with in p["samples"].items():
+        assert set(made_with) == {"sample", "prepare"}
+        assert key == "s" + digest(made_with, 10)
+    # a case that changes the time-step fraction shares the study's sample (prepared with the
+    # study's f) and runs with its own f
+    f04 = p["cases"]["f-0.4"]
+    assert f04["sample"] == p["cases"]["baseline"]["sample"]
+    assert p["samples"][f04["sample"]]["prepare"]["shear"]["timestep_fraction"] == 0.2
+    assert stages.shear_settings(f04["config"], p["runs"][U])["shear"]["timestep_fraction"] == 0.4
+    n600 = p["samples"][p["cases"]["N-600"]["sample"]]
+    assert n600["sample"]["sample"]["n_particles"] == 600
 
 
 # ----------------------------------------------------------------- the report
-HEADER = "# " + " ".join(netcdf_io.REQUIRED_COLUMNS)
+HEADER = "# " + " ".join(series.COLUMNS)
 
 
 def _series(path, p_cs, m_cs, e_cs, e0=0.51, n=101, final=0.25):
@@ -142,12 +164,12 @@ def _series(path, p_cs, m_cs, e_cs, e0=0.51, n=101, final=0.25):
     e = e0 + (e_cs - e0) * ramp
     rows = []
     for i in range(n):
-        vals = {c: 0.0 for c in netcdf_io.REQUIRED_COLUMNS}
+        vals = {c: 0.0 for c in series.COLUMNS}
         vals.update(step=i * 100, axial_strain=ea[i], p_eff=p[i], q=q[i], void_ratio=e[i],
                     n_particles=1000, n_contacts=2000)
-        rows.append(" ".join(repr(float(vals[c])) for c in netcdf_io.REQUIRED_COLUMNS))
+        rows.append(" ".join(repr(float(vals[c])) for c in series.COLUMNS))
     path.write_text(HEADER + "\n" + "\n".join(rows) + "\n")
-    return netcdf_io.read_series(path)
+    return series.read(path)
 
 
 def _fake_case(tmp, case, knob, overrides, m_u, m_d, p_cs, e_cs, cpu, sample="s1", rate=50.0):
@@ -155,7 +177,7 @@ def _fake_case(tmp, case, knob, overrides, m_u, m_d, p_cs, e_cs, cpu, sample="s1
     for run, m, p, e in ((U, m_u, p_cs, 0.51), (D, m_d, 2.0e5, e_cs)):
         d = tmp / "runs" / case
         d.mkdir(parents=True, exist_ok=True)
-        series = _series(d / f"{run}.series.txt", p, m, e)
+        cols = _series(d / f"{run}.series.txt", p, m, e)
         rec = {"case": case, "overrides": overrides, "knob": knob, "sample": sample, "run": run,
                "method": "CV" if run == U else "drained", "strain_rate": rate,
                "timestep_fraction": 0.2, "output_strain": 0.0025, "cs_window": 0.05,
@@ -163,7 +185,7 @@ def _fake_case(tmp, case, knob, overrides, m_u, m_d, p_cs, e_cs, cpu, sample="s1
                "n_particles": 1000, "n_steps": 1000, "n_steps_planned": 1000, "stopped_at_cs": 0,
                "wall_time_s": 1.5 * cpu / 2,
                "cpu_time_s": cpu / 2,
-               **acc.run_measures(series, 0.05, rate, 7e-4, 2675.0)}
+               **acc.run_measures(cols, 0.05, rate, 7e-4, 2675.0, 0.05, 0.005)}
         (d / f"{run}.json").write_text(json.dumps(rec))
         paths.append(d / f"{run}.json")
     return paths

@@ -1,10 +1,10 @@
 # Run time against error (a config's `benchmark.accuracy`), e.g.
 #   snakemake --cores 2 --configfile configs/bench-accuracy.yaml
-# One sample per distinct sample/preparation/material/seed, one job per (case, run),
-# one report.  demtriax/bench_accuracy.py has the details.
+# One sample per distinct sample and prepare settings, one job per (case, run), one
+# report.  demtriax/bench/accuracy.py has the details.
 
 if BENCH_ACCURACY:
-    from demtriax import bench_accuracy as dtx_acc
+    from demtriax.bench import accuracy as dtx_acc
     from demtriax import resources as dtx_res
 
     ACC = dtx_acc.plan(config)           # every case config validated; stops on a bad override
@@ -21,6 +21,8 @@ if BENCH_ACCURACY:
 
     localrules: bench_accuracy_report
 
+    # a sample's key is the digest of its settings (the params), shared by every case
+    # that makes the same sample
     rule bench_accuracy_sample:
         input:
             plugin=PLUGIN,
@@ -29,7 +31,7 @@ if BENCH_ACCURACY:
             info=f"{ACC_DIR}/samples/{{sample}}/dense.json",
             record=f"{ACC_DIR}/samples/{{sample}}/sample.json",
         params:
-            cfg=lambda wc: {k: ACC["samples"][wc.sample][k] for k in dtx_acc.SAMPLE_SECTIONS},
+            settings=lambda wc: settings_param(ACC["samples"][wc.sample]),
         log:
             f"{RES}/logs/bench-accuracy/sample-{{sample}}.log",
         wildcard_constraints:
@@ -38,16 +40,15 @@ if BENCH_ACCURACY:
         resources:
             **dtx_res.job_resources(CFG, "prepare"),
         run:
-            dtx_acc.prepare_sample(ACC["samples"][wildcards.sample], wildcards.sample,
-                                   Path(input.plugin), Path(output.record).parent, Path(log[0]),
+            dtx_acc.prepare_sample(settings_of(params), wildcards.sample, Path(input.plugin),
+                                   Path(output.record).parent, Path(log[0]),
                                    ACC_SAMPLE_USERS[wildcards.sample])
 
-    def _acc_run(wildcards, input, output, log):
+    def _acc_run(wildcards, input, output, params, log):
         c = ACC_CASES[wildcards.case]
-        dtx_acc.run_case(c["config"], wildcards.case, c["overrides"], c["knob"], c["sample"],
-                         ACC_RUNS[wildcards.run], Path(input.data), Path(input.info),
-                         Path(input.plugin), Path(output.json), Path(output.series),
-                         Path(log[0]))
+        dtx_acc.run_case(settings_of(params), wildcards.case, c["overrides"], c["knob"],
+                         c["sample"], Path(input.data), Path(input.info), Path(input.plugin),
+                         Path(output.json), Path(output.series), Path(log[0]))
 
     # the reference's two runs are the longest: a rule of their own, to start them first
     for _name, _cases, _priority in (("bench_accuracy_reference_run", [dtx_acc.REFERENCE], 10),
@@ -63,8 +64,9 @@ if BENCH_ACCURACY:
                 json=f"{ACC_DIR}/runs/{{case}}/{{run}}.json",
                 series=f"{ACC_DIR}/runs/{{case}}/{{run}}.series.txt",
             params:
-                # a change to a case's settings reruns that case alone
-                cfg=lambda wc: dtx_study.config_hash(ACC_CASES[wc.case]["config"]),
+                # what the run runs with: a change to a case's settings reruns that case alone
+                settings=lambda wc: settings_param(dtx_stages.shear_settings(
+                    ACC_CASES[wc.case]["config"], ACC_RUNS[wc.run])),
             log:
                 f"{RES}/logs/bench-accuracy/{{case}}/{{run}}.log",
             wildcard_constraints:
@@ -78,7 +80,7 @@ if BENCH_ACCURACY:
                 runtime=lambda wc: dtx_res.job_resources(ACC_CASES[wc.case]["config"], "shear",
                                                          ACC_RUNS[wc.run])["runtime"],
             run:
-                _acc_run(wildcards, input, output, log)
+                _acc_run(wildcards, input, output, params, log)
 
     rule bench_accuracy_report:
         input:

@@ -6,18 +6,21 @@ drained run) plus `benchmark.accuracy`:
 - `reference:` overrides (dotted keys, e.g. ``shear.strain_rate: 8``) that give
   conservative settings; its results are the yardstick;
 - `cases:` case name -> overrides, each applied on top of the study's own
-  settings (the case `baseline` has none); every case config is checked with
-  study.load_config, so a bad override stops the workflow with the field named.
+  settings (the case `baseline` has none) by demtriax.bench.cases; every case
+  config is checked with study.load_config, so a bad override stops the workflow
+  with the field named.
 
-Each case runs every run of the study's run table from its prepared sample.
-Cases whose sample, preparation, material and seed are equal share one sample
-(keyed by a hash of those sections), prepared with the study's own settings
-otherwise (time-step fraction, neighbour list).  Per case the measures are
+Each case runs every run of the study's run table from its prepared sample, with
+the run's shear settings of the case's config (demtriax.stages) as its job's params.
+Cases whose sample, preparation, material and seed are equal share one sample,
+prepared with the study's own settings otherwise (time-step fraction, neighbour
+list) and keyed by the digest of its sample and prepare settings.  Per case the
+measures are
 
 - M_cs: the mean of the undrained and the drained run's q/p' at critical state,
 - p'_cs and q_peak of the undrained run, e_cs of the drained run,
 
-with critical state from demtriax.critical_state (final-window means), and
+with critical state from demtriax.measures (final-window means), and
 their errors against the reference: relative [%] for M_cs, p'_cs and q_peak,
 absolute for e_cs.  The cost of a case is the CPU time of its LAMMPS
 processes (and its wall time and steps); speed-ups are the reference's and the
@@ -31,7 +34,6 @@ The CPU times are the runner's: user + system time of each LAMMPS process
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 import math
 import shutil
@@ -40,19 +42,27 @@ from pathlib import Path
 
 import numpy as np
 
-from . import critical_state as cs_mod
-from . import netcdf_io, runner, stages, study
-from .config import ConfigError, coerce_numbers
-from .timestep import inertial_number
+from .. import measures, runner, series, stages, study
+from ..config import ConfigError, coerce_numbers, digest
+from ..files import atomic_output, write_json
+from . import cases as case_mod
 
 REFERENCE = "reference"
 BASELINE = "baseline"
 # the quasi-static limit the reference is held against (physics.md; the paper keeps I < 7.9e-5)
-I_QUASI_STATIC = 1.0e-4
+I_QUASI_STATIC = measures.I_QUASI_STATIC
 # sections a case may not override: they name the study or change what is measured
 FIXED_SECTIONS = ("study", "runs", "benchmark", "slurm")
-# the sections that make a prepared sample (what the sample key hashes)
+# the sections through which a case changes its prepared sample
 SAMPLE_SECTIONS = ("sample", "preparation", "material", "seed")
+# a run's record name -> its measure (demtriax.measures.run_measures)
+RUN_MEASURES = {"p_cs": "p_cs", "q_cs": "q_cs", "M_cs": "M_cs", "e_cs": "e_cs",
+                "cs_samples": "cs_n_samples", "q_peak": "q_peak", "strain_end": "strain_end",
+                # the state the shearing starts from (after the run's own consolidation)
+                "e_start": "e_start", "p_start": "p_start",
+                "I_max": "inertial_number_max", "I_min": "inertial_number_min",
+                "I_cs": "inertial_number_cs", "I_frac_above": "inertial_fraction_above_limit",
+                "I_below_from_strain": "inertial_below_limit_from_strain"}
 
 KNOB_LABELS = {
     "shear.strain_rate": "strain rate [1/s]",
@@ -77,46 +87,11 @@ SAME_MODEL_KNOBS = ("lammps.neighbor", "lammps.skin_fraction")
 
 
 # ----------------------------------------------------------------- case configs
-def set_dotted(cfg: dict, key: str, value, where: str) -> None:
-    """cfg[a][b][c] = value for key 'a.b.c'; a clear error if a parent is not a mapping."""
-    parts = key.split(".")
-    if not key or any(not p for p in parts):
-        raise ConfigError(f"{where}: '{key}' is not a dotted key such as shear.strain_rate")
-    if parts[0] in FIXED_SECTIONS:
-        raise ConfigError(f"{where}.{key}: a case cannot change '{parts[0]}' "
-                          f"(fixed for the whole benchmark: {', '.join(FIXED_SECTIONS)})")
-    node = cfg
-    for i, p in enumerate(parts[:-1]):
-        nxt = node.get(p)
-        if nxt is None:
-            nxt = node[p] = {}
-        if not isinstance(nxt, dict):
-            raise ConfigError(f"{where}.{key}: '{'.'.join(parts[:i + 1])}' is not a section "
-                              "of the config, so it has no field to set")
-        node = nxt
-    node[parts[-1]] = copy.deepcopy(value)
-
-
-def get_dotted(cfg: dict, key: str):
-    node = cfg
-    for p in key.split("."):
-        if not isinstance(node, dict) or p not in node:
-            return None
-        node = node[p]
-    return node
-
-
-def apply_overrides(raw: dict, overrides: dict | None, where: str) -> dict:
-    """The raw study config (without `benchmark`) with the dotted overrides applied."""
-    out = copy.deepcopy({k: v for k, v in raw.items() if k != "benchmark"})
-    for key, value in (overrides or {}).items():
-        set_dotted(out, str(key), value, where)
-    return out
-
-
 def case_config(raw: dict, overrides: dict | None, where: str) -> dict:
-    """A case's full config: overrides on the study's settings, validated by load_config."""
-    cfg_raw = apply_overrides(coerce_numbers(raw), coerce_numbers(overrides or {}), where)
+    """A case's full config: overrides on the study's settings (all but `benchmark`),
+    validated by load_config."""
+    base = {k: v for k, v in coerce_numbers(raw).items() if k != "benchmark"}
+    cfg_raw = case_mod.apply(base, overrides, where, fixed=FIXED_SECTIONS)
     try:
         return study.load_config(cfg_raw)
     except ConfigError as exc:
@@ -124,10 +99,9 @@ def case_config(raw: dict, overrides: dict | None, where: str) -> dict:
                           f"{exc}") from exc
 
 
-def sample_key(cfg: dict) -> str:
-    """Short hash of the sections that make a prepared sample."""
-    blob = json.dumps({k: cfg.get(k) for k in SAMPLE_SECTIONS}, sort_keys=True, default=str)
-    return "s" + hashlib.sha256(blob.encode()).hexdigest()[:10]
+def sample_settings(cfg: dict) -> dict:
+    """What a prepared sample is made with: the sample and prepare stages' settings."""
+    return {"sample": stages.sample_settings(cfg), "prepare": stages.prepare_settings(cfg)}
 
 
 def knob_of(overrides: dict | None) -> str:
@@ -142,8 +116,9 @@ def plan(raw: dict) -> dict:
     """Everything the rules need, from the raw study config (as read from YAML).
 
     Returns {"cases": name -> {config, overrides, knob, sample}, "samples": key ->
-    config to prepare it with, "runs": run id -> run (the study's run table),
-    "undrained": run id, "drained": run id, "chosen": [case names]}.
+    sample_settings to prepare it with, "runs": run id -> run (the study's run table),
+    "undrained": run id, "drained": run id, "chosen": [case names]}.  A sample's key
+    is the digest of its settings.
     """
     raw = coerce_numbers(raw)
     study_cfg = study.load_config(raw)
@@ -166,6 +141,7 @@ def plan(raw: dict) -> dict:
         raise ConfigError(f"benchmark.accuracy.cases: needs a case '{BASELINE}' with no "
                           "overrides (the study's own settings)")
     cases: dict[str, dict] = {}
+    samples: dict[str, dict] = {}
     for name, over in [(REFERENCE, spec["reference"])] + sorted(cases_spec.items()):
         where = ("benchmark.accuracy.reference" if name == REFERENCE
                  else f"benchmark.accuracy.cases.{name}")
@@ -173,36 +149,35 @@ def plan(raw: dict) -> dict:
         if set(study.run_table(cfg)) != set(runs):
             raise ConfigError(f"{where}: the overrides change the run table "
                               f"({sorted(study.run_table(cfg))} instead of {sorted(runs)})")
+        # the study's own settings, with this case's sample-making sections
+        scfg = copy.deepcopy(study_cfg)
+        for k in SAMPLE_SECTIONS:
+            scfg[k] = copy.deepcopy(cfg[k])
+        made_with = sample_settings(scfg)
+        key = "s" + digest(made_with, 10)
+        samples[key] = made_with
         cases[name] = {"config": cfg, "overrides": dict(over or {}),
-                       "knob": REFERENCE if name == REFERENCE else knob_of(over),
-                       "sample": sample_key(cfg)}
+                       "knob": REFERENCE if name == REFERENCE else knob_of(over), "sample": key}
     chosen = list(spec.get("chosen") or [BASELINE])
     for c in chosen:
         if c not in cases_spec:
             raise ConfigError(f"benchmark.accuracy.chosen: '{c}' is not one of the cases "
                               f"{sorted(cases_spec)}")
-    samples = {}
-    for c in cases.values():
-        if c["sample"] not in samples:
-            # the study's own settings, with this case's sample-making sections
-            scfg = copy.deepcopy(study_cfg)
-            for k in SAMPLE_SECTIONS:
-                scfg[k] = copy.deepcopy(c["config"][k])
-            samples[c["sample"]] = scfg
     return {"cases": cases, "samples": samples, "runs": runs, "undrained": undrained[0],
             "drained": drained[0], "chosen": chosen, "study": study_cfg["study"]}
 
 
 def cost_table(p: dict) -> str:
     """The cost model's prediction for every case (its runs to the final strain) and sample."""
-    from . import cost  # noqa: PLC0415
+    from .. import cost  # noqa: PLC0415
 
     lines = [f"Predicted cost of the accuracy benchmark '{p['study']}' (runs to their final "
              "strain; a run that stops at critical state costs less):",
              f"  {'case':<20} {'N':>6} {'steps':>10} {'CPU':>9}"]
     total = 0.0
-    for key, scfg in sorted(p["samples"].items()):
-        pr = cost.predict_prepare(scfg)
+    for key, made_with in sorted(p["samples"].items()):
+        # the model reads the prepare settings and the sample section
+        pr = cost.predict_prepare({**made_with["prepare"], "sample": made_with["sample"]["sample"]})
         total += pr["seconds"]
         lines.append(f"  {'sample ' + key:<20} {pr['particles']:>6d} {pr['steps']:>10d} "
                      f"{pr['seconds']:>8.0f}s")
@@ -217,72 +192,40 @@ def cost_table(p: dict) -> str:
 
 
 # ----------------------------------------------------------------- running
-def prepare_sample(cfg: dict, key: str, plugin: Path, out_dir: Path, log: Path,
+def prepare_sample(made_with: dict, key: str, plugin: Path, out_dir: Path, log: Path,
                    users: list[str]) -> dict:
-    """make_sample + prepare of one shared sample; sample.json adds their times and users."""
+    """make_sample + prepare of one shared sample (`made_with`: sample_settings);
+    sample.json adds their times and users."""
     out_dir = Path(out_dir)
     t0 = time.perf_counter()
-    runner.make_sample(stages.sample_settings(cfg), out_dir / "loose.data",
-                       out_dir / "loose.json")
-    info = runner.prepare(stages.prepare_settings(cfg), out_dir / "loose.data", out_dir / "loose.json", Path(plugin),
-                          out_dir / "dense.data", out_dir / "dense.json", Path(log))
-    rec = {"sample": key, "users": sorted(users), "n": info["n"], "seed": cfg["seed"],
+    runner.make_sample(made_with["sample"], out_dir / "loose.data", out_dir / "loose.json")
+    info = runner.prepare(made_with["prepare"], out_dir / "loose.data", out_dir / "loose.json",
+                          Path(plugin), out_dir / "dense.data", out_dir / "dense.json", Path(log))
+    rec = {"sample": key, "users": sorted(users), "n": info["n"],
+           "seed": made_with["sample"]["seed"],
            "dense_void_ratio": info["dense_void_ratio"], "p_eff": info["p_eff"],
            "coordination": info["coordination"], "prepare_wall_time_s": info["wall_time_s"],
            "wall_time_s": time.perf_counter() - t0, "cpu_time_s": info["cpu_time_s"],
-           "timestep_s": info["timestep_s"],
-           "sections": {k: cfg[k] for k in SAMPLE_SECTIONS}}
-    runner.write_json(out_dir / "sample.json", rec)
+           "timestep_s": info["timestep_s"], "settings": made_with}
+    write_json(out_dir / "sample.json", rec)
     return rec
 
 
-def _inertial_stats(series, rate: float, d50: float, density: float, window: float) -> dict:
-    ea = series["axial_strain"].to_numpy(float)
-    i_num = inertial_number(rate, d50, density, series["p_eff"].to_numpy(float))
-    ok = np.isfinite(i_num) & (ea > 0)
-    over = ok & (i_num > I_QUASI_STATIC)
-    in_win = ok & (ea >= ea.max() - window)
-    # the axial strain after which I stays at or below the limit
-    above_idx = np.flatnonzero(over)
-    below_from = (float(ea[above_idx[-1] + 1]) if above_idx.size and above_idx[-1] + 1 < ea.size
-                  else (float("nan") if above_idx.size else 0.0))
-    return {"I_max": float(np.nanmax(i_num[ok])) if ok.any() else float("nan"),
-            "I_min": float(np.nanmin(i_num[ok])) if ok.any() else float("nan"),
-            "I_cs": float(np.nanmean(i_num[in_win])) if in_win.any() else float("nan"),
-            "I_frac_above": float(over.sum() / ok.sum()) if ok.any() else float("nan"),
-            "I_below_from_strain": below_from}
+def run_measures(cols: dict, window: float, rate: float, d50: float, density: float,
+                 rate_tol: float, e_tol: float) -> dict:
+    """The measures of one run's series (demtriax.measures) under this benchmark's names."""
+    m = measures.run_measures(cols, window, rate_tol, e_tol, rate, d50, density)
+    return {**{name: m[measure] for name, measure in RUN_MEASURES.items()},
+            "cs_reached": bool(m["cs_reached"]),
+            "cs_note": "" if m["cs_status"] == "ok" else m["cs_status"],
+            "steps_run": int(cols["step"][-1])}
 
 
-def run_measures(series, window: float, rate: float, d50: float, density: float,
-                 rate_tol: float = cs_mod.DEFAULT_RATE_TOL,
-                 e_tol: float = cs_mod.DEFAULT_E_TOL) -> dict:
-    """Critical state (final-window means), peak q and inertial number of one run's series."""
-    try:
-        cs = cs_mod.critical_state(series["axial_strain"], series["p_eff"], series["q"],
-                                   series["void_ratio"], window=window, rate_tol=rate_tol,
-                                   e_tol=e_tol)
-        cs_note = ""
-    except cs_mod.InsufficientDataError as exc:  # e.g. too few outputs in the window
-        nan = float("nan")
-        cs = {"p_cs": nan, "q_cs": nan, "M_cs": nan, "e_cs": nan, "cs_reached": False,
-              "n_samples": 0}
-        cs_note = str(exc)
-    return {"p_cs": cs["p_cs"], "q_cs": cs["q_cs"], "M_cs": cs["M_cs"], "e_cs": cs["e_cs"],
-            "cs_reached": bool(cs["cs_reached"]), "cs_samples": int(cs["n_samples"]),
-            "cs_note": cs_note,
-            "q_peak": float(np.nanmax(series["q"].to_numpy(float))),
-            "strain_end": float(series["axial_strain"].iloc[-1]),
-            # the state the shearing starts from (after the run's own consolidation)
-            "e_start": float(series["void_ratio"].iloc[0]),
-            "p_start": float(series["p_eff"].iloc[0]),
-            "steps_run": int(series["step"].iloc[-1]),
-            **_inertial_stats(series, rate, d50, density, window)}
-
-
-def run_case(cfg: dict, case: str, overrides: dict, knob: str, sample: str, run: dict,
+def run_case(settings: dict, case: str, overrides: dict, knob: str, sample: str,
              dense: Path, prep_json: Path, plugin: Path, out_json: Path, out_series: Path,
              log: Path) -> dict:
-    """One run of one case: shear, keep the series, write the run's measures and costs.
+    """One run of one case (`settings`: its shear settings): shear, keep the series, write
+    the run's measures and costs.
 
     The run works in a fixed folder beside its outputs, so a killed run continues
     from its last checkpoint (runner.shear) when started again.
@@ -290,28 +233,28 @@ def run_case(cfg: dict, case: str, overrides: dict, knob: str, sample: str, run:
     out_json = Path(out_json)
     work = out_json.parent / f".{out_json.stem}.work"
     work.mkdir(parents=True, exist_ok=True)
-    meta = runner.shear(stages.shear_settings(cfg, run), Path(dense), Path(prep_json), Path(plugin), work / "run.nc",
+    meta = runner.shear(settings, Path(dense), Path(prep_json), Path(plugin), work / "run.nc",
                         work / "run.series.txt", Path(log))
-    series = netcdf_io.read_series(work / "run.series.txt")
-    sh = cfg["shear"]
+    cols = series.read(work / "run.series.txt")
+    sh, lmp = settings["shear"], settings["lammps"]
     rec = {"case": case, "overrides": overrides, "knob": knob, "sample": sample,
-           "run": run["run_id"], "method": run["method"],
+           "run": settings["run"]["run_id"], "method": settings["run"]["method"],
            "strain_rate": sh["strain_rate"], "timestep_fraction": sh["timestep_fraction"],
            "output_strain": sh["output_strain"], "final_strain": sh["final_strain"],
            "cs_window": sh["cs_window"], "stop_at_cs": bool(sh["stop_at_cs"]),
-           "neighbor": cfg["lammps"]["neighbor"], "skin_fraction": cfg["lammps"]["skin_fraction"],
-           "seed": cfg["seed"], "n_particles": meta["n_particles"],
+           "neighbor": lmp["neighbor"], "skin_fraction": lmp["skin_fraction"],
+           "seed": settings["seed"], "n_particles": meta["n_particles"],
            "timestep_s": meta["timestep_s"], "n_steps": meta["n_steps"],
            "wall_time_s": meta["wall_time_s"], "cpu_time_s": meta["cpu_time_s"],
            "resumed": meta["resumed"], "n_steps_planned": meta["n_steps_planned"],
            "stopped_at_cs": meta["stopped_at_cs"],
            "settings_digest": meta["settings_digest"], "lammps_version": meta["lammps_version"],
            "git_commit": meta["git_commit"]}
-    rec.update(run_measures(series, sh["cs_window"], sh["strain_rate"], meta["d50"],
+    rec.update(run_measures(cols, sh["cs_window"], sh["strain_rate"], meta["d50"],
                             meta["density"], rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"]))
-    with netcdf_io.atomic_output(Path(out_series)) as tmp:
+    with atomic_output(Path(out_series)) as tmp:
         shutil.copyfile(work / "run.series.txt", tmp)
-    runner.write_json(out_json, rec)
+    write_json(out_json, rec)
     shutil.rmtree(work, ignore_errors=True)
     return rec
 
@@ -453,7 +396,7 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
 
     def atomic(name: str, write):
         path = out_dir / name
-        with netcdf_io.atomic_output(path) as tmp:
+        with atomic_output(path) as tmp:
             write(tmp)
         written.append(path)
 
@@ -555,8 +498,8 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
     by_case_run = {(r["case"], r["run"]): Path(p) for r, p in zip(records, run_jsons)}
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for c in series_cases:
-        su = netcdf_io.read_series(by_case_run[(c, undrained)].with_suffix(".series.txt"))
-        sd = netcdf_io.read_series(by_case_run[(c, drained)].with_suffix(".series.txt"))
+        su = pd.DataFrame(series.read(by_case_run[(c, undrained)].with_suffix(".series.txt")))
+        sd = pd.DataFrame(series.read(by_case_run[(c, drained)].with_suffix(".series.txt")))
         axes[0].plot(su.axial_strain, su.q / 1e6, label=c)
         axes[1].plot(su.axial_strain, su.q / su.p_eff.where(su.p_eff > 0), label=f"{c} undrained")
         axes[1].plot(sd.axial_strain, sd.q / sd.p_eff.where(sd.p_eff > 0), ls="--",
@@ -763,7 +706,8 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
                     f"{on['e_cs'] - off['e_cs']:+.4f}; the errors against the reference: M_cs "
                     f"{on['err_M_cs']:+.2f} % stopping, {off['err_M_cs']:+.2f} % not.")
                 # where the stopping undrained run ended on its q curve
-                su = netcdf_io.read_series(by_case_run[(on_n, undrained)].with_suffix(".series.txt"))
+                su = pd.DataFrame(series.read(
+                    by_case_run[(on_n, undrained)].with_suffix(".series.txt")))
                 ipk = int(np.nanargmax(su.q.to_numpy(float)))
                 q_end, q_pk = float(su.q.iloc[-1]), float(su.q.iloc[ipk])
                 win = su.axial_strain >= su.axial_strain.iloc[-1] - on["cs_window"]
@@ -836,6 +780,3 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
     text = "\n".join(L)
     atomic("index.md", lambda t: Path(t).write_text(text))
     return written
-
-
-# ----------------------------------------------------------------- CLI (child process)
