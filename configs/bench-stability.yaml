@@ -3,7 +3,7 @@
 # time: the time-step fraction f, the servo gain, the BM cap, the strain rate, G and the
 # confining stress.  Runs that fix triax or LAMMPS stops are recorded with the cause; the
 # report gives per sweep and run the stable range, the first instability and the margin of
-# the default (demtriax/bench.py).  Report: reports/bench-stability/.
+# the default (demtriax/bench/stability.py).  Report: reports/bench-stability/.
 #   snakemake --cores 2 --configfile configs/bench-stability.yaml
 # (65 LAMMPS runs, about 6 CPU-minutes in all: about 3 minutes on two free cores)
 study: bench-stability

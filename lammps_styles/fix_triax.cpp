@@ -20,7 +20,7 @@ using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
 static constexpr int NVECTOR = 26;
-static constexpr int NRESTART = 28;    // 15-24 unused
+static constexpr int NRESTART = 18;
 static const char *path_names[] = {"iso", "drained", "cv", "constp", "bm"};
 
 // solve the 2x2 system a x = b; false if singular
@@ -596,7 +596,7 @@ void FixTriax::write_restart(FILE *fp)
                           sig3_0,          vol_cv,    sig3_prev,  bms.u,   bms.p_abs,
                           bms.kf,          bms.stored, (double) bms.capped, servo_err,
                           (double) servo_bad_steps};
-  for (int k = 0; k < 3; k++) buf[25 + k] = rate[k];
+  for (int k = 0; k < 3; k++) buf[15 + k] = rate[k];
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf, sizeof(double), NRESTART, fp);
@@ -620,6 +620,6 @@ void FixTriax::restart(char *buf)
   bms.capped = (int) vals[12];
   servo_err = vals[13];
   servo_bad_steps = (bigint) vals[14];
-  for (int k = 0; k < 3; k++) rate[k] = vals[25 + k];
+  for (int k = 0; k < 3; k++) rate[k] = vals[15 + k];
   bm.p_max = sig3_0 + bm.patm;
 }

@@ -35,7 +35,7 @@ def full(tmp_path_factory):
 def figure_blocks(page):
     """figure key -> 'drawn' | 'skipped: reason' from report.html."""
     out = {}
-    for m in re.finditer(r'<figure class="figure" id="(\w+)" data-figure="\w+"><img [^>]*'
+    for m in re.finditer(r'<figure class="figure" id="(\w+)" data-figure="\w+">\s*<img [^>]*'
                          r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page):
         assert len(m.group(2)) > 1000, m.group(1)
         out[m.group(1)] = "drawn"
@@ -196,7 +196,7 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
     for t in tables.all_tables(ds, ctx.labels, ctx.ref, ctx.csl):
         t.data.to_csv(tmp_path / "rep" / f"table_{t.key}.csv", index=False)
         if t.key == "cs_comparison":
-            html = report._html_table(t)
+            html = report._render_html("t", [], [], [t], "", [])
         if t.key == "scale":
             assert t.rows[0][2] == "12345"
     check(tmp_path / "rep", alt)

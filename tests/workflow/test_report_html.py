@@ -108,7 +108,7 @@ def test_report_html_in_headless_chromium(built, tmp_path):
     n = len(report.FIGURES)
     assert f'data-figures-loaded="{n}/{n}"' in dom.stdout     # every image decoded
     for spec in report.FIGURES:
-        m = re.search(rf'<figure class="figure" id="{spec.key}"[^>]*><img [^>]*'
+        m = re.search(rf'<figure class="figure" id="{spec.key}"[^>]*>\s*<img [^>]*'
                       rf'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', dom.stdout)
         assert m and len(m.group(1)) > 1000, spec.key
     for text in (proc.stderr, dom.stderr):                    # no page errors

@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import registry
 from .critical_state import secant_shear_modulus, stress_ratio
 from .csl import SHEAR_METHODS, csl_void_ratio
 
@@ -38,9 +39,10 @@ STYLE = {
     "svg.hashsalt": "demtriax",  # reproducible SVG ids
 }
 MPA = 1e6
-_FAMILY_CMAP = {"CV": "Blues", "BM": "Oranges", "drained": "Greens", "constant_p": "Purples",
-                "isotropic": "Greys"}
-_MARKER = {"CV": "o", "BM": "s", "drained": "^", "constant_p": "D", "isotropic": "x"}
+# colours, markers and line styles of the stress paths and contact laws: demtriax.registry
+_FAMILY_CMAP = {p.name: p.colormap for p in registry.PATHS.values()}
+_MARKER = {p.name: p.marker for p in registry.PATHS.values()}
+_LINESTYLE = {c.name: c.linestyle for c in registry.CONTACTS.values()}
 _PAPER = dict(color="0.35", linestyle=":", linewidth=1.2)
 _BAND = dict(color="0.5", alpha=0.15, linewidth=0)
 
@@ -106,14 +108,14 @@ def run_styles(ds) -> list[dict]:
         shades = [0.75] if len(members) == 1 else np.linspace(0.92, 0.45, len(members))
         for i, shade in zip(members, shades):
             styles[i] = {"color": cmap(float(shade)),
-                         "linestyle": "-." if crush[i] else ("--" if contact[i] == "rough" else "-")}
+                         "linestyle": "-." if crush[i] else _LINESTYLE.get(contact[i], "-")}
     return styles
 
 
 def display_order(ds) -> list[int]:
     """Run indices in the order of the paper's legends: CV, BM, drained, constant p'; then
     smooth before rough, larger G first, lower stress first."""
-    order = {m: k for k, m in enumerate(("CV", "BM", "drained", "constant_p", "isotropic"))}
+    order = {m: k for k, m in enumerate(registry.PATHS)}
     method = [str(m) for m in ds["method"].values]
     contact = [str(c) for c in ds["contact"].values]
     g = ds["shear_modulus"].values.astype(float)

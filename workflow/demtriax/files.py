@@ -11,7 +11,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import shutil
 import tempfile
 from pathlib import Path
 
@@ -45,9 +44,3 @@ def write_json(path, data: dict) -> None:
 def write_text(path, text: str) -> None:
     with atomic_output(path) as tmp:
         tmp.write_text(text)
-
-
-def copy_file(src, dst) -> None:
-    """Copy `src` to `dst` atomically (the copy gets a fresh time stamp)."""
-    with atomic_output(dst) as tmp:
-        shutil.copyfile(src, tmp)

@@ -42,6 +42,7 @@ class StressPath:
     reference_line: bool   # its critical states lie on the study's reference e-log p' line
     target_key: str | None = None    # runs.<section>.<key>: the list of stress targets [Pa]
     target_tag: str = ""             # run-id tag before the target: drained-s3_1.5e5
+    target_label: str = ""           # a run's label is "<target_label>=<its target>"
     reads: tuple = ()                # config sections its runs read besides the common ones
     keywords: Callable[[dict, dict, dict], list] | None = None   # extra fix triax words
 
@@ -64,10 +65,10 @@ PATHS: dict[str, StressPath] = {p.name: p for p in (
                keywords=_bm_keywords),
     StressPath("drained", "drained", "drained", "drained", "drained", "Greens", "^",
                volume_changes=True, reference_line=True, target_key="sigma3", target_tag="s3_",
-               keywords=_target_keywords),
+               target_label="drained σ'3", keywords=_target_keywords),
     StressPath("constant_p", "constp", "constp", "constant_p", "constant p'", "Purples", "D",
                volume_changes=True, reference_line=True, target_key="p", target_tag="p",
-               keywords=_target_keywords),
+               target_label="constant p'", keywords=_target_keywords),
 )}
 
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from . import __version__
 from . import csl as csl_mod
+from . import registry
 from . import figures as figs
 from .files import atomic_output
 from .reference import bm_constants, load_reference
@@ -109,15 +110,13 @@ def run_labels(ds: xr.Dataset) -> list[str]:
 
     labels = []
     for i in range(n):
-        m = method[i]
-        if m in ("CV", "BM"):
-            labels.append(f"{m} {contact[i]} G={format_modulus(g[i])}")
-        elif m == "drained":
-            labels.append(f"drained σ'3={format_stress(s0[i])}")
-        elif m == "constant_p":
-            labels.append(f"constant p'={format_stress(s0[i])}")
+        p = registry.PATHS.get(method[i])
+        if p is None:
+            labels.append(f"{method[i]} σ'0={format_stress(s0[i])}")
+        elif p.target_key is None:
+            labels.append(f"{p.label} {contact[i]} G={format_modulus(g[i])}")
         else:
-            labels.append(f"{m} σ'0={format_stress(s0[i])}")
+            labels.append(f"{p.target_label}={format_stress(s0[i])}")
 
     extras = (
         lambda i: contact[i],
@@ -164,57 +163,8 @@ def study_csl_attrs(ds: xr.Dataset) -> tuple[dict, str]:
 # --------------------------------------------------------------------------- #
 # rendering
 # --------------------------------------------------------------------------- #
-_CSS = """
-body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1320px;
-margin:1.2em auto;padding:0 1em;color:#222;line-height:1.4}
-h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;
-margin-top:1.6em}h3{margin:.3em 0}
-nav ul{columns:3;font-size:90%}
-table{border-collapse:collapse;font-size:82%;margin:.5em 0}
-td,th{border:1px solid #c8c8c8;padding:2px 6px;text-align:right;vertical-align:top}
-th{background:#f1f1f1}td:first-child,th:first-child{text-align:left}
-tr:nth-child(even) td{background:#fafafa}
-td.paper{background:#eef5ff!important;color:#124}
-.figure{margin:1.2em 0;padding:.6em;border:1px solid #e3e3e3;border-radius:4px}
-.figure img{max-width:100%;height:auto;display:block}
-figcaption{font-size:90%;margin-top:.4em}.notes{color:#555;font-size:88%;margin:.2em 0 0 1em}
-.skipped{margin:1em 0;padding:.6em;border-left:4px solid #c33;background:#fff4f4}
-.summary td{text-align:left}.small{font-size:85%;color:#555}
-pre{background:#f6f6f6;padding:.6em;overflow-x:auto;font-size:82%}
-.tablewrap{overflow-x:auto}
-"""
-
-_SCRIPT = """
-window.addEventListener('load', function () {
-  var figs = document.querySelectorAll('figure.figure img');
-  var ok = 0;
-  figs.forEach(function (im) { if (im.complete && im.naturalWidth > 0) { ok += 1; } });
-  document.body.setAttribute('data-figures-loaded', ok + '/' + figs.length);
-});
-"""
-
-
 def _esc(x) -> str:
     return html.escape(str(x))
-
-
-def _html_table(table: tabs.Table, paper_cols=()) -> str:
-    out = ['<div class="tablewrap"><table>']
-    if table.groups:
-        out.append("<tr>" + "".join(f'<th colspan="{span}">{_esc(label)}</th>'
-                                    for label, span in table.groups) + "</tr>")
-    out.append("<tr>" + "".join(f"<th>{_esc(h)}</th>" for h in table.header) + "</tr>")
-    for row in table.rows:
-        cells = []
-        for j, c in enumerate(row):
-            cls = ' class="paper"' if table.header[j] == "paper" else ""
-            cells.append(f"<td{cls}>{_esc(c)}</td>")
-        out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</table></div>")
-    if not table.rows:
-        out.append('<p class="small">(no rows)</p>')
-    out += [f'<p class="notes">{_esc(n)}</p>' for n in table.notes]
-    return "\n".join(out)
 
 
 def _md_table(table: tabs.Table) -> list[str]:
@@ -234,52 +184,15 @@ def _md_table(table: tabs.Table) -> list[str]:
 
 
 def _render_html(title, summary, sections, tables, config_text, provenance) -> str:
-    e = _esc
-    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
-           '<meta name="viewport" content="width=device-width, initial-scale=1">',
-           f"<title>{e(title)}</title>", f"<style>{_CSS}</style>", "</head><body>",
-           f"<h1>{e(title)}</h1>",
-           '<p class="small">Keishing &amp; Hanley (2020), "Improving constant-volume '
-           'simulations of undrained behaviour in DEM", Acta Geotechnica: the paper\'s analysis '
-           'for this study\'s parameters. Paper values are for its full-scale study.</p>']
-    out += ["<nav><h2>Contents</h2><ul>", '<li><a href="#summary">Summary</a></li>']
-    for sec in sections:
-        out.append(f'<li><a href="#{sec["key"]}">Fig. {e(sec["number"])} {e(sec["title"])}'
-                   f'{" (skipped)" if sec["skip"] else ""}</a></li>')
-    for t in tables:
-        out.append(f'<li><a href="#table-{t.key}">{e(t.title)}</a></li>')
-    out += ['<li><a href="#config">Config used</a></li>',
-            '<li><a href="#provenance">Provenance</a></li>', "</ul></nav>"]
-    out += ['<h2 id="summary">Summary</h2>', '<table class="summary">']
-    out += [f"<tr><th>{e(k)}</th><td>{e(v)}</td></tr>" for k, v in summary]
-    out.append("</table>")
-    out.append('<h2 id="figures">Figures</h2>')
-    for sec in sections:
-        head = f'<b>Fig. {e(sec["number"])}</b> {e(sec["title"])}.'
-        if sec["skip"]:
-            out.append(f'<div class="skipped" id="{sec["key"]}" data-figure="{sec["key"]}" '
-                       f'data-skipped="{e(sec["skip"])}"><h3>Fig. {e(sec["number"])} '
-                       f'{e(sec["title"])}</h3><p>Skipped: {e(sec["skip"])}.</p>'
-                       f'<p class="small">{e(sec["caption"])}</p></div>')
-            continue
-        notes = "".join(f'<p class="notes">{e(n)}</p>' for n in sec["notes"])
-        out.append(
-            f'<figure class="figure" id="{sec["key"]}" data-figure="{sec["key"]}">'
-            f'<img alt="Fig. {e(sec["number"])}: {e(sec["title"])}" '
-            f'src="data:image/png;base64,{sec["png_b64"]}">'
-            f'<figcaption>{head} {e(sec["caption"])} '
-            f'<span class="small">Files: <a href="{e(sec["stem"])}.png">PNG</a>, '
-            f'<a href="{e(sec["stem"])}.svg">SVG</a>.</span>{notes}</figcaption></figure>')
-    out.append('<h2 id="tables">Tables</h2>')
-    for t in tables:
-        out.append(f'<h3 id="table-{t.key}">{e(t.title)}</h3>')
-        out.append(_html_table(t))
-        out.append(f'<p class="small">CSV: <a href="table_{t.key}.csv">table_{t.key}.csv</a></p>')
-    out += ['<h2 id="config">Config used</h2>', f"<pre>{e(config_text)}</pre>"]
-    out += ['<h2 id="provenance">Provenance</h2>', '<table class="summary">']
-    out += [f"<tr><th>{e(k)}</th><td>{e(v)}</td></tr>" for k, v in provenance]
-    out += ["</table>", f"<script>{_SCRIPT}</script>", "</body></html>", ""]
-    return "\n".join(out)
+    """report.html from its template (templates/report.html.j2), every value escaped."""
+    import jinja2  # noqa: PLC0415
+
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).with_name("templates")),
+                             autoescape=True, undefined=jinja2.StrictUndefined,
+                             keep_trailing_newline=True)
+    return env.get_template("report.html.j2").render(
+        title=title, summary=summary, sections=sections, tables=tables,
+        config_text=config_text, provenance=provenance)
 
 
 def _render_md(title, summary, sections, tables, config_text, provenance) -> str:

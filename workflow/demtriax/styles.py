@@ -31,10 +31,9 @@ import time
 from pathlib import Path
 
 from . import env as _env
+from .paths import REPO, STYLES_SOURCE
 
-REPO = Path(__file__).resolve().parents[2]
-SOURCE_DIR = REPO / "lammps_styles"
-STYLES = ("fix triax", "compute contact/stats", "pair triax/contact")
+SOURCE_DIR = STYLES_SOURCE
 LIB = "triaxstyles.so"
 CACHE_ENV = "DEMTRIAX_PLUGIN_CACHE"
 

@@ -351,8 +351,8 @@ def scale_table(ds, ref) -> Table:
     sheared = np.array([str(m) in SHEAR_METHODS for m in ds["method"].values], dtype=bool) \
         if n else np.zeros(0, bool)
     n_txt, *_ = _span(col("sample_n_particles"), digits=6)
-    dmin_txt, dmin, _ = _span(col("sample_d_min"), 1e-3, 3)
-    dmax_txt, _, dmax = _span(col("sample_d_max"), 1e-3, 3)
+    _, dmin, _ = _span(col("sample_d_min"), 1e-3, 3)
+    _, _, dmax = _span(col("sample_d_max"), 1e-3, 3)
     size = (f"{fmt(dmin, 1e-3, 3)}–{fmt(dmax, 1e-3, 3)}"
             if math.isfinite(dmin) and math.isfinite(dmax) else "n/a (not in the study file)")
     d50_txt, *_ = _span(col("sample_d50"), 1e-3, 3)
