@@ -19,8 +19,11 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
-static constexpr int NVECTOR = 26;
+static constexpr int NVECTOR = 27;
 static constexpr int NRESTART = 18;
+// the creep rate before its window is full: larger than any rate, and a number an input
+// script's if can compare
+static constexpr double NOT_YET = 1.0e300;
 static const char *path_names[] = {"iso", "drained", "cv", "constp", "bm"};
 
 // solve the 2x2 system a x = b; false if singular
@@ -75,6 +78,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   gmod = -1.0;
   poisson = 0.0;
   stiff_every = 20;
+  creep_window = 0;
   overlap_limit = 0.3;
   ke_limit = 1.0;
   servo_limit = 0.5;
@@ -156,6 +160,13 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
       if (servo_patience < 1)
         error->all(FLERR, "Fix triax servo_limit steps must be >= 1, got {}", servo_patience);
       iarg += 3;
+    } else if (key == "creep_window") {
+      need(1);
+      creep_window = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (creep_window < 0)
+        error->all(FLERR, "Fix triax creep_window must be >= 0 steps (0 = off), got {}",
+                   creep_window);
+      iarg += 2;
     } else if (key == "every") {
       need(1);
       stiff_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
@@ -198,7 +209,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     } else {
       error->all(FLERR,
                  "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
-                 "alpha, maxrate, stiffness, every, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, cap, "
+                 "alpha, maxrate, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, cap, "
                  "dissipation, ctf",
                  key);
     }
@@ -234,6 +245,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   box_change = BOX_CHANGE_SIZE;
 
   ref_set = 0;
+  creep_n = creep_next = 0;
   len0[0] = len0[1] = len0[2] = 0.0;
   vol0 = sig3_0 = vol_cv = 0.0;
   for (double &s : sigma) s = 0.0;
@@ -311,6 +323,7 @@ void FixTriax::end_of_step()
 {
   measure_stress();
   if (update->ntimestep - stiff_step >= stiff_every) estimate_stiffness();
+  if (creep_window > 0 && update->ntimestep % stiff_every == 0) sample_creep();
   double de[3];
   strain_increments(de);
   check_servo();
@@ -520,6 +533,45 @@ void FixTriax::apply_box_change(const double *de)
   domain->lamda2x(nlocal);
 }
 
+/* the void ratio every `every` steps over the last creep_window steps: its
+   least-squares rate of change de/dt [1/s] (the creep of the packing), robust to
+   the servo's fluctuations, which a difference of two values is not */
+
+void FixTriax::sample_creep()
+{
+  const int cap = creep_window / stiff_every + 1;
+  if ((int) creep_t.size() != cap) {
+    creep_t.assign(cap, 0.0);
+    creep_e.assign(cap, 0.0);
+    creep_n = creep_next = 0;
+  }
+  const double vol = domain->xprd * domain->yprd * domain->zprd;
+  const double vs = solid_volume();
+  creep_t[creep_next] = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+  creep_e[creep_next] = (vol - vs) / vs;
+  creep_next = (creep_next + 1) % cap;
+  if (creep_n < cap) creep_n++;
+}
+
+double FixTriax::creep_rate() const
+{
+  const int cap = (int) creep_t.size();
+  if (creep_window <= 0 || creep_n < cap || cap < 3) return NOT_YET;
+  double tm = 0.0, em = 0.0;
+  for (int k = 0; k < cap; k++) {
+    tm += creep_t[k];
+    em += creep_e[k];
+  }
+  tm /= cap;
+  em /= cap;
+  double stt = 0.0, ste = 0.0;
+  for (int k = 0; k < cap; k++) {
+    stt += (creep_t[k] - tm) * (creep_t[k] - tm);
+    ste += (creep_t[k] - tm) * (creep_e[k] - em);
+  }
+  return stt > 0.0 ? fabs(ste / stt) : NOT_YET;
+}
+
 double FixTriax::solid_volume()
 {
   if (vsolid_step == update->ntimestep) return vsolid;
@@ -581,6 +633,8 @@ double FixTriax::compute_vector(int n)
       return bms.capped;
     case 25:
       return vol - solid_volume();
+    case 26:
+      return creep_rate();
     default:
       return 0.0;
   }

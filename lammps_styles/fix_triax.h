@@ -11,6 +11,8 @@
      stiffness G nu  particle shear modulus [Pa] and Poisson ratio, for the affine
                    Hertz stiffness estimate that scales the servo gain (required)
      every N       steps between stiffness estimates (default 20)
+     creep_window N  steps over which the rate of change of the void ratio is measured
+                   (output 27; sampled every `every` steps; default 0 = off)
    failure detection (each ends the run with an ERROR line naming the cause):
      overlap_limit X  largest overlap / smaller radius allowed (0.3; 0 = off), checked
                    at every stiffness estimate
@@ -45,6 +47,8 @@
      22 absolute fluid pressure P_a [Pa]   23 pore-fluid bulk modulus K_f [Pa]
      24 stored excess volumetric strain   25 cap active this step (0/1)
      26 pore-fluid volume V - V_s [m3]
+     27 |de/dt| [1/s]: least-squares slope of e over the last creep_window steps (1e300 until
+        the window is full or with creep_window 0)
    (22, 23 are NaN on paths other than bm; 15 is the accumulated u on bm.)
 */
 
@@ -53,6 +57,8 @@
 
 #include "fix.h"
 #include "bm_law.h"
+
+#include <vector>
 
 namespace LAMMPS_NS {
 
@@ -78,6 +84,9 @@ class FixTriax : public Fix {
   double target, erate, alpha, maxrate;
   double gmod, poisson, estar;
   int stiff_every;
+  int creep_window;                          // steps; 0: no creep monitor
+  std::vector<double> creep_t, creep_e;      // ring of (time, void ratio) samples
+  int creep_n, creep_next;
   double overlap_limit, ke_limit, servo_limit;
   bigint servo_patience, servo_bad_steps;
 
@@ -109,6 +118,8 @@ class FixTriax : public Fix {
   void strain_increments(double *);
   void apply_box_change(const double *);
   double solid_volume();
+  void sample_creep();
+  double creep_rate() const;
   double stress_scale() const;
 };
 
