@@ -30,9 +30,15 @@ MEASURES: dict[str, tuple[str, str]] = {
     "cs_reached": ("1", "critical state reached (1) or not (0)"),
     "cs_strain_start": ("1", "axial strain where the critical-state window starts"),
     "cs_n_samples": ("1", "outputs in the critical-state window"),
-    "cs_dp_rel": ("1", "change of the p' window means, relative"),
-    "cs_dq_rel": ("1", "change of the q window means, relative"),
-    "cs_de_abs": ("1", "change of the void-ratio window means"),
+    "cs_p_trend": ("1", "trend of p' over the critical-state window, relative, per 1 % of "
+                        "axial strain"),
+    "cs_p_trend_bound": ("1", "largest |end| of the 95 % interval of cs_p_trend"),
+    "cs_q_trend": ("1", "trend of q over the critical-state window, relative, per 1 % of "
+                        "axial strain"),
+    "cs_q_trend_bound": ("1", "largest |end| of the 95 % interval of cs_q_trend"),
+    "cs_e_trend": ("1", "trend of the void ratio over the critical-state window, per 1 % of "
+                        "axial strain"),
+    "cs_e_trend_bound": ("1", "largest |end| of the 95 % interval of cs_e_trend"),
     "coordination_cs": ("1", "coordination number Z, mean over the critical-state window"),
     "mech_coordination_cs": ("1", "mechanical coordination number Z_m, mean over the "
                                   "critical-state window"),
@@ -75,30 +81,33 @@ def _stat(fn, values) -> float:
 
 
 def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
-                 strain_rate: float, d50: float, density: float) -> dict:
+                 strain_rate: float, d50: float, density: float, check_e: bool = True) -> dict:
     """Every measure of MEASURES for one run's series (column name -> values).
 
-    A series too short for the critical-state window has NaN critical-state values,
-    cs_reached 0 and the reason in `cs_status` (else "ok").
+    check_e: the critical-state test looks at the void ratio too (the run's path moves
+    the volume: demtriax.registry).  A series too short for the critical-state window
+    has NaN critical-state values, cs_reached 0 and the reason in `cs_status` (else "ok").
     """
     col = {k: np.asarray(v, dtype=float) for k, v in series.items()}
     ea, p, q = col["axial_strain"], col["p_eff"], col["q"]
     out = {}
     try:
         cs = critical_state(ea, p, q, col["void_ratio"], window=window, rate_tol=rate_tol,
-                            e_tol=e_tol)
+                            e_tol=e_tol, check_e=check_e)
         out["cs_status"] = "ok"
         in_window = ea >= cs["strain_start"] - 1e-12
     except InsufficientDataError as exc:
-        cs = {k: math.nan for k in ("p_cs", "q_cs", "M_cs", "e_cs", "strain_start", "dp_rel",
-                                    "dq_rel", "de_abs")}
+        cs = {k: math.nan for k in ("p_cs", "q_cs", "M_cs", "e_cs", "strain_start",
+                                    "p_trend", "p_trend_bound", "q_trend", "q_trend_bound",
+                                    "e_trend", "e_trend_bound")}
         cs.update(cs_reached=False, n_samples=0)
         out["cs_status"] = f"not determined: {exc}"
         in_window = np.zeros(ea.size, dtype=bool)
     out.update(p_cs=cs["p_cs"], q_cs=cs["q_cs"], M_cs=cs["M_cs"], e_cs=cs["e_cs"],
                cs_reached=int(bool(cs["cs_reached"])), cs_strain_start=cs["strain_start"],
-               cs_n_samples=int(cs["n_samples"]), cs_dp_rel=cs["dp_rel"],
-               cs_dq_rel=cs["dq_rel"], cs_de_abs=cs["de_abs"])
+               cs_n_samples=int(cs["n_samples"]),
+               **{f"cs_{k}": cs[k] for k in ("p_trend", "p_trend_bound", "q_trend",
+                                             "q_trend_bound", "e_trend", "e_trend_bound")})
     for name in ("coordination", "mech_coordination", "fabric_dev", "overlap_mean",
                  "overlap_max", "vol_strain"):
         out[f"{name}_cs"] = (_stat(np.nanmean, col[name][in_window]) if in_window.any()

@@ -146,7 +146,8 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
                          "(demtriax.series.COLUMNS)")
     meta = read_metadata(meta_path)
     measures = run_measures(cols, window, rate_tol, e_tol, meta["strain_rate"], meta["d50"],
-                            meta["density"])
+                            meta["density"],
+                            check_e=registry.path(meta["method"]).volume_changes)
     p = cols["p_eff"].astype(float)
     data_vars = {name: ("step", values) for name, values in cols.items()
                  if name not in ("step", "axial_strain")}
