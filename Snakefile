@@ -37,7 +37,7 @@ onerror:
     # missing, with the cause from each one's log
     from demtriax import runner
     try:
-        nc = runner.gather_available(sorted(RUNS), Path(RES), {
+        nc = runner.gather_available(sorted(RUNS), REPLICATES, Path(RES), {
             **_study_attrs(), "incomplete": "yes: some runs failed or did not run"})
         if nc:
             print(f"gathered the finished runs into {nc}; missing runs and causes are in its "

@@ -4,7 +4,7 @@
 # Sample: 28,309 spheres, 0.1-1.0 mm, D50 = 0.516 mm, Cu = 3.004, Cc = 0.573.
 # [choice] The PSD through the paper's statistics gives about 60k spheres in a 10 mm
 # cube, so the particle count is fixed at the paper's 28,309 and the cell follows
-# (the generated cell size and grading are reported in results/paper/sample/).
+# (the generated cell size and grading are reported in results/paper/samples/r<k>/).
 study: paper
 seed: 20200401
 lammps:
@@ -20,6 +20,7 @@ sample:
   psd_mm: [[0.1, 0], [0.2264, 10], [0.297, 30], [0.516, 50], [0.680, 60], [1.0, 100]]
   n_particles: 28309
   loose_solid_fraction: 0.30
+  replicates: 3           # every run on 3 samples: means with 95 % intervals (the paper: one)
 preparation:
   confining_stress: 1.5e5
   shear_modulus: 2.9e10

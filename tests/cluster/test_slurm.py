@@ -140,12 +140,13 @@ def test_lammps_ran_as_one_two_rank_mpi_job_step(slurm, two_ranks):
     assert all(s["NTasks"] == "2" and s["State"] == "COMPLETED" for s in lmp_steps), steps
     res = work / "results" / "two_ranks"
     # ... and they formed one MPI world (not two 1-rank copies), with the plugin on both
-    for log in [res / "logs" / "prepare.log"] + [res / "logs" / f"{r}.log" for r in TWO_RANK_RUNS]:
+    logs = [res / "logs" / "r0" / "prepare-smooth-G1e8.log"]
+    for log in logs + [res / "logs" / "r0" / f"{r}.log" for r in TWO_RANK_RUNS]:
         text = log.read_text()
         assert re.search(r"Loop time of .* on 2 procs", text), log
         assert "on 1 procs" not in text, log
     for run in TWO_RANK_RUNS:
-        assert json.loads((res / "runs" / f"{run}.json").read_text())["ranks"] == 2
+        assert json.loads((res / "runs" / run / "r0.json").read_text())["ranks"] == 2
 
 
 def test_failing_job_is_reported_failed(slurm, failing):
@@ -157,9 +158,11 @@ def test_failing_job_is_reported_failed(slurm, failing):
     assert f"SLURM-job '{jobs[0]}' failed" in out, out[-4000:]
     assert "status command is not 'sacct'" in out, out[-4000:]   # squeue did the tracking
     # the cause reaches the user: the rule's log (LAMMPS's) is shown
-    assert "isotropic servo did not settle" in out, out[-4000:]
+    assert "did not become stationary" in out, out[-4000:]
     rows = wait_for_accounting(slurm, jobs)
     assert rows[0]["State"] == "FAILED", rows
     res = work / "results" / "failing"
-    assert not (res / "sample" / "dense.data").exists()
-    assert not list((res / "sample").glob(".dense.data*")), "temporary output left behind"
+    samples = res / "samples" / "r0"
+    assert not (samples / "smooth-G1e8.restart").exists()
+    assert not (samples / "smooth-G1e8.json").exists()
+    assert not list(samples.glob(".smooth-G1e8*")), "temporary output left behind"

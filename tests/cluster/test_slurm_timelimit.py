@@ -30,7 +30,7 @@ from demtriax import env
 REPO = tiny.REPO
 STUDY = "timelimit"
 RUN = "cv-smooth-G1e8"
-TARGET = f"results/{STUDY}/runs/{RUN}.nc"
+TARGET = f"results/{STUDY}/runs/{RUN}/r0.nc"
 # 1.9 million steps: about 100 s of shear on one core of the 2-core test machine (the
 # job about 105 s), clearly beyond the 60-90 s the job lives, and short enough that the
 # rest after the kill fits the resumed job within a minute; a checkpoint every ~5 s
@@ -90,11 +90,11 @@ def timelimit(slurm, tmp_path_factory):
     try:
         code1, out1, wall1 = run_logged(profile_cmd(work, *LIMIT), root / "first.out",
                                         slurm.env(env.runtime_env()))
-        workdir = res / "runs" / f"{RUN}.work"
+        workdir = res / "runs" / RUN / "r0.work"
         after_kill = {
             "files": sorted(p.name for p in workdir.iterdir()) if workdir.is_dir() else [],
-            "outputs": sorted(p.name for p in (res / "runs").iterdir() if p.is_file()),
-            "log": (res / "logs" / f"{RUN}.log").read_text(errors="replace"),
+            "outputs": sorted(p.name for p in (res / "runs" / RUN).iterdir() if p.is_file()),
+            "log": (res / "logs" / "r0" / f"{RUN}.log").read_text(errors="replace"),
             "series": (workdir / "series.txt").read_text() if (workdir / "series.txt").exists() else "",
             "locks": sorted(p.name for p in (work / ".snakemake" / "locks").glob("*")),
             "incomplete": sorted(p.name for p in (work / ".snakemake" / "incomplete").glob("*")),
@@ -140,7 +140,7 @@ def test_killed_run_left_a_checkpoint_and_no_outputs(timelimit):
     assert after["log"].count("System init for write_restart") >= 3, after["log"][-3000:]
     assert not re.search(r"^SHEARED ", after["log"], re.M)     # killed, not finished
     # nothing that looks finished: outputs appear only by rename at the end
-    assert not [f for f in after["outputs"] if f.startswith(RUN)], after["outputs"]
+    assert not [f for f in after["outputs"] if f.startswith("r0")], after["outputs"]
     # every series row is whole (fix print flushes each line; SIGTERM cannot split one)
     rows = [ln.split() for ln in after["series"].splitlines() if ln and not ln.startswith("#")]
     assert len(rows) > 10 and len({len(r) for r in rows}) == 1
@@ -159,18 +159,19 @@ def test_same_command_resumes_and_matches_the_unbroken_run(slurm, timelimit):
     res = timelimit["res"]
     ckpt = next(f for f in timelimit["after_kill"]["files"] if re.fullmatch(r"ckpt\.\d+\.restart", f))
     step = int(ckpt.split(".")[1])
-    log = (res / "logs" / f"{RUN}.log").read_text()
+    log = (res / "logs" / "r0" / f"{RUN}.log").read_text()
     assert re.search(rf"^RESUMED from \S*/{re.escape(ckpt)} at step {step}$", log, re.M), \
         (ckpt, [ln for ln in log.splitlines() if "RESUMED" in ln or ln.startswith("ERROR")])
-    meta = json.loads((res / "runs" / f"{RUN}.json").read_text())
+    meta = json.loads((res / "runs" / RUN / "r0.json").read_text())
     assert meta["resumed"] == 1 and meta["ranks"] == 1, meta
-    assert not (res / "runs" / f"{RUN}.work").exists()
+    assert not (res / "runs" / RUN / "r0.work").exists()
     # the unbroken run, on the same rank count: same sample, same series, byte for byte
     ref = timelimit["ref"]
     assert timelimit["ref_code"] == 0, timelimit["ref_out"][-4000:]
-    assert json.loads((ref / "runs" / f"{RUN}.json").read_text())["resumed"] == 0
-    assert (res / "sample" / "dense.data").read_bytes() == (ref / "sample" / "dense.data").read_bytes()
-    series = (res / "runs" / f"{RUN}.series.txt").read_bytes()
-    assert series == (ref / "runs" / f"{RUN}.series.txt").read_bytes()
+    assert json.loads((ref / "runs" / RUN / "r0.json").read_text())["resumed"] == 0
+    prep = "samples/r0/smooth-G1e8.restart"
+    assert (res / prep).read_bytes() == (ref / prep).read_bytes()
+    series = (res / "runs" / RUN / "r0.series.txt").read_bytes()
+    assert series == (ref / "runs" / RUN / "r0.series.txt").read_bytes()
     assert series.count(b"\n") > 50                         # 54 outputs to 2.7 % strain
     assert meta["n_steps"] > step

@@ -63,8 +63,12 @@ def test_predicted_cpu_for_the_steps_a_run_took():
     pred = cost.predict_run(cfg, run)
     planned = steps_for_strain(cfg["shear"]["final_strain"], cfg["shear"]["strain_rate"],
                                pred["timestep_s"])
-    consolidation = cost.consolidation_steps(cfg["preparation"])
-    assert pred["steps"] == planned + consolidation
+    # an undrained run starts from its preparation's stress: no consolidation of its own
+    consolidation = cost.consolidation_steps(cfg, run)
+    assert consolidation == 0
+    assert pred["steps"] == planned
+    drained = study.run_table(cfg)["drained-s3_5e5"]
+    assert cost.consolidation_steps(cfg, drained) > 0
     # a run to its final strain costs what predict_run says, one rank
     n = cost.particles(cfg)
     assert cost.run_cpu_seconds(n, planned + consolidation, "smooth") == \

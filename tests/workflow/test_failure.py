@@ -1,5 +1,6 @@
-"""A study in which one run fails: the others finish, study.nc lists the failed run as
-missing with its cause, and the failed run leaves no output that looks finished."""
+"""A study in which one run fails: the others finish, study.partial.nc lists the failed
+run as missing with its cause, and the failed run leaves no output that looks finished
+(no run file, and no study.nc, which would tell Snakemake the study is done)."""
 import json
 
 import xarray as xr
@@ -22,16 +23,21 @@ def test_one_failed_run_does_not_stop_the_others(tmp_path):
     assert "overlap" in log and FAILING in log
 
     res = tmp_path / "results" / "failing"
-    assert (res / "runs" / "cv-smooth-G1e8.nc").exists()
-    assert (res / "runs" / "drained-s3_1e5.nc").exists()
+    assert (res / "runs" / "cv-smooth-G1e8" / "r0.nc").exists()
+    assert (res / "runs" / "drained-s3_1e5" / "r0.nc").exists()
     for suffix in (".nc", ".json", ".series.txt"):
-        assert not (res / "runs" / f"{FAILING}{suffix}").exists(), suffix
-    cause = [ln for ln in (res / "logs" / f"{FAILING}.log").read_text().splitlines()
+        assert not (res / "runs" / FAILING / f"r0{suffix}").exists(), suffix
+    cause = [ln for ln in (res / "logs" / "r0" / f"{FAILING}.log").read_text().splitlines()
              if ln.startswith("ERROR")]
     assert len(cause) == 1 and "overlap" in cause[0] and "exceeds the limit of 30%" in cause[0]
 
-    with xr.open_dataset(res / "study.nc") as ds:
+    assert not (res / "study.nc").exists()
+    with xr.open_dataset(res / "study.partial.nc") as ds:
         assert sorted(ds.run.values.tolist()) == ["cv-smooth-G1e8", "drained-s3_1e5"]
-        assert ds.attrs["missing_runs"] == FAILING
+        assert ds.attrs["missing_runs"] == f"{FAILING}/r0"
+        assert ds.attrs["incomplete"].startswith("yes")
         causes = json.loads(ds.attrs["missing_run_causes"])
-        assert "overlap" in causes[FAILING]
+        assert "overlap" in causes[f"{FAILING}/r0"]
+    # the next invocation runs what is missing (here: fails again on the same run)
+    again = tiny.snakemake(tmp_path, "-n", check=False)
+    assert FAILING in again.stdout + again.stderr

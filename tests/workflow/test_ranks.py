@@ -56,23 +56,27 @@ def cfg():
 
 
 @pytest.fixture(scope="module")
-def sample(cfg, tmp_path_factory):
-    """The prepared sample (1 rank): its data file and record."""
+def preparations(cfg, tmp_path_factory):
+    """The first replicate's preparations (1 rank): prep id -> (restart file, record)."""
     s = tmp_path_factory.mktemp("sample")
-    runner.make_sample(stages.sample_settings(cfg), s / "loose.data", s / "loose.json")
-    runner.prepare(stages.prepare_settings(cfg), s / "loose.data", s / "loose.json", PLUGIN,
-                   s / "dense.data", s / "dense.json", s / "prepare.log", ranks=1)
-    return s / "dense.data", json.loads((s / "dense.json").read_text())
+    runner.make_sample(stages.sample_settings(cfg, 0), s / "loose.data", s / "loose.json")
+    out = {}
+    for prep in study.preparations(cfg):
+        runner.prepare(stages.prepare_settings(cfg, prep), s / "loose.data", s / "loose.json",
+                       PLUGIN, s / f"{prep}.restart", s / f"{prep}.data", s / f"{prep}.json",
+                       s / f"prepare-{prep}.log", ranks=1)
+        out[prep] = s / f"{prep}.restart", json.loads((s / f"{prep}.json").read_text())
+    return out
 
 
 @pytest.fixture(scope="module", params=sorted(study.run_table(study.load_config(CONFIG))))
-def sheared(request, cfg, sample, tmp_path_factory):
+def sheared(request, cfg, preparations, tmp_path_factory):
     """(run's shear variables, restart file) after SHEAR_STEPS steps of shear on 1 rank."""
-    data, record = sample
     run = study.run_table(cfg)[request.param]
+    prep_restart, record = preparations[run["preparation"]]
     work = tmp_path_factory.mktemp(request.param)
-    settings = stages.shear_settings(cfg, run)
-    variables = runner.shear_variables(settings, record, data, PLUGIN, work)
+    settings = stages.shear_settings(cfg, run, 0)
+    variables = runner.shear_variables(settings, record, prep_restart, PLUGIN, work)
     variables.update(nsteps=SHEAR_STEPS, ckpt_every=SHEAR_STEPS, stop_at_cs=0)
     runner.run_lammps(LMPDIR / "shear.lmp", variables, work / "shear.log", settings["lammps"],
                       ranks=1)
@@ -128,7 +132,10 @@ def test_one_step_agrees_between_one_and_two_ranks(cfg, sheared):
         assert r["rebuilds"] >= 2
     assert np.array_equal(one["ids"], two["ids"])
     assert np.array_equal(one["pairs"], two["pairs"]), (rid, "not the same contacts")
-    assert one["contacts"] == two["contacts"] == len(one["pairs"])
+    assert one["contacts"] == two["contacts"]
+    # the dump is written after the step's last box change (fix triax), so a contact that
+    # closed at the step's force evaluation by less than that change may show as open in it
+    assert abs(one["contacts"] - len(one["pairs"])) <= max(2, 0.002 * len(one["pairs"]))
     force_scale = one["fn"].max()                        # the largest contact force
     assert np.abs(one["force"] - two["force"]).max() <= ONE_STEP_TOL * force_scale, rid
     torque_scale = force_scale * 0.5 * study.sample_psd(cfg).d_max

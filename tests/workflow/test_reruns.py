@@ -64,14 +64,22 @@ def scheduled(work, cfg: dict, name: str) -> set[tuple[str, str]]:
 
 
 def job_settings(cfg: dict) -> dict:
-    """Each job of a study and the settings its rule hands it (canonical text)."""
+    """Each job of a study (rule, wildcards as a dry run prints them) and the settings its
+    rule hands it (canonical text): a sample per replicate, a preparation per replicate
+    and (contact law, G), a shear job per run and replicate."""
     jobs = {("build_styles", ""): stages.plugin_settings(cfg),
-            ("make_sample", ""): stages.sample_settings(cfg),
-            ("prepare", ""): stages.prepare_settings(cfg),
             ("gather", ""): stages.gather_settings(cfg)}
-    for rid, run in study.run_table(cfg).items():
-        jobs[("shear", f"run={rid}")] = stages.shear_settings(cfg, run)
-    return {k: config.canonical(v) for k, v in jobs.items()}
+    for k in study.replicates(cfg):
+        jobs[("make_sample", f"replicate={k}")] = stages.sample_settings(cfg, k)
+        for prep in study.preparations(cfg):
+            jobs[("prepare", f"replicate={k}, prep={prep}")] = stages.prepare_settings(cfg, prep)
+        for rid, run in study.run_table(cfg).items():
+            jobs[("shear", f"run={rid}, replicate={k}")] = stages.shear_settings(cfg, run, k)
+    return {j: config.canonical(v) for j, v in jobs.items()}
+
+
+def _wildcards(job) -> dict:
+    return dict(w.split("=", 1) for w in job[1].split(", ")) if job[1] else {}
 
 
 def expected_jobs(before: dict, after: dict) -> set[tuple[str, str]]:
@@ -80,10 +88,16 @@ def expected_jobs(before: dict, after: dict) -> set[tuple[str, str]]:
     changed = {j for j in b if a.get(j) != b[j]}
     if before["study"] != after["study"]:
         changed = set(b)                       # another output folder: everything
-    if changed & {("build_styles", ""), ("make_sample", "")}:
-        changed.add(("prepare", ""))
-    if changed & {("build_styles", ""), ("prepare", "")}:
-        changed |= {j for j in b if j[0] == "shear"}
+    plugin = ("build_styles", "") in changed
+    samples = {_wildcards(j)["replicate"] for j in changed if j[0] == "make_sample"}
+    changed |= {j for j in b if j[0] == "prepare"
+                and (plugin or _wildcards(j)["replicate"] in samples)}
+    preps = {(w["replicate"], w["prep"]) for w in map(_wildcards, changed)
+             if "prep" in w}
+    runs = study.run_table(after)
+    changed |= {j for j in b if j[0] == "shear"
+                and (plugin or (_wildcards(j)["replicate"],
+                                runs[_wildcards(j)["run"]]["preparation"]) in preps)}
     if any(j[0] in ("shear", "gather") for j in changed):
         changed |= {("gather", ""), ("report", "")}
     return changed
@@ -174,7 +188,7 @@ def test_every_field_reruns_exactly_its_readers(done_study):
 
 def test_the_issues_cases(done_study):
     base = study.load_config(TINY)
-    bm_runs = {("shear", f"run={r}") for r, v in study.run_table(base).items()
+    bm_runs = {("shear", f"run={r}, replicate=0") for r, v in study.run_table(base).items()
                if v["method"] == "BM"}
     downstream = {("gather", ""), ("report", "")}
     s_r = copy.deepcopy(base)
@@ -183,7 +197,7 @@ def test_the_issues_cases(done_study):
     sigma0 = copy.deepcopy(base)
     sigma0["crushing"]["sigma0_Pa"] = 3.0e6
     assert scheduled(done_study, sigma0, "sigma0") == \
-        {("shear", "run=crush-cv-smooth-G1e8")} | downstream
+        {("shear", "run=crush-cv-smooth-G1e8, replicate=0")} | downstream
 
     def reorder(node):
         if isinstance(node, dict):

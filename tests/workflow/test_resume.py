@@ -14,6 +14,7 @@ import tiny_study as tiny
 from demtriax import env
 
 RUN = "cv-smooth-G1e8"
+TARGET = f"results/resume/runs/{RUN}/r0.nc"
 
 CONFIG = tiny.config(
     "resume", 5, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
@@ -35,14 +36,15 @@ def new_study(root: Path) -> Path:
 @pytest.fixture(scope="module")
 def unbroken(tmp_path_factory):
     work = new_study(tmp_path_factory.mktemp("resume") / "unbroken")
-    snakemake(work, f"results/resume/runs/{RUN}.nc")
+    snakemake(work, TARGET)
     return work
 
 
 def test_same_seed_same_sample_and_result(unbroken, tmp_path):
     again = new_study(tmp_path / "again")
-    snakemake(again, f"results/resume/runs/{RUN}.nc")
-    for name in ("sample/loose.data", "sample/dense.data", f"runs/{RUN}.series.txt"):
+    snakemake(again, TARGET)
+    for name in ("samples/r0/loose.data", "samples/r0/smooth-G1e8.data",
+                 "samples/r0/smooth-G1e8.restart", f"runs/{RUN}/r0.series.txt"):
         a = (unbroken / "results" / "resume" / name).read_bytes()
         b = (again / "results" / "resume" / name).read_bytes()
         assert a == b, name
@@ -50,9 +52,9 @@ def test_same_seed_same_sample_and_result(unbroken, tmp_path):
 
 def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
     work = new_study(tmp_path / "killed")
-    snakemake(work, "results/resume/sample/dense.json")
-    proc = snakemake(work, f"results/resume/runs/{RUN}.nc", wait=False)
-    workdir = work / "results" / "resume" / "runs" / f"{RUN}.work"
+    snakemake(work, "results/resume/samples/r0/smooth-G1e8.json")
+    proc = snakemake(work, TARGET, wait=False)
+    workdir = work / "results" / "resume" / "runs" / RUN / "r0.work"
     deadline = time.time() + 120
     killed_at = None
     while time.time() < deadline and proc.poll() is None:
@@ -64,12 +66,11 @@ def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
         time.sleep(0.02)
     proc.wait()
     assert killed_at is not None, "the run finished or stalled before a checkpoint was seen"
-    assert not (work / "results" / "resume" / "runs" / f"{RUN}.nc").exists()
+    assert not (work / TARGET).exists()
     snakemake(work, "--unlock")
-    snakemake(work, f"results/resume/runs/{RUN}.nc", "--rerun-incomplete")
-    out = work / "results" / "resume" / "runs"
-    with xr.open_dataset(out / f"{RUN}.nc") as res, \
-            xr.open_dataset(unbroken / "results" / "resume" / "runs" / f"{RUN}.nc") as ref:
+    snakemake(work, TARGET, "--rerun-incomplete")
+    out = work / "results" / "resume" / "runs" / RUN
+    with xr.open_dataset(work / TARGET) as res, xr.open_dataset(unbroken / TARGET) as ref:
         assert res.attrs["resumed"] == 1 and ref.attrs["resumed"] == 0
         assert res.sizes == ref.sizes
         np.testing.assert_array_equal(res.step.values, ref.step.values)
@@ -77,4 +78,4 @@ def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
         for name in ("p_eff", "q", "void_ratio", "coordination", "axial_strain"):
             np.testing.assert_array_equal(res[name].values, ref[name].values, err_msg=name)
     assert killed_at < int(res.step.values[-1])
-    assert not (out / f"{RUN}.work").exists()
+    assert not (out / "r0.work").exists()

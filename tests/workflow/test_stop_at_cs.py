@@ -1,5 +1,6 @@
 """Stopping at critical state: a run ends at the first segment end where the critical-state
-test of demtriax.critical_state passes, and not before."""
+test of demtriax.critical_state (no resolved trend of p' and q in the final window) passes,
+and not before; and where it stopped, p' and q no longer move by more than the tolerance."""
 import json
 
 import numpy as np
@@ -9,12 +10,16 @@ import xarray as xr
 
 import tiny_study as tiny
 from demtriax import series
-from demtriax.critical_state import critical_state
+from demtriax.critical_state import InsufficientDataError, critical_state
+from demtriax.timestep import steps_for_strain
 
 RUN = "cv-smooth-G1e8"
-SHEAR = {"strain_rate": 20.0, "final_strain": 0.30, "output_strain": 0.002, "cs_window": 0.03,
-         "checkpoint_strain": 0.01, "stop_at_cs": True, "cs_min_strain": 0.08,
-         "cs_rate_tol": 0.1, "cs_e_tol": 0.01}
+# 180 particles are noisy: a 5 % window and 15 % per 1 % of strain, so that the run stops
+# well before 30 % on any machine (measured: at 11 %, with 20 checks left), while the first
+# checks, on the steep start, cannot pass
+SHEAR = {"strain_rate": 20.0, "final_strain": 0.30, "output_strain": 0.002, "cs_window": 0.05,
+         "checkpoint_strain": 0.01, "stop_at_cs": True, "cs_min_strain": 0.05,
+         "cs_rate_tol": 0.15, "cs_e_tol": 0.01}
 CONFIG = tiny.config(
     "stopcs", 5, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
     shear=SHEAR)
@@ -33,29 +38,45 @@ def _cs(df):
                           e_tol=SHEAR["cs_e_tol"])
 
 
+def _reached(df) -> bool:
+    """As the run's check: a series shorter than the window has not reached it."""
+    try:
+        return _cs(df)["cs_reached"]
+    except InsufficientDataError:
+        return False
+
+
 def test_run_stops_at_the_first_check_that_passes(study):
-    meta = json.loads((study / "runs" / f"{RUN}.json").read_text())
+    meta = json.loads((study / "runs" / RUN / "r0.json").read_text())
     assert meta["stop_at_cs"] == 1 and meta["stopped_at_cs"] == 1
     assert meta["n_steps"] < meta["n_steps_planned"]
     assert SHEAR["cs_min_strain"] <= meta["strain_end"] < SHEAR["final_strain"]
-    df = pd.DataFrame(series.read(study / "runs" / f"{RUN}.series.txt"))
+    df = pd.DataFrame(series.read(study / "runs" / RUN / "r0.series.txt"))
     assert int(df["step"].iloc[-1]) == meta["n_steps"]
     assert df["axial_strain"].iloc[-1] == pytest.approx(meta["strain_end"], rel=1e-5)
     # the same test, applied afterwards to the whole series, agrees that it is reached ...
-    assert _cs(df)["cs_reached"] is True
+    cs = _cs(df)
+    assert cs["cs_reached"] is True
+    # where it stopped, the whole 95 % interval of each trend is within the tolerance
+    for key in ("p", "q"):
+        assert abs(cs[f"{key}_trend"]) <= cs[f"{key}_trend_bound"] <= SHEAR["cs_rate_tol"]
     # ... and at the segment end before the stop (beyond the minimum strain) it was not
-    seg = round(SHEAR["checkpoint_strain"] / SHEAR["final_strain"] * meta["n_steps_planned"])
+    # a segment is a whole number of outputs (demtriax.runner.shear_variables)
+    out_every = steps_for_strain(SHEAR["output_strain"], SHEAR["strain_rate"], meta["timestep_s"])
+    seg = out_every * round(SHEAR["checkpoint_strain"] / SHEAR["output_strain"])
+    assert meta["n_steps"] % seg == 0
     earlier = df[df["step"] <= meta["n_steps"] - seg]
-    assert earlier["axial_strain"].iloc[-1] >= SHEAR["cs_min_strain"]
-    assert _cs(earlier)["cs_reached"] is False
+    assert earlier["axial_strain"].iloc[-1] >= SHEAR["cs_min_strain"] * (1 - 1e-6)
+    assert _reached(earlier) is False
 
 
 def test_study_records_where_runs_stopped(study):
-    ds = xr.open_dataset(study / "study.nc")
+    ds = xr.open_dataset(study / "study.nc").sel(replicate=0)
     assert int(ds["stopped_at_cs"].sel(run=RUN)) == 1
     assert int(ds["cs_reached"].sel(run=RUN)) == 1
     assert float(ds["strain_end"].sel(run=RUN)) < SHEAR["final_strain"]
     assert float(ds["cpu_time_s"].sel(run=RUN)) > 0
+    assert float(ds["cs_p_trend_bound"].sel(run=RUN)) <= SHEAR["cs_rate_tol"]
 
 
 def test_cs_min_strain_beyond_final_strain_is_rejected():
@@ -71,7 +92,7 @@ def test_crushing_run_must_reach_its_last_grading_stage():
 
     runs = {**CONFIG["runs"], "crushing": {"method": "CV", "contact": "smooth",
                                            "shear_modulus": 1.0e8}}
-    bad = tiny.config("x", 1, runs, shear=SHEAR)          # cs_min_strain 0.08 < 0.15
+    bad = tiny.config("x", 1, runs, shear=SHEAR)          # cs_min_strain 0.05 < 0.15
     with pytest.raises(study.ConfigError, match="crushing.psd_strains"):
         study.load_config(bad)
     study.load_config(tiny.config("x", 1, runs, shear={**SHEAR, "cs_min_strain": 0.15}))

@@ -1,7 +1,9 @@
 """The cost model: steps, wall time and core-hours of every run, before it runs.
 
-    steps   = shear steps (final strain / (rate dt)) + consolidation
+    steps   = shear steps (final strain / (rate dt)) [+ consolidation to its own stress]
     seconds = N x steps x c_law / (ranks x efficiency)
+
+every run and preparation once per replicate (sample.replicates).
 
 dt is the run's f dt_Rayleigh for the PSD's smallest particle (or a crushing run's
 fines) and the run's G (demtriax.timestep), N the configured particle count (a
@@ -22,10 +24,11 @@ from .study import run_timestep, sample_psd
 from .timestep import steps_for_strain
 
 PARALLEL_EFFICIENCY = 0.85
-# the isotropic consolidation of a run to its own stress, in servo checks
-CONSOLIDATION_CHECKS = 3
-# settling of the loose packing once compressed, in servo checks
-PREPARATION_SETTLE_CHECKS = 10
+# a drained or constant-p' run's consolidation from its preparation to its own stress,
+# in stationarity checks
+CONSOLIDATION_CHECKS = 10
+# a preparation's way from compressed to stationary, in stationarity checks
+PREPARATION_SETTLE_CHECKS = 40
 DENSE_SOLID_FRACTION = 0.63
 
 
@@ -40,9 +43,13 @@ def particles(cfg: dict) -> int:
     return int(round(solid * sample_psd(cfg).number_per_solid_volume()))
 
 
-def consolidation_steps(prep: dict) -> int:
-    """The steps the model expects a run's consolidation to its own stress to take."""
-    return CONSOLIDATION_CHECKS * prep["check_every"]
+def consolidation_steps(cfg: dict, run: dict) -> int:
+    """The steps the model expects a run's consolidation to its own stress to take (0 for
+    a run at its preparation's stress)."""
+    if math.isclose(run["consolidation_stress"], cfg["preparation"]["confining_stress"],
+                    rel_tol=1e-12):
+        return 0
+    return CONSOLIDATION_CHECKS * cfg["preparation"]["check_every"]
 
 
 def run_cpu_seconds(n_particles: int, steps: int, law: str, ranks: int = 1) -> float:
@@ -61,38 +68,48 @@ def predict_run(cfg: dict, run: dict) -> dict:
     sh = cfg["shear"]
     dt = run_timestep(cfg, sample_psd(cfg).d_min, run["shear_modulus"], bool(run["crushing"]))
     steps = (steps_for_strain(sh["final_strain"], sh["strain_rate"], dt)
-             + consolidation_steps(cfg["preparation"]))
+             + consolidation_steps(cfg, run))
     n = particles(cfg)
     sec = _wall_seconds(cfg, n, steps, run["contact"])
     return {"run": run["run_id"], "particles": n, "timestep_s": dt, "steps": steps,
             "seconds": sec, "core_hours": sec * int(cfg["lammps"]["ranks"]) / 3600.0}
 
 
-def predict_prepare(cfg: dict) -> dict:
-    """Predicted steps and time of the isotropic compression of the loose packing."""
-    prep = cfg["preparation"]
-    dt = run_timestep(cfg, sample_psd(cfg).d_min, prep["shear_modulus"])
+def predict_preparation(cfg: dict, prep_id: str) -> dict:
+    """Predicted steps and time of one preparation (the loose packing compressed to
+    sigma'_0 with one contact law and G, to a stationary state)."""
+    from .study import preparations  # noqa: PLC0415
+
+    prep = preparations(cfg)[prep_id]
+    st = cfg["preparation"]
+    dt = run_timestep(cfg, sample_psd(cfg).d_min, prep["shear_modulus"],
+                      fraction=st["timestep_fraction"])
     # per-axis log strain from the loose to a dense solid fraction, at the rate cap
     strain = math.log(DENSE_SOLID_FRACTION / cfg["sample"]["loose_solid_fraction"]) / 3.0
-    steps = (steps_for_strain(strain, prep["max_rate"], dt)
-             + PREPARATION_SETTLE_CHECKS * prep["check_every"])
+    steps = (steps_for_strain(strain, st["max_rate"], dt)
+             + PREPARATION_SETTLE_CHECKS * st["check_every"])
     n = particles(cfg)
-    sec = _wall_seconds(cfg, n, steps, "smooth")
-    return {"run": "prepare", "particles": n, "timestep_s": dt, "steps": steps, "seconds": sec,
-            "core_hours": sec * int(cfg["lammps"]["ranks"]) / 3600.0}
+    sec = _wall_seconds(cfg, n, steps, prep["contact"])
+    return {"run": f"prepare {prep_id}", "particles": n, "timestep_s": dt, "steps": steps,
+            "seconds": sec, "core_hours": sec * int(cfg["lammps"]["ranks"]) / 3600.0}
 
 
 def table(cfg: dict, runs: dict) -> str:
     """A plain-text table of the predictions (what `snakemake -n` prints)."""
-    rows = [predict_prepare(cfg)]
+    from .study import preparations  # noqa: PLC0415
+
+    k = int(cfg["sample"]["replicates"])
+    rows = [predict_preparation(cfg, p) for p in preparations(cfg)]
     rows += [predict_run(cfg, runs[r]) for r in sorted(runs)]
-    lines = [f"Predicted cost of study '{cfg['study']}' ({cfg['lammps']['ranks']} rank(s) per run):",
-             f"  {'run':<28} {'N':>7} {'dt [s]':>10} {'steps':>11} {'wall':>10} {'core-h':>9}"]
+    lines = [f"Predicted cost of study '{cfg['study']}' ({cfg['lammps']['ranks']} rank(s) per "
+             f"run; every line once per replicate, {k} replicate(s)):",
+             f"  {'job':<32} {'N':>7} {'dt [s]':>10} {'steps':>11} {'wall':>10} {'core-h':>9}"]
     for r in rows:
-        lines.append(f"  {r['run']:<28} {r['particles']:>7d} {r['timestep_s']:>10.3g} "
+        lines.append(f"  {r['run']:<32} {r['particles']:>7d} {r['timestep_s']:>10.3g} "
                      f"{r['steps']:>11d} {_hms(r['seconds']):>10} {r['core_hours']:>9.3g}")
-    total = sum(r["core_hours"] for r in rows)
-    lines.append(f"  {'total':<28} {'':>7} {'':>10} {'':>11} {'':>10} {total:>9.3g}")
+    total = k * sum(r["core_hours"] for r in rows)
+    lines.append(f"  {'total (all replicates)':<32} {'':>7} {'':>10} {'':>11} {'':>10} "
+                 f"{total:>9.3g}")
     if cfg["shear"]["stop_at_cs"]:
         lines.append("  (runs to final_strain; with shear.stop_at_cs a run ends earlier once it "
                      "reaches critical state)")

@@ -28,30 +28,30 @@ def ranks(cfg: dict) -> int:
     return int(cfg["lammps"]["ranks"])
 
 
-def runtime_minutes(cfg: dict, stage: str, run: dict | None = None) -> int:
+def runtime_minutes(cfg: dict, stage: str, job: dict | str | None = None) -> int:
     """Wall-time limit of one job [min]: the cost model's prediction, with a safety factor.
 
-    Without a run (the shear rule as a whole) it is the longest run's.
+    `job`: a run (shear) or a preparation id (prepare); without one, the longest job's.
     """
     from . import cost  # noqa: PLC0415
+    from .study import preparations, run_table  # noqa: PLC0415
 
     if stage == "prepare":
-        seconds = cost.predict_prepare(cfg)["seconds"]
-    elif run is not None:
-        seconds = cost.predict_run(cfg, run)["seconds"]
+        ids = [job] if job is not None else list(preparations(cfg))
+        seconds = max(cost.predict_preparation(cfg, p)["seconds"] for p in ids)
+    elif job is not None:
+        seconds = cost.predict_run(cfg, job)["seconds"]
     else:
-        from .study import run_table  # noqa: PLC0415
-
         seconds = max(cost.predict_run(cfg, r)["seconds"] for r in run_table(cfg).values())
     return int(math.ceil(RUNTIME_SAFETY * seconds / 60.0)) + RUNTIME_MARGIN_MIN
 
 
-def mem_mb(cfg: dict, stage: str, run: dict | None = None) -> int:
+def mem_mb(cfg: dict, stage: str, job=None) -> int:
     """Memory of one job, all ranks together [MB].  Hook for the cost model."""
     return BASE_MEM_MB + MEM_MB_PER_RANK * ranks(cfg)
 
 
-def job_resources(cfg: dict, stage: str, run: dict | None = None) -> dict:
+def job_resources(cfg: dict, stage: str, job=None) -> dict:
     """Snakemake resources of one LAMMPS job of `stage` ('prepare' or 'shear').
 
     tasks = MPI ranks, one CPU each, all on one node (the rule's `threads`, which
@@ -70,8 +70,8 @@ def job_resources(cfg: dict, stage: str, run: dict | None = None) -> dict:
         "tasks": n,
         "cpus_per_task": 1,
         "nodes": 1,
-        "mem_mb": mem_mb(cfg, stage, run),
-        "runtime": runtime_minutes(cfg, stage, run),
+        "mem_mb": mem_mb(cfg, stage, job),
+        "runtime": runtime_minutes(cfg, stage, job),
     }
     if n > 1:
         res["mpi"] = "srun"
@@ -86,15 +86,16 @@ def job_resources(cfg: dict, stage: str, run: dict | None = None) -> dict:
 def rule_resources(cfg: dict, stage: str, runs: dict | None = None) -> dict:
     """`job_resources` in the form of a rule's `resources:` (use as `**rule_resources(...)`).
 
-    For the shear rule (one job per run) the per-run values are functions of the
-    `run` wildcard, so a cost model can size each run on its own.
+    The per-job values are functions of the job's wildcards (`run` for the shear rule,
+    `prep` for the prepare rule), so the cost model sizes each job on its own.
     """
     base = job_resources(cfg, stage)
-    if runs is None:
-        return base
-    per_run = {"mem_mb", "runtime"}
-    out = {k: v for k, v in base.items() if k not in per_run}
-    for key in per_run:
-        out[key] = (lambda wildcards, _key=key:
-                    job_resources(cfg, stage, runs[wildcards.run])[_key])
+    per_job = {"mem_mb", "runtime"}
+    out = {k: v for k, v in base.items() if k not in per_job}
+
+    def job_of(wildcards):
+        return wildcards.prep if stage == "prepare" else runs[wildcards.run]
+
+    for key in per_job:
+        out[key] = lambda wildcards, _key=key: job_resources(cfg, stage, job_of(wildcards))[_key]
     return out

@@ -10,6 +10,7 @@ failed stage leaves nothing that looks finished.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -154,21 +155,40 @@ def _common_vars(s: dict, data: Path, plugin: Path, sample: dict, shear_modulus:
     }
 
 
-def _convergence_vars(prep: dict, sample: dict, sigma: float) -> dict:
-    """The variables of converge.lmp (the settling test of an isotropic stage)."""
+def stationary_vars(s: dict, sample: dict, sigma: float) -> dict:
+    """The variables of converge.lmp: when an isotropic stage is stationary (the stress on
+    target, the kinetic energy and the creep of e small against the shear's scales)."""
+    st, sh = s["preparation"], s["shear"]
+    mass = s["material"]["density"] * sample["solid_volume"]
     return {
         "sigma_iso": sigma,
-        "tol": prep["tolerance"],
-        # kinetic energy small against the elastic energy scale p' d50^3 per particle
-        "ke_max": prep["ke_tolerance"] * sample["n"] * sigma * sample["d50"] ** 3,
-        "check_every": prep["check_every"],
-        "max_checks": max(1, prep["max_steps"] // prep["check_every"]),
+        "tol": st["tolerance"],
+        # the kinetic energy of the shear's affine velocity between neighbours
+        "ke_max": st["ke_tolerance"] * 0.5 * mass * (sh["strain_rate"] * sample["d50"]) ** 2,
+        "creep_tol": st["creep_tolerance"],
+        "shear_time": sh["final_strain"] / sh["strain_rate"],
+        "creep_window": st["creep_checks"] * st["check_every"],
+        "check_every": st["check_every"],
+        "max_checks": max(1, st["max_steps"] // st["check_every"]),
+        "alpha": st["gain"],
+        "maxrate": st["max_rate"],
     }
+
+
+def _last_line(log: Path, pattern: str, stage: str) -> dict:
+    """The named fields of the last line of a log that matches `pattern`."""
+    m = None
+    for line in Path(log).read_text().splitlines():
+        m = re.match(pattern, line) or m
+    if m is None:
+        raise RunFailed(f"{stage} ended without its {pattern.split()[0]} line | log: {log}")
+    return m.groupdict()
 
 
 # ----------------------------------------------------------------- stages
 def make_sample(s: dict, out_data: Path, out_json: Path) -> dict:
-    """Draw the PSD and place the loose packing; write the data file and its grading."""
+    """A replicate's loose packing: draw the PSD and place the spheres (its own seed); write
+    the data file and its grading."""
     smp = s["sample"]
     psd = sample_psd(s)
     rng = np.random.default_rng(s["seed"])
@@ -180,36 +200,36 @@ def make_sample(s: dict, out_data: Path, out_json: Path) -> dict:
     info = {**stats, "n": loose.n, "loose_cell_size": loose.cell_size,
             "solid_volume": loose.solid_volume,
             "loose_void_ratio": loose.cell_size**3 / loose.solid_volume - 1.0,
-            "seed": s["seed"], "settings_digest": digest(s),
+            "seed": s["seed"], "replicate": s["replicate"], "settings_digest": digest(s),
             "psd_points_m": [list(p) for p in psd.points]}
     write_json(out_json, info)
     return info
 
 
-def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_data: Path,
-            out_json: Path, log: Path, ranks: int | None = None,
+def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_restart: Path,
+            out_data: Path, out_json: Path, log: Path, ranks: int | None = None,
             slurm: dict | None = None) -> dict:
-    """Isotropic compression to sigma'_0 with mu_prep; writes the dense sample."""
+    """A replicate's loose packing compressed to sigma'_0 with one contact law, G and
+    mu_prep, to a stationary state; writes it as a restart file, a data file and a record
+    (e0, Z0, the steps it took)."""
     sample = json.loads(Path(sample_json).read_text())
-    prep = s["preparation"]
+    prep = s["preparation_of"]
     g = prep["shear_modulus"]
-    dt = run_timestep(s, sample["d_min"], g)
-    sigma0 = prep["confining_stress"]
-    with atomic_output(out_data) as tmp:
-        variables = {**_common_vars(s, loose_data, plugin, sample, g, "smooth", dt),
-                     **_convergence_vars(prep, sample, sigma0),
-                     "alpha": prep["gain"], "maxrate": prep["max_rate"],
-                     "out_data": str(tmp), "thermo_every": prep["check_every"]}
+    dt = run_timestep(s, sample["d_min"], g, fraction=s["preparation"]["timestep_fraction"])
+    with atomic_output(out_restart) as tmp_restart, atomic_output(out_data) as tmp_data:
+        variables = {**_common_vars(s, loose_data, plugin, sample, g, prep["contact"], dt),
+                     **stationary_vars(s, sample, prep["stress"]),
+                     "out_restart": str(tmp_restart), "out_data": str(tmp_data),
+                     "thermo_every": s["preparation"]["check_every"]}
         wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, s["lammps"], ranks, slurm)
-        m = None
-        for line in Path(log).read_text().splitlines():
-            m = re.match(r"PREPARED e=(\S+) p=(\S+) Z=(\S+) V=(\S+)", line) or m
-        if m is None:
-            raise RunFailed(f"prepare.lmp ended without its PREPARED line | log: {log}")
-    info = {**sample, "dense_void_ratio": float(m.group(1)), "p_eff": float(m.group(2)),
-            "coordination": float(m.group(3)), "dense_volume": float(m.group(4)),
-            "confining_stress": sigma0, "prep_shear_modulus": g, "timestep_s": dt,
-            "wall_time_s": wall, "cpu_time_s": cpu, "lammps_version": lammps_version(log)}
+        done = _last_line(log, r"PREPARED e=(?P<e>\S+) p=(?P<p>\S+) Z=(?P<z>\S+) V=(?P<v>\S+) "
+                               r"steps=(?P<steps>\d+)", "prepare.lmp")
+    info = {**sample, "preparation": prep["id"], "contact": prep["contact"],
+            "shear_modulus": g, "stress": prep["stress"], "e0": float(done["e"]),
+            "p_eff": float(done["p"]), "Z0": float(done["z"]), "volume": float(done["v"]),
+            "preparation_steps": int(done["steps"]), "timestep_s": dt, "wall_time_s": wall,
+            "cpu_time_s": cpu, "lammps_version": lammps_version(log),
+            "settings_digest": digest(s)}
     write_json(out_json, info)
     return info
 
@@ -238,43 +258,59 @@ def _latest_checkpoint(workdir: Path) -> tuple[Path, int] | None:
     return path, step
 
 
-def shear_variables(s: dict, sample: dict, dense_data: Path, plugin: Path,
-                    workdir: Path) -> dict:
-    """The LAMMPS variables of one shear run (shear.lmp, resume.lmp): everything it reads.
+def needs_consolidation(run: dict, prep: dict) -> bool:
+    """Whether a run must first bring its preparation's state to a stationary state of its
+    own: at another stress (a drained or constant-p' run), or with another contact law or
+    G than the preparation's (whose overlaps then no longer balance the stress)."""
+    return not (math.isclose(run["consolidation_stress"], prep["stress"], rel_tol=1e-12)
+                and math.isclose(run["shear_modulus"], prep["shear_modulus"], rel_tol=1e-12)
+                and run["contact"] == prep["contact"])
 
-    `s` is the run's settings (demtriax.stages.shear_settings), `sample` the prepared
-    sample's record (dense.json); the run's series and checkpoints go to `workdir`.
+
+def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
+                    workdir: Path) -> dict:
+    """The LAMMPS variables of one shear run (shear.lmp): everything it reads.
+
+    `s` is the run's settings (demtriax.stages.shear_settings), `prep` the record of its
+    preparation (the sample's sizes and the prepared state); the run's series and
+    checkpoints go to `workdir`.
     """
     run, sh = s["run"], s["shear"]
     g = run["shear_modulus"]
     crush = bool(run["crushing"])
-    dt = run_timestep(s, sample["d_min"], g, crushing=crush)
+    dt = run_timestep(s, prep["d_min"], g, crushing=crush)
     rate = sh["strain_rate"]
-    maxrate = sh["max_rate"] or 10.0 * rate
     workdir = Path(workdir)
-    scene = {"strain_rate": rate, "timestep": dt, "r_min": sample["d_min"] / 2.0}
+    scene = {"strain_rate": rate, "timestep": dt, "r_min": prep["d_min"] / 2.0}
+    out_every = steps_for_strain(sh["output_strain"], rate, dt)
+    consolidate = needs_consolidation(run, prep)
     variables = {
-        **_common_vars(s, dense_data, plugin, sample, g, run["contact"], dt),
-        **_convergence_vars(s["preparation"], sample, run["consolidation_stress"]),
-        # the consolidation's isotropic servo has the shear's gain and rate cap
-        "alpha": sh["gain"],
-        "maxrate": maxrate,
+        **_common_vars(s, prep_restart, plugin, prep, g, run["contact"], dt),
+        **stationary_vars(s, prep, run["consolidation_stress"]),
+        "restart": str(prep_restart), "fresh": 1, "consolidate": int(consolidate),
+        # a consolidation follows the preparation's protocol, its time step included
+        "dt_consolidate": run_timestep(s, prep["d_min"], g,
+                                       fraction=s["preparation"]["timestep_fraction"]),
         "triax_words": registry.triax_words(run, s, scene),
         "mu_shear": s["material"]["friction_shear"],
-        "nsteps": steps_for_strain(sh["final_strain"], rate, dt),
-        "out_every": steps_for_strain(sh["output_strain"], rate, dt),
+        # a whole number of outputs: the last output is the run's end, at final_strain or
+        # less than one output interval beyond it
+        "nsteps": out_every * math.ceil(steps_for_strain(sh["final_strain"], rate, dt)
+                                        / out_every),
+        "out_every": out_every,
         "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
-        "ckpt_every": steps_for_strain(sh["checkpoint_strain"], rate, dt),
+        # a whole number of outputs: a segment ends, and a run stops, on an output
+        "ckpt_every": out_every * max(1, round(sh["checkpoint_strain"] / sh["output_strain"])),
         "series": str(workdir / "series.txt"),
         "workdir": str(workdir),
-        # stopping at critical state: the check at each segment end (cs_check.lmp)
+        # stopping at critical state: the check at each segment end (cs_check.lmp), from
+        # cs_min_strain on (a segment's axial strain is its steps times the rate and dt)
         "stop_at_cs": int(bool(sh["stop_at_cs"])),
-        # checks are at segment ends: a quarter segment of slack, so that the end at
-        # cs_min_strain itself counts whatever the rounding of its strain
-        "cs_min_strain": sh["cs_min_strain"] - 0.25 * sh["checkpoint_strain"],
+        "cs_min_strain": sh["cs_min_strain"] * (1.0 - 1e-9),
         "cs_window": sh["cs_window"],
         "cs_rate_tol": sh["cs_rate_tol"],
         "cs_e_tol": sh["cs_e_tol"],
+        "cs_check_e": int(registry.path(run["method"]).volume_changes),
         "python": sys.executable,
         "crushing": int(crush),
     }
@@ -284,29 +320,31 @@ def shear_variables(s: dict, sample: dict, dense_data: Path, plugin: Path,
     return variables
 
 
-def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path,
+def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Path,
           out_series: Path, log: Path, ranks: int | None = None,
           slurm: dict | None = None) -> dict:
-    """One triaxial run: consolidate to its stress, then shear along its path.
+    """One triaxial run of one replicate, from its preparation's state: a drained or
+    constant-p' run first consolidates to its own stress (to a stationary state); then it
+    shears along its path.
 
     `s` is the run's settings (demtriax.stages.shear_settings).  The run works in
-    `<run>.work/` beside its outputs: the series grows there and a checkpoint is
-    written every `shear.checkpoint_strain`.  If a run with the same settings and
-    inputs was killed, it continues from its last checkpoint.  The outputs appear
-    (atomically) only when the run has finished.
+    `<run>/r<k>.work/` beside its outputs: the series grows there and a checkpoint is
+    written every `shear.checkpoint_strain`.  If a run with the same settings, rank
+    count and inputs was killed, it continues from its last checkpoint.  The outputs
+    appear (atomically) only when the run has finished.
     """
     run, sh = s["run"], s["shear"]
-    sample = json.loads(Path(prep_json).read_text())
+    prep = json.loads(Path(prep_json).read_text())
     crush = bool(run["crushing"])
     workdir = Path(out_nc).with_suffix(".work")
     series_path = workdir / "series.txt"
-    variables = shear_variables(s, sample, dense_data, plugin, workdir)
+    variables = shear_variables(s, prep, prep_restart, plugin, workdir)
     dt, rate, nsteps = variables["dt"], sh["strain_rate"], variables["nsteps"]
     ranks = int(ranks or s["lammps"]["ranks"])
 
     # the same run (settings, rank count and inputs) may continue from a checkpoint
     fingerprint = {"settings": digest(s), "ranks": ranks,
-                   "dense_data_mtime": Path(dense_data).stat().st_mtime_ns,
+                   "preparation_mtime": Path(prep_restart).stat().st_mtime_ns,
                    "plugin_mtime": Path(plugin).stat().st_mtime_ns}
     stamp = workdir / "run.json"
     previous = json.loads(stamp.read_text()) if stamp.exists() else None
@@ -319,7 +357,8 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
     past_wall = previous["wall_time_s"] if previous else 0.0
     past_cpu = previous["cpu_time_s"] if previous else 0.0
     write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall,
-                       "cpu_time_s": past_cpu})
+                       "cpu_time_s": past_cpu,
+                       "consolidated": previous["consolidated"] if previous else None})
 
     try:
         if checkpoint is None:
@@ -330,47 +369,55 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
             series.clean(series_path, up_to_step=step)
             if crush:
                 series.clean(workdir / "crush.txt", up_to_step=step)
-            wall, cpu = run_lammps(LMPDIR / "resume.lmp", {**variables, "restart": str(ckpt)},
+            wall, cpu = run_lammps(LMPDIR / "shear.lmp",
+                                   {**variables, "restart": str(ckpt), "fresh": 0},
                                    log, s["lammps"], ranks, slurm)
     except RunFailed as exc:
         write_json(stamp, {"fingerprint": fingerprint,
                            "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0),
-                           "cpu_time_s": past_cpu + getattr(exc, "cpu_time_s", 0.0)})
+                           "cpu_time_s": past_cpu + getattr(exc, "cpu_time_s", 0.0),
+                           "consolidated": _consolidated(log, previous)})
         raise
+    consolidated = _consolidated(log, previous)
     series.clean(series_path)
     if crush:
         series.clean(workdir / "crush.txt")
     done = sheared_line(log)
     law = registry.contact(run["contact"])
+    # the state the run starts shearing from: its preparation's, or its own consolidation's
+    start = consolidated or {"e": prep["e0"], "z": prep["Z0"], "steps": 0}
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
-                               "confining_stress", "crushing")},
+                               "confining_stress", "crushing", "preparation")},
+        "replicate": s["replicate"],
         "fix_triax_path": registry.path(run["method"]).fix_path,
-        "strain_rate": rate, "d50": sample["d50"],
+        "strain_rate": rate, "d50": prep["d50"],
         "density": s["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
         "n_steps_planned": nsteps, "stop_at_cs": int(bool(sh["stop_at_cs"])),
         # stopped: ended at critical state before its final strain
         "stopped_at_cs": int(done["stopped_at_cs"] and done["steps"] < nsteps),
         "strain_end": done["eps_a"],
+        "e0": float(start["e"]), "Z0": float(start["z"]),
+        "consolidation_steps": int(prep["preparation_steps"]) + int(start["steps"]),
+        "preparation_e0": prep["e0"],
         "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
         # beside the measured CPU time (README "Cost model")
         "predicted_cpu_time_s": cost.run_cpu_seconds(
-            sample["n"], done["steps"] + cost.consolidation_steps(s["preparation"]), law.name,
-            ranks),
+            prep["n"], done["steps"] + int(start["steps"]), law.name, ranks),
         "resumed": int(checkpoint is not None),
         "seed": s["seed"], "settings_digest": digest(s),
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": s["study"], "final_strain": sh["final_strain"],
-        "n_particles": sample["n"], "d_min": sample["d_min"], "d_max": sample["d_max"],
-        "r_min": r_min(s, sample["d_min"], crush),
+        "n_particles": prep["n"], "d_min": prep["d_min"], "d_max": prep["d_max"],
+        "r_min": r_min(s, prep["d_min"], crush),
         "ranks": ranks, "cpu_model": env.cpu_model(),
         "contact_law": f"pair triax/contact {' '.join(variables['pair_words'])}",
         "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
+        "fix_triax_args": " ".join(variables["triax_words"]),
         "cs_window": sh["cs_window"],
     }
-    meta["fix_triax_args"] = " ".join(variables["triax_words"])
     if run["method"] == "BM":
-        meta["bm_constants"] = json.dumps(bm.fix_values(s["bm"], rate, sample["d_min"] / 2.0),
+        meta["bm_constants"] = json.dumps(bm.fix_values(s["bm"], rate, prep["d_min"] / 2.0),
                                           sort_keys=True)
     if crush:
         meta["crushing_constants"] = json.dumps(
@@ -387,23 +434,41 @@ def shear(s: dict, dense_data: Path, prep_json: Path, plugin: Path, out_nc: Path
     return meta
 
 
-def gather_available(runs: list[str], res_dir: Path, study_attrs: dict) -> Path | None:
-    """After a failed study: gather the runs that finished into study.nc.
+def _consolidated(log: Path, previous: dict | None) -> dict | None:
+    """e, Z and steps of a run's own consolidation (its log's CONSOLIDATED line; a resumed
+    run's log has none: its first log's, kept in its work folder's record)."""
+    m = None
+    if Path(log).exists():
+        for line in Path(log).read_text().splitlines():
+            m = re.match(r"CONSOLIDATED e=(\S+) Z=(\S+) steps=(\d+)", line) or m
+    if m is not None:
+        return {"e": float(m.group(1)), "z": float(m.group(2)), "steps": int(m.group(3))}
+    return previous.get("consolidated") if previous else None
 
-    The failed or unfinished runs are listed as missing, each with the cause
-    from its log.  Returns the study.nc path, or None if no run finished.
+
+def gather_available(runs: list[str], replicates: list[int], res_dir: Path,
+                     study_attrs: dict) -> Path | None:
+    """After a failed study: gather the runs that finished into study.partial.nc (and
+    cs_summary.partial.csv, ensemble_summary.partial.csv): not study.nc, which would look
+    finished, to Snakemake too, and stop the next invocation from running what is missing.
+
+    The failed or unfinished (run, replicate) files are listed as missing, each with the
+    cause from its log.  Returns the file's path, or None if no run finished.
     """
     res_dir = Path(res_dir)
-    done = [res_dir / "runs" / f"{r}.nc" for r in runs if (res_dir / "runs" / f"{r}.nc").exists()]
+    expected = [(r, k) for r in runs for k in replicates]
+    done = [res_dir / "runs" / r / f"r{k}.nc" for r, k in expected
+            if (res_dir / "runs" / r / f"r{k}.nc").exists()]
     if not done:
         return None
     causes = {}
-    for r in runs:
-        if not (res_dir / "runs" / f"{r}.nc").exists():
-            log = res_dir / "logs" / f"{r}.log"
-            causes[r] = failure_cause(log) if log.exists() else "not run"
+    for r, k in expected:
+        if not (res_dir / "runs" / r / f"r{k}.nc").exists():
+            log = res_dir / "logs" / f"r{k}" / f"{r}.log"
+            causes[f"{r}/r{k}"] = failure_cause(log) if log.exists() else "not run"
     attrs = {**study_attrs, "missing_run_causes": json.dumps(causes, sort_keys=True)}
-    out = res_dir / "study.nc"
-    gather.gather(done, out, res_dir / "cs_summary.csv", expected_runs=list(runs),
-                  study_attrs=attrs)
+    out = res_dir / "study.partial.nc"
+    gather.gather(done, out, res_dir / "cs_summary.partial.csv",
+                  res_dir / "ensemble_summary.partial.csv", expected_runs=list(runs),
+                  replicates=list(replicates), study_attrs=attrs)
     return out

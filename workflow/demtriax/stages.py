@@ -25,17 +25,23 @@ from .config import canonical, get_dotted, set_dotted
 
 # the LAMMPS every stage runs with, and how
 LAMMPS_FIELDS = ("lammps.executable", "lammps.ranks", "lammps.neighbor", "lammps.skin_fraction")
-SAMPLE_FIELDS = ("seed", "sample", "material.density")
-PREPARE_FIELDS = ("material", "preparation", "shear.timestep_fraction", *LAMMPS_FIELDS)
-# a shear run consolidates to its own stress with the preparation's servo settings
-SHEAR_FIELDS = ("study", "seed", "material", "shear", *LAMMPS_FIELDS,
-                *(f"preparation.{k}" for k in ("gain", "max_rate", "tolerance", "ke_tolerance",
-                                              "check_every", "max_steps")))
+# a replicate's sample: every sample field but the number of replicates (and its own seed)
+SAMPLE_FIELDS = ("sample.psd_mm", "sample.size_range_mm", "sample.n_particles",
+                 "sample.cell_size", "sample.loose_solid_fraction", "material.density")
+# compressing to a stationary state (the stress of a preparation is preparation's own
+# confining_stress; a drained or constant-p' run consolidates to its stress with the same)
+STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
+    "timestep_fraction", "max_rate", "gain", "tolerance", "ke_tolerance", "creep_tolerance",
+    "creep_checks", "check_every", "max_steps"))
+# the stationarity criteria are scaled by the shear (its rate and duration)
+PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, "shear.strain_rate", "shear.final_strain",
+                  *LAMMPS_FIELDS)
+SHEAR_FIELDS = ("study", "material", "shear", *STATIONARY_FIELDS, *LAMMPS_FIELDS)
 PLUGIN_FIELDS = ("lammps.prefix", "lammps.executable")
 # not part of any stage's results
 WHERE_ONLY = ("slurm",)
 # the form of the run files a shear run writes (a new form reruns the runs)
-RUN_FILE_FORMAT = 2
+RUN_FILE_FORMAT = 4
 
 
 def restrict(cfg: dict, fields) -> dict:
@@ -46,23 +52,42 @@ def restrict(cfg: dict, fields) -> dict:
     return out
 
 
-def sample_settings(cfg: dict) -> dict:
-    return restrict(cfg, SAMPLE_FIELDS)
+def sample_settings(cfg: dict, replicate: int) -> dict:
+    """What a replicate's loose packing reads: the sample fields and its own seed."""
+    from .study import replicate_seed  # noqa: PLC0415
+
+    out = restrict(cfg, SAMPLE_FIELDS)
+    out["seed"] = replicate_seed(cfg, replicate)
+    out["replicate"] = int(replicate)
+    return out
 
 
-def prepare_settings(cfg: dict) -> dict:
-    return restrict(cfg, PREPARE_FIELDS)
+def prepare_settings(cfg: dict, prep_id: str) -> dict:
+    """What a preparation reads: the stationarity settings, the material, its contact law's
+    section, its own law, G and stress (demtriax.study.preparations)."""
+    from .study import preparations  # noqa: PLC0415
+
+    prep = preparations(cfg)[prep_id]
+    out = restrict(cfg, [*PREPARE_FIELDS, *registry.contact(prep["contact"]).reads])
+    out["preparation_of"] = {"id": prep_id, **prep}
+    return out
 
 
-def shear_settings(cfg: dict, run: dict) -> dict:
-    """What one shear run reads: the common fields, those of its stress path and contact
-    law (registry: `reads`), crushing for a crushing run, and the run itself."""
+def shear_settings(cfg: dict, run: dict, replicate: int = 0) -> dict:
+    """What one shear run of one replicate reads: the common fields, those of its stress
+    path and contact law (registry: `reads`), crushing for a crushing run, the run, its
+    replicate, and the stress of its preparation (a run at another stress consolidates)."""
+    from .study import replicate_seed  # noqa: PLC0415
+
     p, c = registry.path(run["method"]), registry.contact(run["contact"])
     fields = [*SHEAR_FIELDS, *p.reads, *c.reads]
     if run["crushing"]:
         fields.append("crushing")
     out = restrict(cfg, fields)
     out["run"] = copy.deepcopy(run)
+    out["replicate"] = int(replicate)
+    out["seed"] = replicate_seed(cfg, replicate)         # of its sample, for the record
+    out["preparation_stress"] = cfg["preparation"]["confining_stress"]
     out["run_file_format"] = RUN_FILE_FORMAT
     return out
 

@@ -9,6 +9,12 @@ schema cannot express.  No module fills in defaults after it.
 id names every parameter that sets the run, so a change to a run's parameters
 reruns that run alone.  The stress paths and contact laws come from
 demtriax.registry.
+
+Every run exists once per replicate (sample.replicates: K samples, placement seeds
+seed, seed + 1, ...).  A run starts from its replicate's preparation: the loose
+packing compressed to sigma'_0 with the run's contact law and G (`preparations`);
+the runs with the same law and G share it, and a drained or constant-p' run then
+consolidates to its own stress.
 """
 
 from __future__ import annotations
@@ -19,7 +25,8 @@ from pathlib import Path
 from . import registry
 from .config import ConfigError, complete, fmt_value, read_yaml
 
-__all__ = ["ConfigError", "load_config", "run_table", "sample_psd", "run_timestep", "r_min"]
+__all__ = ["ConfigError", "load_config", "run_table", "preparations", "replicates",
+           "replicate_seed", "sample_psd", "run_timestep", "r_min"]
 
 
 def sample_psd(cfg: dict):
@@ -133,7 +140,35 @@ def run_table(cfg: dict) -> dict[str, dict]:
         add(f"crush-{registry.path(m).prefix}-{cr['contact']}-G{fmt_value(cr['shear_modulus'])}",
             method=m, contact=cr["contact"], shear_modulus=cr["shear_modulus"],
             confining_stress=sigma0, consolidation_stress=sigma0, target=None, crushing=1)
+    for run in runs.values():
+        run["preparation"] = preparation_id(run["contact"], run["shear_modulus"])
     return runs
+
+
+def preparation_id(contact: str, shear_modulus: float) -> str:
+    """The id of the preparation of the runs with this contact law and G: smooth-G2.9e10."""
+    return f"{contact}-G{fmt_value(shear_modulus)}"
+
+
+def preparations(cfg: dict) -> dict[str, dict]:
+    """Every preparation the study's runs need: id -> contact, shear_modulus, stress (the
+    loose packing compressed to sigma'_0 with that law and G, to a stationary state)."""
+    out = {}
+    for run in run_table(cfg).values():
+        out[run["preparation"]] = {"contact": run["contact"],
+                                   "shear_modulus": run["shear_modulus"],
+                                   "stress": cfg["preparation"]["confining_stress"]}
+    return dict(sorted(out.items()))
+
+
+def replicates(cfg: dict) -> list[int]:
+    """The replicate indices 0 .. K-1 (sample.replicates)."""
+    return list(range(cfg["sample"]["replicates"]))
+
+
+def replicate_seed(cfg: dict, replicate: int) -> int:
+    """The placement seed of a replicate's sample: seed + replicate."""
+    return int(cfg["seed"]) + int(replicate)
 
 
 def r_min(cfg: dict, d_min: float, crushing: bool = False) -> float:
@@ -145,10 +180,13 @@ def r_min(cfg: dict, d_min: float, crushing: bool = False) -> float:
     return r
 
 
-def run_timestep(cfg: dict, d_min: float, shear_modulus: float, crushing: bool = False) -> float:
-    """The time step of a stage [s]: f dt_Rayleigh for the smallest particle and this G."""
+def run_timestep(cfg: dict, d_min: float, shear_modulus: float, crushing: bool = False,
+                 fraction: float | None = None) -> float:
+    """The time step of a stage [s]: f dt_Rayleigh for the smallest particle and this G,
+    f = shear.timestep_fraction unless given (a preparation's is its own)."""
     from .timestep import timestep  # noqa: PLC0415
 
     mat = cfg["material"]
+    f = cfg["shear"]["timestep_fraction"] if fraction is None else fraction
     return timestep(r_min(cfg, d_min, crushing), mat["density"], shear_modulus,
-                    mat["poisson_ratio"], cfg["shear"]["timestep_fraction"])
+                    mat["poisson_ratio"], f)

@@ -24,6 +24,8 @@ os.environ["PYTHONPATH"] = os.pathsep.join(
     [str(Path(workflow.basedir) / "workflow")] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
 CFG = dtx_study.load_config(config)      # complete: every default filled; validated
 RUNS = dtx_study.run_table(CFG)
+PREPS = dtx_study.preparations(CFG)
+REPLICATES = dtx_study.replicates(CFG)
 STUDY = CFG["study"]
 # where jobs run (not what they compute): handed to the runner apart from the settings
 SLURM = CFG["slurm"]
@@ -46,12 +48,20 @@ REPORTS = f"reports/{STUDY}"
 PLUGIN = f"{RES}/plugin/triaxstyles.so"
 STUDY_NC = f"{RES}/study.nc"
 CS_CSV = f"{RES}/cs_summary.csv"
+ENSEMBLE_CSV = f"{RES}/ensemble_summary.csv"
 REPORT_INDEX = f"{REPORTS}/index.html"
 BENCH_STABILITY = bool((CFG.get("benchmark") or {}).get("stability"))
 BENCH_ACCURACY = bool((CFG.get("benchmark") or {}).get("accuracy"))
 
 wildcard_constraints:
     run="|".join(re.escape(r) for r in RUNS) if RUNS else "^$",
+    prep="|".join(re.escape(p) for p in PREPS) if PREPS else "^$",
+    replicate=r"\d+",
+
+
+def run_files(ext):
+    """Every run file of the study (every run of every replicate) with extension `ext`."""
+    return [f"{RES}/runs/{run}/r{k}.{ext}" for run in sorted(RUNS) for k in REPLICATES]
 
 # a dry run shows what the study will cost before any job runs (the executor, which
 # knows it is a dry run, is set up only after the Snakefile is read: look at the flags)

@@ -17,14 +17,16 @@ def _study_attrs():
 
 rule gather:
     input:
-        expand(f"{RES}/runs/{{run}}.nc", run=sorted(RUNS)),
+        run_files("nc"),
     output:
         nc=STUDY_NC,
         csv=CS_CSV,
+        ensemble=ENSEMBLE_CSV,
     params:
         # gather writes the whole config into study.nc
         settings=settings_param(dtx_stages.gather_settings(CFG)),
     run:
         from demtriax import gather
         gather.gather([Path(p) for p in input], Path(output.nc), Path(output.csv),
-                      expected_runs=sorted(RUNS), study_attrs=_study_attrs())
+                      Path(output.ensemble), expected_runs=sorted(RUNS),
+                      replicates=REPLICATES, study_attrs=_study_attrs())

@@ -1,13 +1,14 @@
-# One sample per study: the loose random packing, then its isotropic compression.
-# Each job gets its stage's settings (demtriax.stages) as its params and nothing else
-# from the config.
+# Per replicate: the loose random packing, then its preparations (the packing compressed to
+# sigma'_0 with one contact law and G, to a stationary state; the runs with that law and G
+# start from it).  Each job gets its stage's settings (demtriax.stages) as its params and
+# nothing else from the config.
 
 rule make_sample:
     output:
-        data=f"{RES}/sample/loose.data",
-        info=f"{RES}/sample/loose.json",
+        data=f"{RES}/samples/r{{replicate}}/loose.data",
+        info=f"{RES}/samples/r{{replicate}}/loose.json",
     params:
-        settings=settings_param(dtx_stages.sample_settings(CFG)),
+        settings=lambda wc: settings_param(dtx_stages.sample_settings(CFG, int(wc.replicate))),
     run:
         from demtriax import runner
         runner.make_sample(settings_of(params), Path(output.data), Path(output.info))
@@ -19,12 +20,13 @@ rule prepare:
         info=rules.make_sample.output.info,
         plugin=PLUGIN,
     output:
-        data=f"{RES}/sample/dense.data",
-        info=f"{RES}/sample/dense.json",
+        restart=f"{RES}/samples/r{{replicate}}/{{prep}}.restart",
+        data=f"{RES}/samples/r{{replicate}}/{{prep}}.data",
+        info=f"{RES}/samples/r{{replicate}}/{{prep}}.json",
     params:
-        settings=settings_param(dtx_stages.prepare_settings(CFG)),
+        settings=lambda wc: settings_param(dtx_stages.prepare_settings(CFG, wc.prep)),
     log:
-        f"{RES}/logs/prepare.log",
+        f"{RES}/logs/r{{replicate}}/prepare-{{prep}}.log",
     threads: CFG["lammps"]["ranks"]
     resources:
         # ranks, CPUs, memory, wall time, partition/account (demtriax/resources.py)
@@ -32,5 +34,5 @@ rule prepare:
     run:
         from demtriax import runner
         runner.prepare(settings_of(params), Path(input.data), Path(input.info),
-                       Path(input.plugin), Path(output.data), Path(output.info), Path(log[0]),
-                       ranks=threads, slurm=SLURM)
+                       Path(input.plugin), Path(output.restart), Path(output.data),
+                       Path(output.info), Path(log[0]), ranks=threads, slurm=SLURM)

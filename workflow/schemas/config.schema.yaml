@@ -80,18 +80,22 @@ properties:
       n_particles: {type: [integer, "null"], minimum: 10, default: null, description: "number of particles (give it or cell_size)"}
       cell_size: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "dense cell side [m] (instead of n_particles)"}
       loose_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.45}
+      replicates: {type: integer, minimum: 1, maximum: 1000, default: 1, description: "replicate samples K: every run once per replicate, replicate k placed with seed + k"}
   preparation:
     type: object
     additionalProperties: false
     required: [confining_stress, shear_modulus]
     properties:
-      confining_stress: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: "sigma'_0 [Pa]"}
-      shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, description: "G of the preparation [Pa]"}
+      confining_stress: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: "sigma'_0 [Pa]: every preparation compresses its loose packing to it"}
+      shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, description: "G of the drained and constant-p' runs where their sections give none, and of the critical-state reference line [Pa]"}
+      timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "f in dt = f dt_Rayleigh while compressing (low stress, small overlaps: the stability benchmark's margin)"}
       max_rate: {type: number, exclusiveMinimum: 0, default: 500.0, description: "servo strain-rate cap [1/s]"}
       gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "servo gain alpha: fraction of the stress error removed per step"}
       tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.2, default: 0.005, description: "relative stress error to accept"}
-      ke_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: "kinetic energy / (N p' d50^3) to accept"}
-      check_every: {type: integer, minimum: 1, default: 2000, description: "time steps between settling checks"}
+      ke_tolerance: {type: number, exclusiveMinimum: 0, default: 0.01, description: "stationary: kinetic energy below this times (1/2) M (strain_rate d50)^2, the kinetic energy of the shear's affine velocity between neighbours"}
+      creep_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: "stationary: the creep of the void ratio, |de/dt| over the creep window, would move e by less than this over the whole shear (final_strain / strain_rate)"}
+      creep_checks: {type: integer, minimum: 1, default: 5, description: "the creep window, in checks (check_every steps each)"}
+      check_every: {type: integer, minimum: 1, default: 2000, description: "time steps between the checks of stationarity"}
       max_steps: {type: integer, minimum: 1, default: 2000000, description: "step budget of a compression; beyond it the stage fails"}
   shear:
     type: object
@@ -105,9 +109,9 @@ properties:
       max_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "cap on the lateral servo's strain rate [1/s]; null = 10 x strain_rate"}
       output_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between outputs"}
       thermo_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between log lines"}
-      cs_window: {type: number, exclusiveMinimum: 0, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when they equal the window before's)"}
-      cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: "critical state: largest relative change of the p' and q window means"}
-      cs_e_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 0.005, description: "critical state: largest change of the void-ratio window means"}
+      cs_window: {type: number, exclusiveMinimum: 0, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when it shows no trend)"}
+      cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.02, description: "critical state: the 95 % interval of the window's trend of p' and q, relative to their means, per 1 % of axial strain, lies within +-this"}
+      cs_e_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 0.002, description: "critical state: the same for the void ratio (absolute, per 1 %), on the paths whose volume moves"}
       stop_at_cs: {type: boolean, default: false, description: "end a run at the first segment end (checkpoint_strain) where critical state is reached, instead of at final_strain"}
       cs_min_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.10, description: "stop_at_cs: no stop before this axial strain"}
       checkpoint_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between checkpoints (restart files)"}
