@@ -1,4 +1,5 @@
-"""study.nc and cs_summary.csv from run files (demtriax.gather): the data contract."""
+"""study.nc, cs_summary.csv and ensemble_summary.csv from run files (demtriax.gather):
+the data contract, the ensemble statistics and the paired ratios."""
 import os
 
 import numpy as np
@@ -6,7 +7,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from demtriax import __version__, gather
+from demtriax import __version__, gather, stats
 from run_files import make_run
 
 BM_COLUMNS = {"fluid_pressure_abs": "Pa", "fluid_bulk_modulus": "Pa", "bm_stored_strain": "1",
@@ -24,7 +25,8 @@ def test_gather(tmp_path):
     with xr.open_dataset(out_nc, engine="netcdf4") as ds:
         ds = ds.load()
     assert list(ds["run"].values) == ["CV_a", "CV_b", "dr_c"]  # expected order
-    assert ds.attrs["missing_runs"] == "gone" and ds.attrs["n_missing_runs"] == 1
+    assert ds.attrs["missing_runs"] == "gone/r0" and ds.attrs["n_missing_runs"] == 1
+    assert list(ds["replicate"].values) == [0] and ds.attrs["n_replicates"] == 1
     assert ds.attrs["purpose"] == "test" and ds.attrs["package_version"] == __version__
     for key in ("lammps_version", "git_commit", "creation_time", "reproducibility"):
         assert ds.attrs[key]
@@ -34,11 +36,11 @@ def test_gather(tmp_path):
     assert list(ds["contact"].values) == ["smooth", "rough", "smooth"]
     assert ds["confining_stress"].sel(run="dr_c") == 100e3
     for name in gather.STUDY_SERIES:
-        assert ds[name].dims == ("run", "axial_strain")
+        assert ds[name].dims == ("run", "replicate", "axial_strain")
     for name in ds.variables:
         assert "units" in ds[name].attrs, name
     # interpolation equals the synthetic curve, NaN beyond each run's end
-    q_b = ds["q"].sel(run="CV_b").values
+    q_b = ds["q"].sel(run="CV_b", replicate=0).values
     inside = grid <= 0.12 + 1e-12
     np.testing.assert_allclose(q_b[inside], np.interp(grid[inside], cols_b["axial_strain"],
                                                       cols_b["q"]))
@@ -46,15 +48,21 @@ def test_gather(tmp_path):
     # measures and records equal the run files'
     with xr.open_dataset(a) as ra:
         for name in ("p_cs", "cs_reached", "coordination_cs", "G_sec_initial", "q_peak"):
-            assert ds[name].sel(run="CV_a") == ra.attrs[name], name
-    assert int(ds["n_steps"].sel(run="CV_a")) == 300000
-    assert float(ds["wall_time_s"].sel(run="CV_a")) == 12.5
-    assert np.isnan(ds["sample_n_particles"].sel(run="CV_a"))       # not in this metadata
-    assert list(ds["settings_digest"].values) == ["abc123"] * 3
+            assert ds[name].sel(run="CV_a", replicate=0) == ra.attrs[name], name
+            # one replicate: its value is the mean, with no interval
+            assert ds[f"{name}_mean"].sel(run="CV_a") == ra.attrs[name], name
+            assert int(ds[f"{name}_n"].sel(run="CV_a")) == 1
+            assert np.isnan(ds[f"{name}_ci_low"].sel(run="CV_a")), name
+    assert int(ds["n_steps"].sel(run="CV_a", replicate=0)) == 300000
+    assert float(ds["wall_time_s"].sel(run="CV_a", replicate=0)) == 12.5
+    assert np.isnan(ds["sample_n_particles"].sel(run="CV_a", replicate=0))  # not in this metadata
+    assert list(ds["settings_digest"].values.ravel()) == ["abc123"] * 3
+    assert list(ds["seed"].values) == [7]
     csv = pd.read_csv(out_csv)
     assert list(csv.columns) == gather.CS_SUMMARY_COLUMNS
     assert list(csv["run"]) == ["CV_a", "CV_b", "dr_c"]
-    np.testing.assert_allclose(csv["p_cs"], ds["p_cs"].values, rtol=1e-15)
+    np.testing.assert_allclose(csv["p_cs"], ds["p_cs"].values.ravel(), rtol=1e-15)
+    assert list(csv["replicate"]) == [0, 0, 0]
     assert (csv["window"] == 0.05).all()
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
 
@@ -68,13 +76,13 @@ def test_no_extrapolation_below_the_first_strain(tmp_path):
     late.to_netcdf(tmp_path / "late.nc")
     out = gather.gather([tmp_path / "late.nc"], tmp_path / "s.nc", tmp_path / "s.csv",
                         axial_grid_points=31)
-    q = out["q"].values[0]
+    q = out["q"].values[0, 0]
     assert np.isnan(q[0]) and np.isfinite(q[1:]).all()
 
 
 def test_duplicate_and_decreasing_runs_are_refused(tmp_path):
     a, _ = make_run(tmp_path, "a")
-    with pytest.raises(ValueError, match="'a' appears in both"):
+    with pytest.raises(ValueError, match="'a' replicate 0 appears in both"):
         gather.gather([a, a], tmp_path / "s.nc", tmp_path / "s.csv")
     with xr.open_dataset(a) as ds:
         ds = ds.load()
@@ -90,7 +98,7 @@ def test_no_runs(tmp_path):
     gather.gather([], out_nc, tmp_path / "c.csv", axial_grid_points=11, expected_runs=["x", "y"],
                   final_strain=0.3)
     with xr.open_dataset(out_nc) as ds:
-        assert ds.sizes["run"] == 0 and ds.attrs["missing_runs"] == "x,y"
+        assert ds.sizes["run"] == 0 and ds.attrs["missing_runs"] == "x/r0,y/r0"
     assert pd.read_csv(tmp_path / "c.csv").empty
     with pytest.raises(ValueError, match="final_strain"):
         gather.gather([], out_nc, tmp_path / "c.csv")
@@ -102,8 +110,9 @@ def test_the_bm_series(tmp_path):
     out = gather.gather([a, b], tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=31)
     grid = out["axial_strain"].values
     for name, units in BM_COLUMNS.items():
-        assert out[name].dims == ("run", "axial_strain") and out[name].attrs["units"] == units
-        np.testing.assert_allclose(out[name].sel(run="bm").values,
+        assert out[name].dims == ("run", "replicate", "axial_strain")
+        assert out[name].attrs["units"] == units
+        np.testing.assert_allclose(out[name].sel(run="bm", replicate=0).values,
                                    np.interp(grid, cols["axial_strain"], cols[name]), rtol=1e-12)
     assert np.isnan(out["fluid_pressure_abs"].sel(run="cv")).all()
 
@@ -130,11 +139,96 @@ def test_psd_variables(tmp_path):
     ds.to_netcdf(tmp_path / "a2.nc")
     out = gather.gather([tmp_path / "a2.nc", b], tmp_path / "s.nc", tmp_path / "s.csv",
                         axial_grid_points=11)
-    assert out["psd_passing"].dims == ("run", "psd_stage", "psd_point")
-    np.testing.assert_array_equal(out["psd_passing"].sel(run="a").values[1], [10, 60, 100])
+    assert out["psd_passing"].dims == ("run", "replicate", "psd_stage", "psd_point")
+    np.testing.assert_array_equal(out["psd_passing"].sel(run="a", replicate=0).values[1],
+                                  [10, 60, 100])
     assert np.isnan(out["psd_passing"].sel(run="b")).all()
     assert out["psd_diameter"].attrs["units"] == "m"
     ds = ds.drop_vars("psd_stage_strain")
     ds.to_netcdf(tmp_path / "a3.nc")
     with pytest.raises(ValueError, match=r"a3\.nc: PSD variables incomplete.*psd_stage_strain"):
         gather.gather([tmp_path / "a3.nc"], tmp_path / "t.nc", tmp_path / "t.csv")
+
+
+# ----------------------------------------------------------------- ensembles
+def _ensemble(tmp_path, p_cv, p_bm, missing=()):
+    """A CV and a BM run (same contact and G) on replicates 0..K-1; p' at critical state
+    scaled per replicate (the synthetic series end at 150 kPa x scale)."""
+    paths = []
+    for k, (a, b) in enumerate(zip(p_cv, p_bm)):
+        for rid, method, scale in (("cv", "CV", a), ("bm", "BM", b)):
+            if (rid, k) in missing:
+                continue
+            d = tmp_path / f"{rid}{k}"
+            d.mkdir()
+            path, _ = make_run(d, rid, method=method, replicate=k, seed=100 + k)
+            with xr.open_dataset(path) as ds:
+                ds = ds.load()
+            for name in ("p_cs", "q_cs"):
+                ds.attrs[name] = float(ds.attrs[name]) * scale
+            ds.to_netcdf(d / "scaled.nc")
+            paths.append(d / "scaled.nc")
+    return paths
+
+
+def test_replicates_give_means_intervals_and_paired_ratios(tmp_path):
+    p_cv, p_bm = [1.0, 1.2, 0.9], [0.5, 0.66, 0.36]
+    paths = _ensemble(tmp_path, p_cv, p_bm)
+    out = gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", tmp_path / "e.csv",
+                        expected_runs=["cv", "bm"], replicates=[0, 1, 2], axial_grid_points=11)
+    assert out.sizes["replicate"] == 3 and list(out["seed"].values) == [100, 101, 102]
+    assert out.attrs["missing_runs"] == ""
+    base = 150e3 * np.asarray(p_cv)       # the synthetic runs' p' at critical state
+    cv = out["p_cs"].sel(run="cv").values
+    np.testing.assert_allclose(cv / cv[0], np.asarray(p_cv) / p_cv[0], rtol=1e-12)
+    ref = stats.mean_ci(cv)
+    assert float(out["p_cs_mean"].sel(run="cv")) == pytest.approx(ref["mean"], rel=1e-12)
+    assert float(out["p_cs_ci_low"].sel(run="cv")) == pytest.approx(ref["ci_low"], rel=1e-12)
+    assert float(out["p_cs_ci_high"].sel(run="cv")) == pytest.approx(ref["ci_high"], rel=1e-12)
+    assert int(out["p_cs_n"].sel(run="cv")) == 3
+    # the 95 % t interval of 3 values: mean +- t(0.975, 2) sd / sqrt(3), t = 4.303
+    sd = np.std(cv, ddof=1)
+    assert float(out["p_cs_ci_high"].sel(run="cv") - out["p_cs_mean"].sel(run="cv")) == \
+        pytest.approx(4.302652729911275 * sd / np.sqrt(3), rel=1e-9)
+    assert base[0] > 0
+    # the pair BM/CV: a ratio per replicate (both runs share its sample), then its interval
+    assert list(out["pair"].values) == ["bm/cv"]
+    assert str(out["pair_kind"].values[0]) == "BM/CV"
+    ratio = out["ratio_p_cs"].sel(pair="bm/cv").values
+    np.testing.assert_allclose(ratio, np.asarray(p_bm) / np.asarray(p_cv), rtol=1e-12)
+    rs = stats.mean_ci(ratio)
+    assert float(out["ratio_p_cs_mean"].sel(pair="bm/cv")) == pytest.approx(rs["mean"])
+    assert float(out["ratio_p_cs_ci_low"].sel(pair="bm/cv")) == pytest.approx(rs["ci_low"])
+    # pairing: the ratios (0.5, 0.55, 0.4) spread less than the two means' ratio would say
+    unpaired = stats.mean_ci(out["p_cs"].sel(run="bm").values)
+    assert rs["ci_high"] - rs["ci_low"] < (unpaired["ci_high"] - unpaired["ci_low"]) / unpaired["mean"]
+    ens = pd.read_csv(tmp_path / "e.csv")
+    assert list(ens["run"]) == ["cv", "bm"]
+    assert ens.loc[0, "p_cs_mean"] == pytest.approx(ref["mean"])
+    csv = pd.read_csv(tmp_path / "s.csv")
+    assert len(csv) == 6 and sorted(set(csv["replicate"])) == [0, 1, 2]
+
+
+def test_a_missing_replicate_is_named_and_left_out_of_the_statistics(tmp_path):
+    paths = _ensemble(tmp_path, [1.0, 1.2, 0.9], [0.5, 0.66, 0.36], missing={("bm", 1)})
+    out = gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv",
+                        expected_runs=["cv", "bm"], replicates=[0, 1, 2], axial_grid_points=11)
+    assert out.attrs["missing_runs"] == "bm/r1" and out.attrs["n_missing_runs"] == 1
+    assert np.isnan(out["p_cs"].sel(run="bm", replicate=1))
+    assert np.isnan(out["q"].sel(run="bm", replicate=1)).all()
+    assert int(out["p_cs_n"].sel(run="bm")) == 2 and int(out["p_cs_n"].sel(run="cv")) == 3
+    ratio = out["ratio_p_cs"].sel(pair="bm/cv").values
+    assert np.isnan(ratio[1]) and np.isfinite(ratio[[0, 2]]).all()
+    assert int(out["ratio_p_cs_n"].sel(pair="bm/cv")) == 2
+
+
+def test_select_runs_by_their_coordinates(tmp_path):
+    paths = [make_run(tmp_path, rid, method=m, contact=c, shear_modulus=g)[0]
+             for rid, m, c, g in (("a", "CV", "smooth", 2.9e10), ("b", "CV", "rough", 2.9e10),
+                                  ("c", "BM", "rough", 1.46e9))]
+    ds = gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=11)
+    assert list(gather.select(ds, method="CV")["run"].values) == ["a", "b"]
+    assert list(gather.select(ds, contact="rough", shear_modulus=1.46e9)["run"].values) == ["c"]
+    assert gather.select(ds, method="drained").sizes["run"] == 0
+    with pytest.raises(KeyError, match="'G' is not a run coordinate"):
+        gather.select(ds, G=1.0)

@@ -99,20 +99,22 @@ def test_study_nc_carries_the_csl_fit_and_the_new_variables(full):
         assert abs(a["csl_Gamma"] - syn.GAMMA) < 1e-6
         assert a["csl_M_ci_low"] <= a["csl_M"] <= a["csl_M_ci_high"]
         assert a["csl_status"] == "ok" and a["csl_p_ref"] == 1e3
-        assert a["csl_e_runs"].split(",") == ["cv-smooth-G2.9e10", "drained-s3_1.5e5",
-                                              "drained-s3_3e5", "drained-s3_5e5", "constp-p4e7",
-                                              "constp-p4.7e7"]
+        # the end states of the CSL fit: run/replicate
+        assert a["csl_e_runs"].split(",") == [f"{r}/r0" for r in (
+            "cv-smooth-G2.9e10", "drained-s3_1.5e5", "drained-s3_3e5", "drained-s3_5e5",
+            "constp-p4e7", "constp-p4.7e7")]
         assert "crush-cv-smooth-G2.9e10" not in a["csl_M_runs"]
         for name in OPTIONAL_SERIES:
-            assert ds[name].dims == ("run", "axial_strain") and ds[name].attrs["units"]
+            assert ds[name].dims == ("run", "replicate", "axial_strain")
+            assert ds[name].attrs["units"]
             assert np.isfinite(ds[name].sel(run="bm-smooth-G2.9e10")).any(), name
             if name in ("fluid_pressure_abs", "fluid_bulk_modulus"):     # the BM path's alone
                 assert np.isnan(ds[name].sel(run="cv-smooth-G2.9e10")).all(), name
         assert ds["fluid_pressure_abs"].attrs["units"] == "Pa"
         assert ds["pore_volume"].attrs["units"] == "m3"
         assert (ds["sample_n_particles"] == 1000).all()
-        assert float(ds["sample_d_min"][0]) == 3e-4 and float(ds["sample_d_max"][0]) == 1e-3
-        assert ds["psd_passing"].dims == ("run", "psd_stage", "psd_point")
+        assert float(ds["sample_d_min"][0, 0]) == 3e-4 and float(ds["sample_d_max"][0, 0]) == 1e-3
+        assert ds["psd_passing"].dims == ("run", "replicate", "psd_stage", "psd_point")
         assert np.isnan(ds["psd_passing"].sel(run="cv-smooth-G2.9e10")).all()
         for name in ("coordination_cs", "fabric_dev_cs", "overlap_max_peak", "G_sec_initial"):
             assert np.isfinite(ds[name]).all(), name
@@ -124,7 +126,8 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
     ref = yaml.safe_load(REFERENCE.read_text())
 
     def check(table_dir, ref):
-        cs = pd.read_csv(table_dir / "table_cs_comparison.csv")
+        cs = pd.concat([pd.read_csv(table_dir / "table_cs_comparison.csv"),
+                        pd.read_csv(table_dir / "table_micro.csv")], ignore_index=True)
         given = {(r["method"], r["contact"], float(r["G_Pa"])): r for r in ref["runs"]}
         with xr.open_dataset(nc) as ds:
             meta = {str(r): (str(m), str(c), float(g), int(k)) for r, m, c, g, k in zip(
@@ -142,12 +145,12 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
                     assert math.isnan(row["paper"])
             if row["quantity"] == "M_cs" and not crush:
                 assert row["paper"] == float(ref["trends"]["stress_ratio_cs_M"])
-            if row["quantity"] == "Z_cs" and method in ("CV", "BM") and not crush:
+            if row["quantity"] == "coordination_cs" and method in ("CV", "BM") and not crush:
                 assert [row["paper_low"], row["paper_high"]] == ref["trends"]["coordination_cs_range"]
-            if row["quantity"] == "Zm_cs" and method in ("CV", "BM") and not crush:
+            if row["quantity"] == "mech_coordination_cs" and method in ("CV", "BM") and not crush:
                 assert [row["paper_low"], row["paper_high"]] == \
                     ref["trends"]["mech_coordination_cs_range"]
-            if row["quantity"] == "phid_cs" and method in ("CV", "BM") and not crush:
+            if row["quantity"] == "fabric_dev_cs" and method in ("CV", "BM") and not crush:
                 assert [row["paper_low"], row["paper_high"]] == ref["trends"]["fabric_dev_cs_range"]
             if row["quantity"] == "overlap_mean_cs" and method in ("CV", "BM") and not crush:
                 assert row["paper_high"] == ref["trends"]["mean_overlap_over_mean_radius_max"]
@@ -162,11 +165,11 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
             assert scale.loc[key, "paper"] == float(ref["sample"][key]), key
         ratios = pd.read_csv(table_dir / "table_ratios.csv")
         r = ratios[(ratios.ratio == "rough/smooth") & (ratios.numerator == "cv-rough-G2.9e10")
-                   & (ratios.quantity == "p'_cs")].iloc[0]
+                   & (ratios.quantity == "p_cs")].iloc[0]
         p = {(x["method"], x["contact"], float(x["G_Pa"])): float(x["p_cs_Pa"]) for x in ref["runs"]}
         assert r["paper"] == pytest.approx(p[("CV", "rough", 2.9e10)] / p[("CV", "smooth", 2.9e10)],
                                            rel=1e-12)
-        assert r["study"] == pytest.approx(50 / 60, rel=1e-9)
+        assert r["mean"] == pytest.approx(50 / 60, rel=1e-9)
         return cs
 
     cs = check(out, ref)
@@ -177,7 +180,7 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
     assert f'<td class="paper">{float(cv["q_cs_Pa"]) / 1e6:.4g}</td>' in page
     lo, hi = ref["trends"]["coordination_cs_range"]
     assert f'<td class="paper">{lo:.4g}–{hi:.4g}</td>' in page
-    assert len(cs) == len(tables._CS_QUANTITIES) * 14
+    assert len(cs) == (len(tables._CS_QUANTITIES) + len(tables._MICRO_QUANTITIES)) * 14
 
     # another reference file: the report follows the file, not constants in the code
     alt = yaml.safe_load(REFERENCE.read_text())
@@ -193,13 +196,15 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
         ds = ds.load()
     ctx, _ = report.build_context(ds, alt_path)
     (tmp_path / "rep").mkdir()
+    shown = []
     for t in tables.all_tables(ds, ctx.labels, ctx.ref, ctx.csl):
         t.data.to_csv(tmp_path / "rep" / f"table_{t.key}.csv", index=False)
-        if t.key == "cs_comparison":
-            html = report._render_html("t", [], [], [t], "", [])
+        if t.key in ("cs_comparison", "micro"):
+            shown.append(t)
         if t.key == "scale":
             assert t.rows[0][2] == "12345"
     check(tmp_path / "rep", alt)
+    html = report._render_html("t", [], [], shown, "", [])
     assert f'<td class="paper">{float(alt["runs"][0]["p_cs_Pa"]) / 1e6:.4g}</td>' in html
     assert '<td class="paper">4–4.4</td>' in html
 

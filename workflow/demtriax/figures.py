@@ -53,12 +53,14 @@ class Skip(Exception):
 
 @dataclass
 class Context:
-    ds: object                 # xarray.Dataset (the study file, loaded)
+    ds: object                 # xarray.Dataset: the study's ensemble means (report.ensemble_view)
     labels: list
     styles: list
     csl: dict                  # csl_* attributes (from study.nc or computed)
     ref: dict                  # the paper's values (reference.load_reference)
     bm: dict = field(default_factory=dict)   # K_w_Pa, S_r, P_atm_Pa, ... (reference.bm_constants)
+    band: dict = field(default_factory=dict)  # series name -> (low, high) 95 % interval of the mean
+    full: object = None        # the study file itself (every replicate)
 
 
 @dataclass(frozen=True)
@@ -202,9 +204,15 @@ def _band(ax, rng, label):
         ax.axhspan(float(rng[0]), float(rng[1]), label=label, **_BAND)
 
 
-def _plot_runs(ax, ctx, idx, x, y, scale=1.0):
+def _plot_runs(ax, ctx, idx, x, y, scale=1.0, band=None, factor=1.0):
+    """Each run's curve y (the ensemble mean), divided by `scale`; with `band` (the name of
+    the variable y is, times `factor`), its 95 % interval across replicates, shaded."""
+    lo_hi = ctx.band.get(band) if band else None
     for i in idx:
         ax.plot(x, y[i] / scale, label=ctx.labels[i], **ctx.styles[i])
+        if lo_hi is not None:
+            ax.fill_between(x, lo_hi[0][i] * factor / scale, lo_hi[1][i] * factor / scale,
+                            color=ctx.styles[i]["color"], alpha=0.18, linewidth=0)
 
 
 # --------------------------------------------------------------------------- #
@@ -288,7 +296,7 @@ def fig_crushing(ctx):
             notes.append(f"{ctx.labels[i]}: no run without crushing to compare with")
     ea = _strain_pct(ctx)
     fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
-    _plot_runs(ax, ctx, list(dict.fromkeys(pairs)), ea, p, MPA)
+    _plot_runs(ax, ctx, list(dict.fromkeys(pairs)), ea, p, MPA, band="p_eff")
     lab = _ref(ctx, "trends", "lab_p_at_15pct_Pa")
     if lab is not None:
         ax.plot([15.0], [float(lab) / MPA], marker="*", markersize=10, color="k",
@@ -352,8 +360,8 @@ def fig_stresses(ctx):
     idx = _main_runs(ctx, ("q", "p_eff"))
     ea = _strain_pct(ctx)
     fig, (ax_p, ax_q) = _new_figure(2)
-    _plot_runs(ax_p, ctx, idx, ea, _values(ctx, "p_eff"), MPA)
-    _plot_runs(ax_q, ctx, idx, ea, _values(ctx, "q"), MPA)
+    _plot_runs(ax_p, ctx, idx, ea, _values(ctx, "p_eff"), MPA, band="p_eff")
+    _plot_runs(ax_q, ctx, idx, ea, _values(ctx, "q"), MPA, band="q")
     ax_p.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]",
              title="(a)")
     ax_q.set(xlabel="axial strain ε_a [%]", ylabel="deviator stress q [MPa]", title="(b)")
@@ -403,8 +411,9 @@ def fig_void_ratio_volume(ctx):
     idx = _main_runs(ctx, ("void_ratio", "vol_strain"))
     ea = _strain_pct(ctx)
     fig, (ax_e, ax_v) = _new_figure(2)
-    _plot_runs(ax_e, ctx, idx, ea, _values(ctx, "void_ratio"))
-    _plot_runs(ax_v, ctx, idx, ea, _values(ctx, "vol_strain") * 100.0)
+    _plot_runs(ax_e, ctx, idx, ea, _values(ctx, "void_ratio"), band="void_ratio")
+    _plot_runs(ax_v, ctx, idx, ea, _values(ctx, "vol_strain") * 100.0, band="vol_strain",
+               factor=100.0)
     ax_e.set(xlabel="axial strain ε_a [%]", ylabel="void ratio e [-]", title="(a)")
     ax_v.set(xlabel="axial strain ε_a [%]", ylabel="volumetric strain ε_v [%]",
              title="(b) negative = dilation")
@@ -416,37 +425,45 @@ def fig_void_ratio_volume(ctx):
 
 
 def fig_csl(ctx):
-    ds = ctx.ds
+    ds = ctx.full if ctx.full is not None else ctx.ds
     if ds.sizes.get("run", 0) == 0:
         raise Skip("no runs in the study")
     for name in ("p_cs", "q_cs", "e_cs"):
-        _values(ctx, name)
+        if name not in ds:
+            raise Skip(f"variable '{name}' absent from the study file")
     run_ids = [str(r) for r in ds["run"].values]
-    p, q, e = (_values(ctx, n) for n in ("p_cs", "q_cs", "e_cs"))
+    # every replicate's end state: (run, replicate) -> values
+    p, q, e = (np.atleast_2d(ds[n].values.astype(float).reshape(len(run_ids), -1))
+               for n in ("p_cs", "q_cs", "e_cs"))
+    reps = [int(k) for k in ds["replicate"].values] if "replicate" in ds.dims else [0]
     method = [str(m) for m in ds["method"].values]
     crush = ds["crushing"].values.astype(int)
     pts = [i for i in range(len(run_ids)) if method[i] in SHEAR_METHODS
-           and np.isfinite([p[i], q[i], e[i]]).all() and p[i] > 0]
+           and (np.isfinite(p[i]) & np.isfinite(q[i]) & np.isfinite(e[i]) & (p[i] > 0)).any()]
     if not pts:
         raise Skip("no run has a critical-state end state (p'_cs, q_cs, e_cs)")
     e_runs = set(filter(None, str(ctx.csl.get("csl_e_runs", "")).split(",")))
     m_runs = set(filter(None, str(ctx.csl.get("csl_M_runs", "")).split(",")))
-    reached = ds["cs_reached"].values if "cs_reached" in ds else np.ones(len(run_ids))
+    reached = ctx.ds["cs_reached"].values if "cs_reached" in ctx.ds else np.ones(len(run_ids))
     notes = []
     fig, (ax_e, ax_q) = _new_figure(2, width=4.0, height=3.6)
-    pts = [i for i in display_order(ds) if i in pts]
+    pts = [i for i in display_order(ctx.ds) if i in pts]
     for i in pts:
         col = ctx.styles[i]["color"]
         mk = _MARKER.get(method[i], "o")
-        face_e = col if run_ids[i] in e_runs else "none"
-        ax_e.plot(p[i] / MPA, e[i], marker=mk, color=col, markerfacecolor=face_e,
-                  linestyle="none", markersize=6, label=ctx.labels[i])
-        ax_q.plot(p[i] / MPA, q[i] / MPA, marker=mk, color=col,
-                  markerfacecolor=col if run_ids[i] in m_runs else "none",
-                  linestyle="none", markersize=6, label=ctx.labels[i])
+        for j, k in enumerate(reps):
+            key = f"{run_ids[i]}/r{k}"
+            label = ctx.labels[i] if j == 0 else None
+            ax_e.plot(p[i, j] / MPA, e[i, j], marker=mk, color=col, linestyle="none",
+                      markersize=5, markerfacecolor=col if key in e_runs else "none",
+                      label=label)
+            ax_q.plot(p[i, j] / MPA, q[i, j] / MPA, marker=mk, color=col, linestyle="none",
+                      markersize=5, markerfacecolor=col if key in m_runs else "none",
+                      label=label)
         if crush[i]:
             notes.append(f"{ctx.labels[i]}: crushing, not in the fit")
-    pmin, pmax = float(np.min(p[pts])), float(np.max(p[pts]))
+    p = p[np.isfinite(p)]
+    pmin, pmax = float(np.min(p[p > 0])), float(np.max(p))
     pl = np.logspace(np.log10(pmin) - 0.15, np.log10(pmax) + 0.15, 100)
     lam, gam = float(ctx.csl.get("csl_lambda", math.nan)), float(ctx.csl.get("csl_Gamma", math.nan))
     p_ref = float(ctx.csl.get("csl_p_ref", 1e3))
@@ -485,8 +502,10 @@ def fig_overlap(ctx):
     idx = _main_runs(ctx, ("overlap_mean", "overlap_max"))
     ea = _strain_pct(ctx)
     fig, (ax_m, ax_x) = _new_figure(2)
-    _plot_runs(ax_m, ctx, idx, ea, _values(ctx, "overlap_mean") * 100)
-    _plot_runs(ax_x, ctx, idx, ea, _values(ctx, "overlap_max") * 100)
+    _plot_runs(ax_m, ctx, idx, ea, _values(ctx, "overlap_mean") * 100, band="overlap_mean",
+               factor=100.0)
+    _plot_runs(ax_x, ctx, idx, ea, _values(ctx, "overlap_max") * 100, band="overlap_max",
+               factor=100.0)
     mean_max = _ref(ctx, "trends", "mean_overlap_over_mean_radius_max")
     if mean_max is not None:
         ax_m.axhline(100 * float(mean_max), label=f"paper: all runs below {100 * float(mean_max):g} %",
@@ -506,8 +525,8 @@ def fig_coordination(ctx):
     idx = _main_runs(ctx, ("coordination", "mech_coordination"))
     ea = _strain_pct(ctx)
     fig, (ax_z, ax_m) = _new_figure(2)
-    _plot_runs(ax_z, ctx, idx, ea, _values(ctx, "coordination"))
-    _plot_runs(ax_m, ctx, idx, ea, _values(ctx, "mech_coordination"))
+    _plot_runs(ax_z, ctx, idx, ea, _values(ctx, "coordination"), band="coordination")
+    _plot_runs(ax_m, ctx, idx, ea, _values(ctx, "mech_coordination"), band="mech_coordination")
     _band(ax_z, _ref(ctx, "trends", "coordination_cs_range"), "paper, at CS")
     _band(ax_m, _ref(ctx, "trends", "mech_coordination_cs_range"), "paper, at CS")
     ax_z.set(xlabel="axial strain ε_a [%]", ylabel="coordination number Z [-]", title="(a)")
@@ -520,7 +539,7 @@ def fig_coordination(ctx):
 def fig_fabric(ctx):
     idx = _main_runs(ctx, ("fabric_dev",))
     fig, (ax,) = _new_figure(1, width=5.2, height=3.8)
-    _plot_runs(ax, ctx, idx, _strain_pct(ctx), _values(ctx, "fabric_dev"))
+    _plot_runs(ax, ctx, idx, _strain_pct(ctx), _values(ctx, "fabric_dev"), band="fabric_dev")
     _band(ax, _ref(ctx, "trends", "fabric_dev_cs_range"), "paper, at CS")
     peak = _ref(ctx, "trends", "fabric_dev_peak")
     if peak is not None:

@@ -1,9 +1,18 @@
-"""study.nc and cs_summary.csv from a study's run files (the data contract).
+"""study.nc, cs_summary.csv and ensemble_summary.csv from a study's run files.
 
-`gather(run files, out_nc, out_csv, expected_runs, study_attrs)` puts every run on a
-common axial-strain grid (linear interpolation, NaN outside a run's strain range),
-copies each run's measures (demtriax.measures, stored in its run file) and sample
-record, lists missing runs, and fits the critical-state line (demtriax.csl).
+`gather(...)` puts every run of every replicate on a common axial-strain grid (linear
+interpolation, NaN outside a run's strain range), copies each run's measures
+(demtriax.measures, stored in its run file) and start state, and adds per run the
+ensemble statistics of its scalars across replicates (mean, standard error, 95 %
+Student-t interval), the paired ratios between runs that differ in one thing
+(demtriax.pairs), taken per replicate and then summarised, and the critical-state-line
+fit through every replicate's end states (demtriax.csl).
+
+The data contract: dimensions `run`, `replicate` (0 .. K-1) and `axial_strain`; series on
+(run, replicate, axial_strain); per-run scalars on (run, replicate); their ensemble
+statistics on (run) as `<name>_mean`, `_se`, `_ci_low`, `_ci_high`, `_n`; `seed` on
+(replicate); the pairs on dimension `pair` (coordinates `pair_kind`, `numerator`,
+`denominator`) with `ratio_<quantity>` on (pair, replicate) and its statistics on (pair).
 """
 
 from __future__ import annotations
@@ -15,12 +24,13 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from . import __version__, registry, series
+from . import __version__, pairs, registry, series
 from .files import atomic_output
 from .measures import MEASURES
 from .runfile import INERTIAL_NUMBER, PSD_VARIABLES, attr_value, load_run, now
+from .stats import DEFAULT_CONFIDENCE, mean_ci
 
-# series of study.nc on (run, axial_strain): the data contract, then those of the BM path
+# series of study.nc: the data contract, then those of the BM path
 STUDY_SERIES = ("p_eff q excess_pore_pressure void_ratio vol_strain shear_strain coordination "
                 "mech_coordination fabric_dev overlap_mean overlap_max n_particles "
                 "inertial_number").split()
@@ -35,6 +45,11 @@ RUN_COORDS = {
 }
 # per-run values from the run's metadata: attribute -> (name in study.nc, units, long name)
 RUN_RECORD = {
+    "e0": ("e0", "1", "void ratio at the start of shearing (the stationary prepared state)"),
+    "Z0": ("Z0", "1", "coordination number at the start of shearing"),
+    "consolidation_steps": ("consolidation_steps", "1",
+                            "time steps of compression to the start state (preparation and "
+                            "the run's own consolidation)"),
     "wall_time_s": ("wall_time_s", "s", "wall-clock time of the LAMMPS run"),
     "n_steps": ("n_steps", "1", "number of LAMMPS time steps of shearing"),
     "timestep_s": ("timestep_s", "s", "DEM time step"),
@@ -50,15 +65,44 @@ RUN_RECORD = {
     "stopped_at_cs": ("stopped_at_cs", "1", "the run ended at critical state (1) before its "
                                             "final strain, or not (0)"),
 }
-RUN_PROVENANCE = ("seed", "settings_digest", "lammps_version", "package_version", "git_commit",
+AT_COMPARE = ("p_eff_at_15pct", "Pa", "p' at 15 % axial strain (NaN if the run ends before)")
+RUN_PROVENANCE = ("settings_digest", "lammps_version", "package_version", "git_commit",
                   "ranks", "cpu_model")
+# the scalars whose ensemble statistics study.nc carries
+ENSEMBLE = ("p_cs", "q_cs", "M_cs", "e_cs", "cs_reached", "e0", "Z0", "consolidation_steps",
+            "G_sec_initial", "q_peak", "stress_ratio_peak", "coordination_cs",
+            "mech_coordination_cs", "fabric_dev_cs", "fabric_dev_peak", "overlap_mean_cs",
+            "overlap_max_peak", "vol_strain_cs", "p_eff_at_15pct", "strain_end",
+            "inertial_number_max", "cpu_time_s", "n_steps")
+STAT_SUFFIXES = {"mean": "ensemble mean of", "se": "standard error of the mean of",
+                 "ci_low": "lower end of the 95 % Student-t interval of the mean of",
+                 "ci_high": "upper end of the 95 % Student-t interval of the mean of",
+                 "n": "number of replicates with a value of"}
 # what a run's numbers can be compared with (README "Reproducibility")
 REPRODUCIBILITY = ("bit-identical for the same config, seed, rank count, CPU and build; on "
                    "another CPU or rank count a run diverges by chaos and agrees only "
                    "statistically, as ensembles (README \"Reproducibility\")")
-CS_SUMMARY_COLUMNS = ("run method contact shear_modulus confining_stress p_cs q_cs M_cs e_cs "
-                      "cs_reached window").split()
+CS_SUMMARY_COLUMNS = ("run replicate seed method contact shear_modulus confining_stress e0 Z0 "
+                      "consolidation_steps p_cs q_cs M_cs e_cs cs_reached window strain_end "
+                      "stopped_at_cs").split()
 DEFAULT_GRID_POINTS = 1001
+
+
+def select(ds: xr.Dataset, **where) -> xr.Dataset:
+    """The runs of a study (study.nc) whose run coordinates match, e.g.
+    ``select(ds, method="CV", contact="rough")`` or ``select(ds, shear_modulus=1.46e9)``
+    (numbers compared to 1e-9 relative).  Raises KeyError naming an unknown coordinate."""
+    keep = np.ones(ds.sizes["run"], dtype=bool)
+    for name, value in where.items():
+        if name not in RUN_COORDS:
+            raise KeyError(f"select: {name!r} is not a run coordinate; they are "
+                           f"{', '.join(RUN_COORDS)}")
+        have = ds[name].values
+        if isinstance(value, str):
+            keep &= have.astype(str) == value
+        else:
+            keep &= np.isclose(have.astype(float), float(value), rtol=1e-9, atol=0.0)
+    return ds.isel(run=np.flatnonzero(keep))
 
 
 def _units(name: str) -> tuple[str, str]:
@@ -85,6 +129,15 @@ def interpolate(ds: xr.Dataset, grid: np.ndarray) -> dict:
     return out
 
 
+def _at_strain(ds: xr.Dataset, name: str, strain: float) -> float:
+    x = ds["axial_strain"].to_numpy().astype(float)
+    y = ds[name].to_numpy().astype(float)
+    ok = np.isfinite(y)
+    if not ok.any() or strain < x[ok][0] or strain > x[ok][-1] + 1e-12:
+        return math.nan
+    return float(np.interp(strain, x[ok], y[ok]))
+
+
 def _psd_of(ds, path):
     present = [name for name in PSD_VARIABLES if name in ds.variables]
     if not present:
@@ -102,102 +155,183 @@ def _unique(values) -> str:
     return vals[0] if len(vals) == 1 else "mixed: " + ", ".join(vals)
 
 
-def _csl_attrs(ds) -> dict:
+def _ensemble_vars(values: np.ndarray, name: str, dim: str, confidence: float) -> dict:
+    """name_mean, _se, _ci_low, _ci_high, _n on `dim` from values on (dim, replicate)."""
+    stats = [mean_ci(row, confidence) for row in values]
+    out = {}
+    for suffix in STAT_SUFFIXES:
+        col = np.array([st["n" if suffix == "n" else suffix] for st in stats],
+                       dtype=np.int64 if suffix == "n" else float)
+        out[f"{name}_{suffix}"] = (dim, col)
+    return out
+
+
+def _csl_attrs(ds: xr.Dataset) -> dict:
+    """The critical-state-line fit through every replicate's end state."""
     from .csl import study_csl  # noqa: PLC0415
 
-    return study_csl(ds["run"].values, ds["method"].values, ds["contact"].values,
-                     ds["shear_modulus"].values, ds["crushing"].values, ds["p_cs"].values,
-                     ds["q_cs"].values, ds["e_cs"].values, ds["cs_reached"].values)
+    if ds.sizes["run"] == 0:
+        return study_csl([], [], [], [], [], [], [], [], [])
+    stack = ds[["p_cs", "q_cs", "e_cs", "cs_reached"]].stack(end_state=("run", "replicate"))
+    runs = [str(r) for r in stack["run"].values]
+    reps = [int(k) for k in stack["replicate"].values]
+    coord = {name: ds[name].sel(run=runs).values for name in RUN_COORDS}
+    return study_csl([f"{r}/r{k}" for r, k in zip(runs, reps)], coord["method"],
+                     coord["contact"], coord["shear_modulus"], coord["crushing"],
+                     stack["p_cs"].values, stack["q_cs"].values, stack["e_cs"].values,
+                     stack["cs_reached"].values)
 
 
-def gather(run_nc_paths, out_nc, out_csv, axial_grid_points: int = DEFAULT_GRID_POINTS,
-           expected_runs=None, study_attrs=None, final_strain=None) -> xr.Dataset:
-    """Build study.nc and cs_summary.csv from run files; returns the dataset written.
+def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=None,
+           replicates=None, study_attrs=None, axial_grid_points: int = DEFAULT_GRID_POINTS,
+           final_strain=None, confidence: float = DEFAULT_CONFIDENCE) -> xr.Dataset:
+    """Build study.nc, cs_summary.csv (a row per run and replicate) and, if asked,
+    ensemble_summary.csv (a row per run); returns the dataset written.
 
-    expected_runs: the run ids the study asked for; those without a file are listed in
-    the attribute `missing_runs`, runs present but not asked for in `unexpected_runs`.
-    Runs are ordered as in expected_runs.  The grid ends at final_strain (default
-    study_attrs["final_strain"], else the runs' largest).
+    expected_runs and replicates: what the study asked for; the (run, replicate) files
+    missing are listed in the attribute `missing_runs` ("run/r<k>"), runs present but
+    not asked for in `unexpected_runs`.  Runs are ordered as in expected_runs.  The grid
+    ends at final_strain (default study_attrs["final_strain"], else the runs' largest).
     """
     study_attrs = dict(study_attrs or {})
     if int(axial_grid_points) < 2:
         raise ValueError(f"axial_grid_points must be >= 2, got {axial_grid_points!r}")
-    runs = {}
+    files: dict[tuple[str, int], tuple[Path, xr.Dataset]] = {}
     for path in map(Path, run_nc_paths):
         ds = load_run(path)
-        rid = str(ds.attrs["run_id"])
-        if rid in runs:
-            raise ValueError(f"run id {rid!r} appears in both {runs[rid][0]} and {path}")
-        runs[rid] = (path, ds)
+        key = (str(ds.attrs["run_id"]), int(ds.attrs.get("replicate", 0)))
+        if key in files:
+            raise ValueError(f"run {key[0]!r} replicate {key[1]} appears in both "
+                             f"{files[key][0]} and {path}")
+        files[key] = (path, ds)
+    present = list(dict.fromkeys(r for r, _ in files))
+    reps = (sorted(int(k) for k in replicates) if replicates is not None
+            else sorted({k for _, k in files}) or [0])
     if expected_runs is not None:
         expected = [str(r) for r in expected_runs]
         dup = sorted({r for r in expected if expected.count(r) > 1})
         if dup:
             raise ValueError(f"expected_runs lists run id(s) more than once: {', '.join(dup)}")
-        order = [r for r in expected if r in runs] + [r for r in runs if r not in expected]
-        missing = [r for r in expected if r not in runs]
-        unexpected = [r for r in runs if r not in expected]
+        order = [r for r in expected if r in present] + [r for r in present if r not in expected]
+        missing = [f"{r}/r{k}" for r in expected for k in reps if (r, k) not in files]
+        unexpected = [r for r in present if r not in expected]
     else:
-        order, missing, unexpected = list(runs), [], []
+        order, unexpected = present, []
+        missing = [f"{r}/r{k}" for r in order for k in reps if (r, k) not in files]
     if final_strain is None:
         final_strain = study_attrs.get("final_strain")
     if final_strain is None:
-        if not runs:
+        if not files:
             raise ValueError("gather: no run files and no final_strain given: cannot build the "
                              "axial-strain grid")
-        final_strain = max(float(ds.attrs["final_strain"]) for _, ds in runs.values())
+        final_strain = max(float(ds.attrs["final_strain"]) for _, ds in files.values())
     final_strain = float(final_strain)
     if not (math.isfinite(final_strain) and final_strain > 0):
         raise ValueError(f"gather: final_strain must be > 0, got {final_strain!r}")
     grid = np.linspace(0.0, final_strain, int(axial_grid_points))
 
-    n = len(order)
-    names = (*STUDY_SERIES, *OPTIONAL_SERIES)
-    data = {name: np.full((n, grid.size), np.nan) for name in names}
-    for i, rid in enumerate(order):
-        for name, vals in interpolate(runs[rid][1], grid).items():
-            data[name][i] = vals
+    n, nk = len(order), len(reps)
+    first = {r: next(ds for (rid, _), (_, ds) in files.items() if rid == r) for r in order}
+    first_path = {r: next(p for (rid, _), (p, _) in files.items() if rid == r) for r in order}
 
-    def attr(key, dtype=float, default=math.nan):
-        return np.array([runs[r][1].attrs.get(key, default) for r in order], dtype=dtype)
+    def each(fn, dtype=float, fill=math.nan):
+        """fn(run file) on (run, replicate); `fill` where a replicate's file is missing."""
+        out = np.full((n, nk), fill, dtype=object if dtype is str else dtype)
+        for i, r in enumerate(order):
+            for j, k in enumerate(reps):
+                if (r, k) in files:
+                    out[i, j] = fn(files[(r, k)][1])
+        return out.astype(str) if dtype is str else out
+
+    names = (*STUDY_SERIES, *OPTIONAL_SERIES)
+    data = {name: np.full((n, nk, grid.size), np.nan) for name in names}
+    for i, r in enumerate(order):
+        for j, k in enumerate(reps):
+            if (r, k) in files:
+                for name, vals in interpolate(files[(r, k)][1], grid).items():
+                    data[name][i, j] = vals
+
+    def coord(key, dtype=float):
+        return np.array([first[r].attrs[key] for r in order], dtype=dtype)
 
     coords = {
         "run": ("run", np.array(order, dtype=str)),
+        "replicate": ("replicate", np.array(reps, dtype=np.int64)),
         "axial_strain": ("axial_strain", grid),
-        "method": ("run", attr("method", str)),
-        "contact": ("run", attr("contact", str)),
-        "shear_modulus": ("run", attr("shear_modulus")),
-        "confining_stress": ("run", attr("confining_stress")),
-        "crushing": ("run", attr("crushing", np.int8)),
+        "method": ("run", coord("method", str)),
+        "contact": ("run", coord("contact", str)),
+        "shear_modulus": ("run", coord("shear_modulus")),
+        "confining_stress": ("run", coord("confining_stress")),
+        "crushing": ("run", coord("crushing", np.int8)),
     }
-    data_vars = {name: (("run", "axial_strain"), data[name]) for name in names}
-    for name in MEASURES:
-        dtype = np.int8 if name == "cs_reached" else (np.int64 if name == "cs_n_samples"
-                                                      else float)
-        data_vars[name] = ("run", attr(name, dtype))
+    dims2 = ("run", "replicate")
+    data_vars = {name: (("run", "replicate", "axial_strain"), data[name]) for name in names}
+    for name in MEASURES:         # (floats: NaN where a replicate's run is missing)
+        data_vars[name] = (dims2, each(lambda ds, name=name: ds.attrs[name]))
     for key, (name, _, _) in RUN_RECORD.items():
-        data_vars[name] = ("run", attr(key, np.int64 if key == "n_steps" else float))
-    psds = {r: _psd_of(runs[r][1], runs[r][0]) for r in order}
+        data_vars[name] = (dims2, each(lambda ds, key=key: ds.attrs.get(key, math.nan)))
+    data_vars[AT_COMPARE[0]] = (dims2, each(
+        lambda ds: _at_strain(ds, "p_eff", pairs.COMPARE_STRAIN)))
+    seeds = np.full(nk, -1, dtype=np.int64)
+    for (_, k), (_, ds) in files.items():
+        if "seed" in ds.attrs:
+            seeds[reps.index(k)] = int(ds.attrs["seed"])
+    data_vars["seed"] = ("replicate", seeds)
+    for name in RUN_PROVENANCE:
+        if all(name in ds.attrs for _, ds in files.values()):
+            data_vars[name] = (dims2, each(lambda ds, name=name: str(ds.attrs[name]), str, ""))
+    psds = {r: _psd_of(first[r], first_path[r]) for r in order}
     if any(v is not None for v in psds.values()):
         n_pt = max(v[0].size for v in psds.values() if v is not None)
         n_st = max(v[2].size for v in psds.values() if v is not None)
-        diam, stage = np.full((n, n_pt), np.nan), np.full((n, n_st), np.nan)
-        passing = np.full((n, n_st, n_pt), np.nan)
+        diam, stage = np.full((n, nk, n_pt), np.nan), np.full((n, nk, n_st), np.nan)
+        passing = np.full((n, nk, n_st, n_pt), np.nan)
         for i, r in enumerate(order):
-            if psds[r] is not None:
-                d, pp, st = psds[r]
-                diam[i, :d.size], passing[i, :st.size, :d.size], stage[i, :st.size] = d, pp, st
-        data_vars["psd_diameter"] = (("run", "psd_point"), diam)
-        data_vars["psd_passing"] = (("run", "psd_stage", "psd_point"), passing)
-        data_vars["psd_stage_strain"] = (("run", "psd_stage"), stage)
-    for name in RUN_PROVENANCE:
-        if all(name in runs[r][1].attrs for r in order):
-            data_vars[name] = ("run", attr(name, np.int64 if name in ("seed", "ranks") else str))
+            for j, k in enumerate(reps):
+                psd = _psd_of(files[(r, k)][1], files[(r, k)][0]) if (r, k) in files else None
+                if psd is not None:
+                    d, pp, st = psd
+                    diam[i, j, :d.size], stage[i, j, :st.size] = d, st
+                    passing[i, j, :st.size, :d.size] = pp
+        data_vars["psd_diameter"] = (("run", "replicate", "psd_point"), diam)
+        data_vars["psd_passing"] = (("run", "replicate", "psd_stage", "psd_point"), passing)
+        data_vars["psd_stage_strain"] = (("run", "replicate", "psd_stage"), stage)
+    # ensemble statistics per run
+    for name in ENSEMBLE:
+        data_vars.update(_ensemble_vars(np.asarray(data_vars[name][1], dtype=float), name,
+                                        "run", confidence))
+    # paired ratios, per replicate, then summarised
+    found = pairs.find({r: {"method": coords["method"][1][i], "contact": coords["contact"][1][i],
+                            "shear_modulus": coords["shear_modulus"][1][i],
+                            "crushing": int(coords["crushing"][1][i])}
+                        for i, r in enumerate(order)})
+    coords["pair"] = ("pair", np.array([pairs.pair_id(*p) for p in found], dtype=str))
+    coords["pair_kind"] = ("pair", np.array([p[0] for p in found], dtype=str))
+    coords["numerator"] = ("pair", np.array([p[1] for p in found], dtype=str))
+    coords["denominator"] = ("pair", np.array([p[2] for p in found], dtype=str))
+    for q in pairs.QUANTITIES:
+        values = np.asarray(data_vars[q][1], dtype=float)
+        ratio = np.full((len(found), nk), np.nan)
+        for m, (_, num, den) in enumerate(found):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio[m] = values[order.index(num)] / values[order.index(den)]
+        data_vars[f"ratio_{q}"] = (("pair", "replicate"), ratio)
+        data_vars.update(_ensemble_vars(ratio, f"ratio_{q}", "pair", confidence))
     out = xr.Dataset(data_vars, coords=coords)
 
     out["axial_strain"].attrs.update(
         units="1", long_name="axial strain (logarithmic, compression positive), common grid")
     out["run"].attrs.update(units="1", long_name="run id")
+    out["replicate"].attrs.update(units="1", long_name="replicate sample (placement seed "
+                                                      "seed + replicate)")
+    out["seed"].attrs.update(units="1", long_name="placement seed of the replicate's sample")
+    out["pair"].attrs.update(units="1", long_name="pair of runs that differ in one thing "
+                                                  "(numerator/denominator)")
+    for name, long in (("pair_kind", "what the pair's runs differ in ("
+                        + "|".join(pairs.KINDS) + ")"),
+                       ("numerator", "run id of the ratio's numerator"),
+                       ("denominator", "run id of the ratio's denominator")):
+        out[name].attrs.update(units="1", long_name=long)
     for name, (units, long) in RUN_COORDS.items():
         out[name].attrs.update(units=units, long_name=long)
     for name in names:
@@ -206,16 +340,27 @@ def gather(run_nc_paths, out_nc, out_csv, axial_grid_points: int = DEFAULT_GRID_
     for name, (units, long) in PSD_VARIABLES.items():
         if name in out:
             out[name].attrs.update(units=units, long_name=long)
-    for name, (units, long) in MEASURES.items():
+    described = {**{k: v for k, v in MEASURES.items()},
+                 **{name: (units, long) for name, units, long in RUN_RECORD.values()},
+                 AT_COMPARE[0]: AT_COMPARE[1:]}
+    for name, (units, long) in described.items():
         out[name].attrs.update(units=units, long_name=long)
-    for name, units, long in RUN_RECORD.values():
-        out[name].attrs.update(units=units, long_name=long)
+    for name in ENSEMBLE:
+        units, long = described[name]
+        for suffix, what in STAT_SUFFIXES.items():
+            out[f"{name}_{suffix}"].attrs.update(units="1" if suffix == "n" else units,
+                                                 long_name=f"{what} {long}")
+    for q, long in pairs.QUANTITIES.items():
+        text = f"ratio numerator/denominator of {long}, per replicate"
+        out[f"ratio_{q}"].attrs.update(units="1", long_name=text)
+        for suffix, what in STAT_SUFFIXES.items():
+            out[f"ratio_{q}_{suffix}"].attrs.update(units="1", long_name=f"{what} the {text}")
     for name in RUN_PROVENANCE:
         if name in out:
             out[name].attrs.update(units="1", long_name=f"{name} of the run")
 
     def prov(key):
-        return _unique(runs[r][1].attrs.get(key, "unknown") for r in order)
+        return _unique(ds.attrs.get(key, "unknown") for _, ds in files.values())
 
     attrs = {
         "title": "DEM undrained triaxial parameter study",
@@ -229,10 +374,14 @@ def gather(run_nc_paths, out_nc, out_csv, axial_grid_points: int = DEFAULT_GRID_
         "final_strain": final_strain,
         "axial_grid_points": int(axial_grid_points),
         "n_runs": n,
+        "n_replicates": nk,
+        "confidence": float(confidence),
         "missing_runs": ",".join(missing),
         "n_missing_runs": len(missing),
         "unexpected_runs": ",".join(unexpected),
         "reproducibility": REPRODUCIBILITY,
+        "pairing": "a ratio is taken per replicate (the two runs share the replicate's "
+                   "sample), its interval across replicates",
         "interpolation": "linear in axial strain; NaN outside each run's strain range "
                          "(no extrapolation)",
     }
@@ -241,16 +390,31 @@ def gather(run_nc_paths, out_nc, out_csv, axial_grid_points: int = DEFAULT_GRID_
         attrs[key] = attr_value(value)
     out.attrs = attrs
 
-    summary = pd.DataFrame({
-        "run": order, "method": coords["method"][1], "contact": coords["contact"][1],
-        "shear_modulus": coords["shear_modulus"][1],
-        "confining_stress": coords["confining_stress"][1],
-        "p_cs": out["p_cs"].to_numpy(), "q_cs": out["q_cs"].to_numpy(),
-        "M_cs": out["M_cs"].to_numpy(), "e_cs": out["e_cs"].to_numpy(),
-        "cs_reached": out["cs_reached"].to_numpy().astype(int),
-        "window": out["cs_window"].to_numpy()}, columns=CS_SUMMARY_COLUMNS)
+    rows = []
+    for i, r in enumerate(order):
+        for j, k in enumerate(reps):
+            if (r, k) not in files:
+                continue
+            row = {"run": r, "replicate": k, "seed": int(seeds[j]),
+                   **{c: coords[c][1][i] for c in ("method", "contact", "shear_modulus",
+                                                    "confining_stress")}}
+            for c in ("e0", "Z0", "consolidation_steps", "p_cs", "q_cs", "M_cs", "e_cs",
+                      "cs_reached", "strain_end", "stopped_at_cs"):
+                row[c] = out[c].values[i, j]
+            row["window"] = out["cs_window"].values[i, j]
+            rows.append(row)
+    summary = pd.DataFrame(rows, columns=CS_SUMMARY_COLUMNS)
+    ensemble = pd.DataFrame({
+        "run": order, **{c: coords[c][1] for c in ("method", "contact", "shear_modulus",
+                                                   "confining_stress", "crushing")},
+        **{f"{q}_{s}": out[f"{q}_{s}"].values for q in ("p_cs", "q_cs", "M_cs", "e_cs", "e0",
+                                                         "Z0", "G_sec_initial")
+           for s in STAT_SUFFIXES}})
     with atomic_output(out_nc) as tmp_nc:
         out.to_netcdf(tmp_nc, engine="netcdf4", format="NETCDF4")
         with atomic_output(out_csv) as tmp_csv:
             summary.to_csv(tmp_csv, index=False)
+            if out_ensemble_csv is not None:
+                with atomic_output(out_ensemble_csv) as tmp_e:
+                    ensemble.to_csv(tmp_e, index=False)
     return out

@@ -31,6 +31,7 @@ import io
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -53,7 +54,7 @@ __all__ = ["FIGURES", "TABLE_KEYS", "PAGES", "output_names", "make_report", "bui
 
 DPI = 150
 FIGURES = figs.FIGURES
-TABLE_KEYS = ("csl", "cs_comparison", "ratios", "scale", "provenance")
+TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "scale", "provenance")
 PAGES = ("report.html", "report.md", "index.html")
 _REQUIRED = ("axial_strain", "method", "contact", "shear_modulus", "confining_stress", "crushing")
 
@@ -153,10 +154,9 @@ def study_csl_attrs(ds: xr.Dataset) -> tuple[dict, str]:
     for name in ("p_cs", "q_cs", "e_cs"):
         if name not in ds:
             return {"csl_status": f"not determined: variable '{name}' absent"}, "not fitted"
-    attrs = csl_mod.study_csl(
-        ds["run"].values, ds["method"].values, ds["contact"].values, ds["shear_modulus"].values,
-        ds["crushing"].values, ds["p_cs"].values, ds["q_cs"].values, ds["e_cs"].values,
-        ds["cs_reached"].values if "cs_reached" in ds else None)
+    from .gather import _csl_attrs  # noqa: PLC0415
+
+    attrs = _csl_attrs(ds)
     return attrs, "computed at report time (the study file has no csl_* attributes)"
 
 
@@ -238,13 +238,60 @@ def _load_study(study_nc: Path):
     return ds
 
 
+def ensemble_view(ds: xr.Dataset) -> tuple[xr.Dataset, dict]:
+    """The study's ensemble means for the figures, and the 95 % band of every series.
+
+    A series (run, replicate, axial_strain) becomes its mean over the replicates where
+    every replicate has a value (the curve ends where the shortest replicate does), with
+    the Student-t interval of that mean as its band; a per-run scalar becomes its
+    ensemble mean; a particle-size distribution is the first replicate's.
+    """
+    import xarray as xr  # noqa: PLC0415
+
+    from .stats import t_half_width  # noqa: PLC0415
+
+    k = ds.sizes.get("replicate", 1)
+    out = xr.Dataset(coords={c: ds[c] for c in ds.coords if "replicate" not in ds[c].dims})
+    band = {}
+    for name, var in ds.data_vars.items():
+        dims = var.dims
+        if dims == ("run", "replicate", "axial_strain"):
+            v = var.values.astype(float)
+            full = np.isfinite(v).all(axis=1)
+            mean = np.where(full, v.mean(axis=1) if k else np.nan, np.nan)
+            out[name] = (("run", "axial_strain"), mean, var.attrs)
+            if k > 1:
+                with np.errstate(invalid="ignore"):
+                    half = t_half_width(1.0, k - 1) * v.std(axis=1, ddof=1) / np.sqrt(k)
+                band[name] = (np.where(full, mean - half, np.nan),
+                              np.where(full, mean + half, np.nan))
+        elif dims == ("run", "replicate"):
+            if f"{name}_mean" in ds:
+                out[name] = ("run", ds[f"{name}_mean"].values, var.attrs)
+            elif var.dtype.kind in "fiu":
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)   # a run with no value
+                    vals = np.nanmean(var.values.astype(float), axis=1)
+                out[name] = ("run", vals, var.attrs)
+            else:                                   # text (provenance): the first replicate's
+                out[name] = var.isel(replicate=0, drop=True)
+        elif len(dims) > 2 and dims[:2] == ("run", "replicate"):
+            out[name] = var.isel(replicate=0, drop=True)
+        elif "replicate" not in dims:
+            out[name] = var
+    out.attrs = dict(ds.attrs)
+    return out, band
+
+
 def build_context(ds: xr.Dataset, reference=None) -> tuple[figs.Context, str]:
     """(the figures' Context for a loaded study dataset, where its CSL fit came from)."""
     ref = reference if isinstance(reference, dict) else load_reference(reference)
     labels = run_labels(ds)
     csl, csl_source = study_csl_attrs(ds)
-    ctx = figs.Context(ds=ds, labels=labels, styles=figs.run_styles(ds) if labels else [],
-                       csl=csl, ref=ref, bm=bm_constants(dict(ds.attrs), ref))
+    mean, band = ensemble_view(ds) if "replicate" in ds.dims else (ds, {})
+    ctx = figs.Context(ds=mean, labels=labels, styles=figs.run_styles(ds) if labels else [],
+                       csl=csl, ref=ref, bm=bm_constants(dict(ds.attrs), ref), band=band,
+                       full=ds)
     return ctx, csl_source
 
 

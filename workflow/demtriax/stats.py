@@ -58,3 +58,37 @@ def mean_ci(values, confidence: float = DEFAULT_CONFIDENCE) -> dict:
     half = t_half_width(se, n - 1, confidence)
     return {"n": n, "mean": mean, "sd": sd, "se": se, "ci_low": mean - half,
             "ci_high": mean + half}
+
+
+VERDICTS = ("consistent", "differs", "unresolved")
+
+
+def verdict(ci_low: float, ci_high: float, paper, relation: str = "=",
+            effect: float | None = None) -> str:
+    """How an interval [ci_low, ci_high] of ours compares with the paper's value.
+
+    relation "=": consistent when the paper's value lies in the interval and the
+    interval is no wider than `effect` (the size of the effect being tested: |ratio - 1|
+    for a ratio, the value itself for a quantity); unresolved when it lies in it but the
+    interval is wider; differs when it lies outside.  "range" (paper = (low, high)):
+    consistent when the interval meets the range, differs otherwise.  "<" / ">" (a bound):
+    consistent when the whole interval is on the paper's side, differs when the whole
+    interval is on the other side, else unresolved.  Without an interval (one
+    replicate) nothing is resolved.
+    """
+    if paper is None:
+        return "—"
+    if not (math.isfinite(ci_low) and math.isfinite(ci_high)):
+        return "unresolved"
+    if relation == "range":
+        lo, hi = paper
+        return "consistent" if ci_high >= lo and ci_low <= hi else "differs"
+    x = float(paper)
+    if relation == "<":
+        return "consistent" if ci_high < x else ("differs" if ci_low > x else "unresolved")
+    if relation == ">":
+        return "consistent" if ci_low > x else ("differs" if ci_high < x else "unresolved")
+    if not ci_low <= x <= ci_high:
+        return "differs"
+    scale = abs(x) if effect is None else abs(effect)
+    return "consistent" if ci_high - ci_low <= scale else "unresolved"

@@ -1,17 +1,19 @@
-"""The report's tables: this study beside the paper (values from the reference file).
+"""The report's tables: this study's ensembles beside the paper (values from the reference
+file), each comparison with its verdict (demtriax.stats.verdict).
 
-Every table is a ``Table``: a title, display header and rows (strings), the
-same content as a machine-readable ``pandas.DataFrame`` (numbers in SI units,
-the paper's values exactly as in the reference file) and notes.
+Every table is a ``Table``: a title, display header and rows (strings), the same content
+as a machine-readable ``pandas.DataFrame`` (numbers in SI units, the paper's values
+exactly as in the reference file) and notes.  Our values are ensemble means over the
+study's replicates with their 95 % Student-t intervals; the paper's are single
+realisations at N = 28,309, so they carry noise of their own.
 
-* ``critical_state_table``: per run, p'_cs, q_cs, M_cs, e_cs, Z, Z_m, φ_d at
-  critical state, overlaps -- each beside the paper's value (a number, a range
-  or a bound; "—" where the paper gives none);
-* ``ratio_table``: rough/smooth, BM/CV, reduced-G/G and crushing/no-crushing
-  ratios between this study's runs, beside the paper's ratio;
-* ``csl_table``: the critical-state-line fit (M with its interval, λ, Γ);
-* ``scale_table``: the scale of the study (N, size range, d50, rate, I);
-* ``provenance_table``: per run, wall time, steps, time step, versions, commit.
+* ``critical_state_table``: per run, e0, p'_cs, q_cs, M_cs, e_cs (mean +- half-width);
+* ``micro_table``: per run, Z, Z_m, phi_d at critical state and the overlaps;
+* ``ratio_table``: the paired ratios (BM/CV, rough/smooth, reduced G/G, crushed/uncrushed)
+  taken per replicate, beside the paper's ratio;
+* ``csl_table``: the critical-state-line fit (M with its interval, lambda, Gamma);
+* ``scale_table``: the scale of the study (N, replicates, size range, d50, rate, I);
+* ``provenance_table``: per run and replicate, time, steps, time step, seed.
 """
 
 from __future__ import annotations
@@ -23,15 +25,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import pairs
 from .csl import SHEAR_METHODS, friction_angle_deg
 from .figures import display_order
-from .reference import paper_run
 from .paths import REPO
+from .reference import paper_run
+from .stats import verdict
 
-__all__ = ["Table", "fmt", "critical_state_table", "ratio_table", "csl_table", "scale_table",
-           "provenance_table", "all_tables", "NOT_GIVEN"]
+__all__ = ["Table", "fmt", "critical_state_table", "micro_table", "ratio_table", "csl_table",
+           "scale_table", "provenance_table", "all_tables", "NOT_GIVEN", "SINGLE_REALISATIONS"]
 
 NOT_GIVEN = "—"
+SINGLE_REALISATIONS = ("The paper's values are single realisations of its full-scale scene "
+                       "(28,309 spheres): they carry sample noise of their own.")
 
 
 @dataclass
@@ -58,6 +64,15 @@ def fmt(value, scale=1.0, digits=4) -> str:
     return f"{v / scale:.{digits}g}"
 
 
+def fmt_ci(mean, lo, hi, scale=1.0, digits=3) -> str:
+    """'mean ± half-width' of an interval, or the mean alone without one."""
+    if not math.isfinite(float(mean)):
+        return "n/a"
+    if not (math.isfinite(float(lo)) and math.isfinite(float(hi))):
+        return f"{fmt(mean, scale, digits)} (1 replicate)"
+    return f"{fmt(mean, scale, digits)} ± {fmt(0.5 * (hi - lo), scale, 2)}"
+
+
 def _col(ds, name, n, dtype=float):
     if name in ds:
         return ds[name].values.astype(dtype)
@@ -71,27 +86,18 @@ def _runs(ds):
             ds["crushing"].values.astype(int))
 
 
-# --------------------------------------------------------------------------- #
-# critical state, per run
-# --------------------------------------------------------------------------- #
-# key, header, study variable, scale, unit
-_CS_QUANTITIES = [
-    ("p_cs", "p'_cs [MPa]", "p_cs", 1e6, "Pa"),
-    ("q_cs", "q_cs [MPa]", "q_cs", 1e6, "Pa"),
-    ("M_cs", "M_cs", "M_cs", 1.0, "1"),
-    ("e_cs", "e_cs", "e_cs", 1.0, "1"),
-    ("Z_cs", "Z at CS", "coordination_cs", 1.0, "1"),
-    ("Zm_cs", "Z_m at CS", "mech_coordination_cs", 1.0, "1"),
-    ("phid_cs", "φ_d at CS", "fabric_dev_cs", 1.0, "1"),
-    ("overlap_mean_cs", "mean overlap at CS [%]", "overlap_mean_cs", 0.01, "1"),
-    ("overlap_max_peak", "largest overlap [%]", "overlap_max_peak", 0.01, "1"),
-]
+def _ens(ds, name, i):
+    """(mean, ci_low, ci_high, n) of an ensemble variable of run (or pair) i."""
+    return tuple(float(ds[f"{name}_{s}"].values[i]) for s in ("mean", "ci_low", "ci_high", "n"))
 
 
+# --------------------------------------------------------------------------- #
+# the paper's value of a run's quantity
+# --------------------------------------------------------------------------- #
 def _paper_cs(ref, quantity, method, contact, g, crushing):
     """(value, low, high, relation, source) of the paper for one run's quantity, or None."""
     trends = ref.get("trends", {})
-    undrained = method in ("CV", "BM") and not crushing
+    undrained = method in pairs.UNDRAINED and not crushing
     if quantity in ("p_cs", "q_cs"):
         run = paper_run(ref, method, contact, g, crushing)
         key = f"{quantity}_Pa"
@@ -104,8 +110,9 @@ def _paper_cs(ref, quantity, method, contact, g, crushing):
             v = float(trends["stress_ratio_cs_M"])
             return v, v, v, "=", "trends.stress_ratio_cs_M"
         return None
-    ranges = {"Z_cs": "coordination_cs_range", "Zm_cs": "mech_coordination_cs_range",
-              "phid_cs": "fabric_dev_cs_range"}
+    ranges = {"coordination_cs": "coordination_cs_range",
+              "mech_coordination_cs": "mech_coordination_cs_range",
+              "fabric_dev_cs": "fabric_dev_cs_range"}
     if quantity in ranges:
         rng = trends.get(ranges[quantity])
         if undrained and rng is not None:
@@ -137,6 +144,14 @@ def _paper_text(p, scale):
     return f"> {fmt(lo, scale)}"
 
 
+def _verdict_of(p, lo, hi):
+    if p is None:
+        return NOT_GIVEN
+    v, plo, phi, rel, _ = p
+    paper = {"=": v, "range": (plo, phi), "<": phi, ">": plo}[rel]
+    return verdict(lo, hi, paper, rel)
+
+
 def _shown_path(path) -> str:
     """A path relative to the project if inside it (no machine-specific prefix)."""
     if not path:
@@ -147,137 +162,142 @@ def _shown_path(path) -> str:
         return str(path)
 
 
-def critical_state_table(ds, labels, ref) -> Table:
+def _per_run_table(key, title, quantities, ds, labels, ref, notes) -> Table:
     n, ids, method, contact, g, crush = _runs(ds)
-    reached = _col(ds, "cs_reached", n)
-    header = ["run"]
-    groups = [("", 1)]
-    for _, head, *_ in _CS_QUANTITIES:
-        header += ["this study", "paper"]
-        groups.append((head, 2))
-    header.append("CS reached")
-    groups.append(("", 1))
+    header, groups = ["run"], [("", 1)]
+    for _, head, *_ in quantities:
+        header += ["this study", "paper", "verdict"]
+        groups.append((head, 3))
     rows, records = [], []
     for i in display_order(ds):
         row = [labels[i]]
-        for key, _, var, scale, unit in _CS_QUANTITIES:
-            ours = _col(ds, var, n)[i]
-            p = _paper_cs(ref, key, method[i], contact[i], g[i], crush[i])
-            row += [fmt(ours, scale), _paper_text(p, scale)]
-            v, lo, hi, rel, src = p if p is not None else (math.nan,) * 3 + ("", "")
-            records.append({"run": ids[i], "label": labels[i], "quantity": key, "unit": unit,
-                            "study": float(ours), "paper": v, "paper_low": lo, "paper_high": hi,
-                            "paper_relation": rel, "paper_source": src,
-                            "study_over_paper": float(ours) / v if rel == "=" and v else math.nan})
-        r = reached[i]
-        row.append("n/a" if not math.isfinite(r) else ("yes" if int(r) else "no"))
+        for q, _, scale, unit in quantities:
+            mean, lo, hi, k = _ens(ds, q, i)
+            p = _paper_cs(ref, q, method[i], contact[i], g[i], crush[i])
+            v = _verdict_of(p, lo, hi)
+            row += [fmt_ci(mean, lo, hi, scale), _paper_text(p, scale), v]
+            pv, plo, phi, rel, src = p if p is not None else (math.nan,) * 3 + ("", "")
+            records.append({"run": ids[i], "label": labels[i], "quantity": q, "unit": unit,
+                            "mean": mean, "ci_low": lo, "ci_high": hi, "n": k, "paper": pv,
+                            "paper_low": plo, "paper_high": phi, "paper_relation": rel,
+                            "paper_source": src, "verdict": v})
         rows.append(row)
-    notes = [
-        "Critical state (CS): means over each run's final axial-strain window; 'CS reached' "
-        "says whether the rates over that window passed the critical-state check.",
-        "Paper values: full scale (28,309 spheres); p'_cs and q_cs per run where the text gives "
-        "them; M = 0.72 for all runs; the ranges and bounds of Z, Z_m, φ_d and the overlaps are "
-        "over the paper's eight undrained runs. — : the paper gives no value.",
-        f"Reference file: {_shown_path(ref.get('_path'))}",
-    ]
-    return Table("cs_comparison", "Critical state per run, beside the paper", header, rows,
-                 pd.DataFrame.from_records(records, columns=[
-                     "run", "label", "quantity", "unit", "study", "paper", "paper_low",
-                     "paper_high", "paper_relation", "paper_source", "study_over_paper"]),
-                 notes, groups)
+    return Table(key, title, header, rows, pd.DataFrame.from_records(records, columns=[
+        "run", "label", "quantity", "unit", "mean", "ci_low", "ci_high", "n", "paper",
+        "paper_low", "paper_high", "paper_relation", "paper_source", "verdict"]), notes, groups)
+
+
+# key, header, scale, unit
+_CS_QUANTITIES = [
+    ("e0", "e0 (start of shear)", 1.0, "1"),
+    ("p_cs", "p'_cs [MPa]", 1e6, "Pa"),
+    ("q_cs", "q_cs [MPa]", 1e6, "Pa"),
+    ("M_cs", "M_cs", 1.0, "1"),
+    ("e_cs", "e_cs", 1.0, "1"),
+]
+_MICRO_QUANTITIES = [
+    ("coordination_cs", "Z at CS", 1.0, "1"),
+    ("mech_coordination_cs", "Z_m at CS", 1.0, "1"),
+    ("fabric_dev_cs", "φ_d at CS", 1.0, "1"),
+    ("overlap_mean_cs", "mean overlap at CS [%]", 0.01, "1"),
+    ("overlap_max_peak", "largest overlap [%]", 0.01, "1"),
+]
+_VERDICT_NOTE = ("Verdict: consistent = the paper's value lies in our 95 % interval (and the "
+                 "interval is no wider than the value); differs = it lies outside; unresolved = "
+                 "it lies inside an interval too wide to test it, or there is one replicate. "
+                 "For the paper's ranges and bounds: whether our interval meets the range, or "
+                 "lies on the bound's side.")
+
+
+def critical_state_table(ds, labels, ref) -> Table:
+    k = ds.sizes.get("replicate", 1)
+    notes = [f"Means over {k} replicate(s) ± the half-width of their 95 % Student-t interval. "
+             "Critical state (CS): means over each run's final axial-strain window. e0: the "
+             "void ratio the run starts shearing from (its stationary prepared state).",
+             "Paper values: p'_cs and q_cs per run where the text gives them; M = 0.72 for "
+             "all runs. " + SINGLE_REALISATIONS, _VERDICT_NOTE,
+             f"Reference file: {_shown_path(ref.get('_path'))}"]
+    return _per_run_table("cs_comparison", "Critical state per run, beside the paper",
+                          _CS_QUANTITIES, ds, labels, ref, notes)
+
+
+def micro_table(ds, labels, ref) -> Table:
+    notes = ["Means over the replicates ± the half-width of their 95 % interval. The paper's "
+             "ranges and bounds of Z, Z_m, φ_d and the overlaps are over its eight undrained "
+             "runs. " + SINGLE_REALISATIONS, _VERDICT_NOTE]
+    return _per_run_table("micro", "Micro-scale measures at critical state, beside the paper",
+                          _MICRO_QUANTITIES, ds, labels, ref, notes)
 
 
 # --------------------------------------------------------------------------- #
-# ratios between runs
+# paired ratios
 # --------------------------------------------------------------------------- #
-def _pairs(ds):
-    """(kind, numerator index, denominator index) of the comparable pairs of runs."""
-    n, _, method, contact, g, crush = _runs(ds)
-    und = [i for i in display_order(ds) if method[i] in ("CV", "BM")]
-    same_g = lambda i, j: math.isclose(g[i], g[j], rel_tol=1e-9)  # noqa: E731
-    out = []
-    for i in und:
-        for j in und:
-            if crush[i] or crush[j]:
-                continue
-            if contact[i] == "rough" and contact[j] == "smooth" and method[i] == method[j] \
-                    and same_g(i, j):
-                out.append(("rough/smooth", i, j))
-            if method[i] == "BM" and method[j] == "CV" and contact[i] == contact[j] and same_g(i, j):
-                out.append(("BM/CV", i, j))
-            if method[i] == method[j] and contact[i] == contact[j] and g[i] < g[j] \
-                    and not same_g(i, j):
-                out.append(("reduced G/G", i, j))
-    for i in und:
-        if crush[i]:
-            for j in und:
-                if not crush[j] and method[i] == method[j] and contact[i] == contact[j] \
-                        and same_g(i, j):
-                    out.append(("crushing/no crushing", i, j))
-    kinds = ("rough/smooth", "BM/CV", "reduced G/G", "crushing/no crushing")
-    return sorted(out, key=lambda t: kinds.index(t[0]))
-
-
-def _value_at_strain(ds, name, i, strain):
-    x = ds["axial_strain"].values.astype(float)
-    y = ds[name].values[i].astype(float)
-    ok = np.isfinite(y)
-    if not ok.any() or strain < x[ok][0] or strain > x[ok][-1]:
-        return math.nan
-    return float(np.interp(strain, x[ok], y[ok]))
+def _paper_ratio(ref, ds, kind, num, den, quantity):
+    """(the paper's ratio for this pair and quantity, source) or (nan, "")."""
+    trends, crushing = ref.get("trends", {}), ref.get("crushing", {})
+    if quantity == "p_eff_at_15pct":
+        red = crushing.get("p_reduction_at_15pct")
+        if kind == "crushed/uncrushed" and red is not None:
+            return 1.0 - float(red), "1 - crushing.p_reduction_at_15pct"
+        return math.nan, ""
+    if quantity == "G_sec_initial":
+        key = {"rough/smooth": "rough_initial_stiffness_reduction",
+               "reduced G/G": "reduced_G_initial_stiffness_reduction"}.get(kind)
+        if key and key in trends:
+            return 1.0 - float(trends[key]), f"1 - trends.{key}"
+        return math.nan, ""
+    if kind == "crushed/uncrushed":
+        return math.nan, ""
+    runs = {str(r): i for i, r in enumerate(ds["run"].values)}
+    a, b = runs[num], runs[den]
+    pa = paper_run(ref, str(ds["method"].values[a]), str(ds["contact"].values[a]),
+                   float(ds["shear_modulus"].values[a]))
+    pb = paper_run(ref, str(ds["method"].values[b]), str(ds["contact"].values[b]),
+                   float(ds["shear_modulus"].values[b]))
+    key = f"{quantity}_Pa"
+    if pa is not None and pb is not None and key in pa and key in pb:
+        return float(pa[key]) / float(pb[key]), f"runs[].{key}"
+    return math.nan, ""
 
 
 def ratio_table(ds, labels, ref) -> Table:
-    n, ids, method, contact, g, crush = _runs(ds)
-    trends = ref.get("trends", {})
-    crushing = ref.get("crushing", {})
-    header = ["ratio", "numerator", "denominator", "quantity", "this study", "paper"]
+    header = ["ratio", "numerator", "denominator", "quantity", "this study", "paper",
+              "verdict"]
+    label_of = {str(r): labels[i] for i, r in enumerate(ds["run"].values)}
     rows, records = [], []
-    for kind, i, j in _pairs(ds):
-        quantities = []
-        if kind == "crushing/no crushing":
-            a = _value_at_strain(ds, "p_eff", i, 0.15)
-            b = _value_at_strain(ds, "p_eff", j, 0.15)
-            red = crushing.get("p_reduction_at_15pct")
-            quantities.append(("p' at 15 % axial strain", a / b if b else math.nan,
-                               1.0 - float(red) if red is not None else math.nan,
-                               "1 - crushing.p_reduction_at_15pct" if red is not None else ""))
-        else:
-            pi = paper_run(ref, method[i], contact[i], g[i], crush[i])
-            pj = paper_run(ref, method[j], contact[j], g[j], crush[j])
-            for q, label in (("p_cs", "p'_cs"), ("q_cs", "q_cs")):
-                key = f"{q}_Pa"
-                ours = _col(ds, q, n)
-                paper = (float(pi[key]) / float(pj[key])
-                         if pi is not None and pj is not None and key in pi and key in pj
-                         else math.nan)
-                quantities.append((label, ours[i] / ours[j] if ours[j] else math.nan, paper,
-                                   f"runs[].{key}" if math.isfinite(paper) else ""))
-            red_key = {"rough/smooth": "rough_initial_stiffness_reduction",
-                       "reduced G/G": "reduced_G_initial_stiffness_reduction"}.get(kind)
-            gs = _col(ds, "G_sec_initial", n)
-            red = trends.get(red_key) if red_key else None
-            quantities.append(("initial G_sec", gs[i] / gs[j] if gs[j] else math.nan,
-                               1.0 - float(red) if red is not None else math.nan,
-                               f"1 - trends.{red_key}" if red is not None else ""))
-        for label, ours, paper, src in quantities:
-            rows.append([kind, labels[i], labels[j], label, fmt(ours, digits=3),
-                         fmt(paper, digits=3) if math.isfinite(paper) else NOT_GIVEN])
-            records.append({"ratio": kind, "numerator": ids[i], "denominator": ids[j],
-                            "quantity": label, "study": float(ours), "paper": float(paper),
-                            "paper_source": src})
-    notes = ["Pairs differ in one thing only (contact, method, G or crushing). The paper's ratio "
-             "is formed from its values for the same two runs (reference file), or from the "
-             "reductions it states; — : the paper gives no value for that pair.",
-             "Initial G_sec: the secant modulus at each run's first sample after the start of "
+    n_pairs = ds.sizes.get("pair", 0)
+    for m in range(n_pairs):
+        kind = str(ds["pair_kind"].values[m])
+        num, den = str(ds["numerator"].values[m]), str(ds["denominator"].values[m])
+        quantities = (["p_eff_at_15pct"] if kind == "crushed/uncrushed"
+                      else ["p_cs", "q_cs", "G_sec_initial"])
+        for q in quantities:
+            mean, lo, hi, k = _ens(ds, f"ratio_{q}", m)
+            paper, src = _paper_ratio(ref, ds, kind, num, den, q)
+            v = (verdict(lo, hi, paper, "=", effect=abs(paper - 1.0))
+                 if math.isfinite(paper) else NOT_GIVEN)
+            rows.append([kind, label_of[num], label_of[den], pairs.QUANTITIES[q],
+                         fmt_ci(mean, lo, hi), fmt(paper, digits=3) if math.isfinite(paper)
+                         else NOT_GIVEN, v])
+            records.append({"ratio": kind, "numerator": num, "denominator": den, "quantity": q,
+                            "mean": mean, "ci_low": lo, "ci_high": hi, "n": k, "paper": paper,
+                            "paper_source": src, "verdict": v})
+    notes = ["Each ratio is taken per replicate (the two runs share the replicate's sample), "
+             "then its mean ± the half-width of the 95 % Student-t interval across replicates. "
+             "The paper's ratio is formed from its values for the same two runs, or from the "
+             "reductions it states. " + SINGLE_REALISATIONS,
+             "Verdict: consistent = the paper's ratio lies in our interval and the interval is "
+             "no wider than the effect |ratio - 1|; differs = it lies outside; unresolved = "
+             "inside an interval wider than the effect.",
+             "Initial G_sec: the secant modulus at each run's first output after the start of "
              "shearing (the paper's at ε_q = 10⁻³ %)."]
     if not rows:
         notes.insert(0, "No comparable pairs of runs in this study (rough/smooth, BM/CV, "
-                        "reduced G/G or crushing/no crushing).")
-    return Table("ratios", "Ratios between runs, beside the paper", header, rows,
-                 pd.DataFrame.from_records(records, columns=["ratio", "numerator", "denominator",
-                                                             "quantity", "study", "paper",
-                                                             "paper_source"]), notes)
+                        "reduced G/G or crushed/uncrushed).")
+    return Table("ratios", "Paired ratios between runs, beside the paper", header, rows,
+                 pd.DataFrame.from_records(records, columns=[
+                     "ratio", "numerator", "denominator", "quantity", "mean", "ci_low",
+                     "ci_high", "n", "paper", "paper_source", "verdict"]), notes)
 
 
 # --------------------------------------------------------------------------- #
@@ -292,40 +312,43 @@ def csl_table(csl: dict, ref) -> Table:
     def ci(lo, hi):
         return f"[{fmt(g(lo))}, {fmt(g(hi))}]" if math.isfinite(g(lo)) else "n/a"
 
+    m_verdict = (verdict(g("csl_M_ci_low"), g("csl_M_ci_high"), m_paper)
+                 if math.isfinite(m_paper) else NOT_GIVEN)
     p_ref = g("csl_p_ref")
     rows = [
         ["M (q = M p')", fmt(g("csl_M")), ci("csl_M_ci_low", "csl_M_ci_high"),
-         fmt(m_paper) if math.isfinite(m_paper) else NOT_GIVEN],
+         fmt(m_paper) if math.isfinite(m_paper) else NOT_GIVEN, m_verdict],
         ["φ_cs [°] (sin φ = 3M/(6+M))", fmt(g("csl_phi_cs_deg")), "",
-         fmt(friction_angle_deg(m_paper)) if math.isfinite(m_paper) else NOT_GIVEN],
+         fmt(friction_angle_deg(m_paper)) if math.isfinite(m_paper) else NOT_GIVEN, ""],
         ["λ (e = Γ − λ ln(p'/p_ref))", fmt(g("csl_lambda")),
-         ci("csl_lambda_ci_low", "csl_lambda_ci_high"), NOT_GIVEN],
+         ci("csl_lambda_ci_low", "csl_lambda_ci_high"), NOT_GIVEN, NOT_GIVEN],
         [f"Γ (p_ref = {fmt(p_ref, 1e3)} kPa)", fmt(g("csl_Gamma")),
-         ci("csl_Gamma_ci_low", "csl_Gamma_ci_high"), NOT_GIVEN],
-        ["R² of the e–ln p' fit", fmt(g("csl_e_r2")), "", NOT_GIVEN],
-        ["end states used for M", fmt(csl.get("csl_M_n")), "", ""],
-        ["end states used for λ, Γ", fmt(csl.get("csl_e_n")), "", ""],
+         ci("csl_Gamma_ci_low", "csl_Gamma_ci_high"), NOT_GIVEN, NOT_GIVEN],
+        ["R² of the e–ln p' fit", fmt(g("csl_e_r2")), "", NOT_GIVEN, ""],
+        ["end states used for M", fmt(csl.get("csl_M_n")), "", "", ""],
+        ["end states used for λ, Γ", fmt(csl.get("csl_e_n")), "", "", ""],
     ]
-    header = ["quantity", "this study", f"{conf:.0%} interval", "paper"]
+    header = ["quantity", "this study", f"{conf:.0%} interval", "paper", "verdict"]
     data = pd.DataFrame([
         {"quantity": "M", "study": g("csl_M"), "ci_low": g("csl_M_ci_low"),
-         "ci_high": g("csl_M_ci_high"), "paper": m_paper},
+         "ci_high": g("csl_M_ci_high"), "paper": m_paper, "verdict": m_verdict},
         {"quantity": "phi_cs_deg", "study": g("csl_phi_cs_deg"), "ci_low": math.nan,
-         "ci_high": math.nan, "paper": friction_angle_deg(m_paper)},
+         "ci_high": math.nan, "paper": friction_angle_deg(m_paper), "verdict": ""},
         {"quantity": "lambda", "study": g("csl_lambda"), "ci_low": g("csl_lambda_ci_low"),
-         "ci_high": g("csl_lambda_ci_high"), "paper": math.nan},
+         "ci_high": g("csl_lambda_ci_high"), "paper": math.nan, "verdict": NOT_GIVEN},
         {"quantity": "Gamma", "study": g("csl_Gamma"), "ci_low": g("csl_Gamma_ci_low"),
-         "ci_high": g("csl_Gamma_ci_high"), "paper": math.nan},
+         "ci_high": g("csl_Gamma_ci_high"), "paper": math.nan, "verdict": NOT_GIVEN},
     ])
     notes = [
         f"Status: {csl.get('csl_status', 'n/a')}.",
+        "Fitted through every replicate's end state of every run it uses.",
         f"Runs for M: {csl.get('csl_M_runs') or 'none'}.",
         f"Runs for λ, Γ (reference line, G = {fmt(g('csl_reference_G'), 1e9)} GPa): "
         f"{csl.get('csl_e_runs') or 'none'}.",
         f"M weighting: {csl.get('csl_M_weighting', 'n/a')} (relative: mean of q/p', every end "
         f"state counts equally); t interval with n − 1 degrees of freedom.",
         "The paper gives M = 0.72 (which it states as 18.8°) and no λ or Γ; its φ_cs here is "
-        "computed from its M.",
+        "computed from its M. " + SINGLE_REALISATIONS,
     ]
     if csl.get("csl_not_reached"):
         notes.append(f"Critical-state check not passed (final-window means used): "
@@ -371,6 +394,7 @@ def scale_table(ds, ref) -> Table:
          f"< {paper('max_inertial_number', digits=2)}"],
         ["final axial strain", fmt(ds.attrs.get("final_strain")), "0.25"],
         ["runs", str(n), "8 + 1 crushing + 5 for the CSL"],
+        ["replicate samples", str(ds.sizes.get("replicate", 1)), "1"],
     ]
     data = pd.DataFrame([
         {"quantity": "n_particles", "study": _span(col("sample_n_particles"))[1],
@@ -393,41 +417,46 @@ def scale_table(ds, ref) -> Table:
 
 
 def provenance_table(ds, labels) -> Table:
+    """Per run and replicate: seed, times, steps, where it ended, time step, largest I."""
     n, ids, *_ = _runs(ds)
+    reps = [int(k) for k in ds["replicate"].values] if "replicate" in ds else [0]
     col = lambda name: _col(ds, name, n)  # noqa: E731
-    sval = lambda name, i: str(ds[name].values[i]) if name in ds else "n/a"  # noqa: E731
     wall, steps, dt, imax = col("wall_time_s"), col("n_steps"), col("timestep_s"), \
         col("inertial_number_max")
     cpu, pred, end = col("cpu_time_s"), col("predicted_cpu_time_s"), col("strain_end")
-    header = ["run", "label", "wall time [s]", "CPU time [s]", "cost model [s]",
-              "model/measured", "steps", "end strain", "steps/s", "Δt [s]", "largest I", "seed",
-              "LAMMPS", "package", "commit", "config hash"]
+    stopped, cons = col("stopped_at_cs"), col("consolidation_steps")
+    seeds = ds["seed"].values if "seed" in ds else np.full(len(reps), -1)
+    header = ["run", "replicate", "seed", "wall time [s]", "CPU time [s]", "cost model [s]",
+              "model/measured", "compression steps", "shear steps", "end strain",
+              "stopped at CS", "Δt [s]", "largest I"]
     rows, records = [], []
     for i in display_order(ds):
-        rate = steps[i] / wall[i] if wall[i] > 0 else math.nan
-        ratio = pred[i] / cpu[i] if cpu[i] > 0 else math.nan
-        rows.append([ids[i], labels[i], fmt(wall[i], digits=4), fmt(cpu[i], digits=4),
-                     fmt(pred[i], digits=4), fmt(ratio, digits=3), fmt(steps[i], digits=9),
-                     fmt(end[i], digits=3),
-                     fmt(rate, digits=3), fmt(dt[i], digits=3), fmt(imax[i], digits=2),
-                     sval("seed", i), sval("lammps_version", i), sval("package_version", i),
-                     sval("git_commit", i), sval("config_hash", i)])
-        records.append({"run": ids[i], "wall_time_s": wall[i], "cpu_time_s": cpu[i],
-                        "predicted_cpu_time_s": pred[i], "model_over_measured": ratio,
-                        "n_steps": steps[i], "strain_end": end[i],
-                        "steps_per_s": rate, "timestep_s": dt[i], "inertial_number_max": imax[i],
-                        "seed": sval("seed", i), "lammps_version": sval("lammps_version", i),
-                        "package_version": sval("package_version", i),
-                        "git_commit": sval("git_commit", i), "config_hash": sval("config_hash", i)})
+        for j, k in enumerate(reps):
+            if not math.isfinite(wall[i, j]):
+                continue
+            ratio = pred[i, j] / cpu[i, j] if cpu[i, j] > 0 else math.nan
+            rows.append([labels[i], str(k), str(int(seeds[j])), fmt(wall[i, j], digits=4),
+                         fmt(cpu[i, j], digits=4), fmt(pred[i, j], digits=4),
+                         fmt(ratio, digits=3), fmt(cons[i, j], digits=9),
+                         fmt(steps[i, j], digits=9), fmt(end[i, j], digits=3),
+                         "yes" if stopped[i, j] == 1 else "no", fmt(dt[i, j], digits=3),
+                         fmt(imax[i, j], digits=2)])
+            records.append({"run": ids[i], "replicate": k, "seed": int(seeds[j]),
+                            "wall_time_s": wall[i, j], "cpu_time_s": cpu[i, j],
+                            "predicted_cpu_time_s": pred[i, j], "model_over_measured": ratio,
+                            "consolidation_steps": cons[i, j], "n_steps": steps[i, j],
+                            "strain_end": end[i, j], "stopped_at_cs": stopped[i, j],
+                            "timestep_s": dt[i, j], "inertial_number_max": imax[i, j]})
     total = float(np.nansum(wall)) if n else 0.0
-    return Table("provenance", "Runs: wall time and provenance", header, rows,
+    return Table("provenance", "Runs: time, steps and seeds", header, rows,
                  pd.DataFrame.from_records(records, columns=[
-                     "run", "wall_time_s", "cpu_time_s", "predicted_cpu_time_s",
-                     "model_over_measured", "n_steps", "strain_end", "steps_per_s", "timestep_s",
-                     "inertial_number_max", "seed", "lammps_version", "package_version",
-                     "git_commit", "config_hash"]),
+                     "run", "replicate", "seed", "wall_time_s", "cpu_time_s",
+                     "predicted_cpu_time_s", "model_over_measured", "consolidation_steps",
+                     "n_steps", "strain_end", "stopped_at_cs", "timestep_s",
+                     "inertial_number_max"]),
                  [f"Total wall time of the runs: {total:.4g} s (LAMMPS runs only; runs may "
-                  f"have run in parallel).", _cost_model_note(pred, cpu)])
+                  f"have run in parallel). Versions and the commit are in the provenance "
+                  f"section.", _cost_model_note(pred.ravel(), cpu.ravel())])
 
 
 def _cost_model_note(pred, cpu) -> str:
@@ -444,4 +473,5 @@ def _cost_model_note(pred, cpu) -> str:
 
 def all_tables(ds, labels, ref, csl) -> list[Table]:
     return [csl_table(csl, ref), critical_state_table(ds, labels, ref),
-            ratio_table(ds, labels, ref), scale_table(ds, ref), provenance_table(ds, labels)]
+            micro_table(ds, labels, ref), ratio_table(ds, labels, ref), scale_table(ds, ref),
+            provenance_table(ds, labels)]
