@@ -5,8 +5,8 @@
 
 The scene is the paper's: 28,309 spheres on the project's grading curve (0.1-1.0 mm),
 G = 29 GPa, isotropically compressed to 150 kPa with mu = 0 by the workflow's own
-stages (demtriax.runner.make_sample and prepare, on 2 ranks; cached in build/bench/scaling/,
-delete it to rebuild).  The timed part is a CV shear at 1 /s with mu = 0.25 and
+stages (demtriax.runner.make_sample and prepare, on 2 ranks, to a stationary state; cached
+in build/bench/scaling/, delete it to rebuild).  The timed part is a CV shear at 1 /s with mu = 0.25 and
 pair triax/contact (the production law), the same number of steps on 1 and on 2
 ranks, in one run of this script on one machine.  It prints the wall time of the
 LAMMPS loop ("Loop time") for each rank count, the speed-up t1/t2 and the
@@ -74,12 +74,14 @@ def prepared_scene(cfg: dict) -> tuple[Path, dict]:
 
     WORK.mkdir(parents=True, exist_ok=True)
     loose, loose_info = WORK / "loose.data", WORK / "loose.json"
-    dense, dense_info = WORK / "dense.data", WORK / "dense.json"
+    [prep] = study.preparations(cfg)            # smooth, 29 GPa
+    dense, dense_info = WORK / f"{prep}.data", WORK / f"{prep}.json"
     if not dense.exists():
         print("preparing the 28k scene (once; several minutes) ...", flush=True)
-        runner.make_sample(stages.sample_settings(cfg), loose, loose_info)
-        runner.prepare(stages.prepare_settings(cfg), loose, loose_info, PLUGIN, dense,
-                       dense_info, WORK / "prepare.log", ranks=2)
+        runner.make_sample(stages.sample_settings(cfg, 0), loose, loose_info)
+        runner.prepare(stages.prepare_settings(cfg, prep), loose, loose_info, PLUGIN,
+                       WORK / f"{prep}.restart", dense, dense_info, WORK / "prepare.log",
+                       ranks=2)
     return dense, json.loads(dense_info.read_text())
 
 

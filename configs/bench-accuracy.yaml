@@ -9,7 +9,7 @@ seed: 20200401
 lammps:
   ranks: 1
   neighbor: bin
-# the smoke scene (configs/smoke.yaml)
+# the smoke scene (configs/smoke.yaml) at 1000 particles, one sample per case
 material:
   density: 2675
   poisson_ratio: 0.2
@@ -26,14 +26,14 @@ preparation:
   shear_modulus: 2.9e10
   max_rate: 500.0
   tolerance: 0.005
-shear:                     # the smoke study's shearing, stop at critical state included
+shear:                     # the smoke study's shearing, with the default stop at critical state
   strain_rate: 50.0
   final_strain: 0.25
   timestep_fraction: 0.2
   output_strain: 0.0025
-  cs_window: 0.03
-  cs_rate_tol: 0.10
-  cs_e_tol: 0.005
+  cs_window: 0.05
+  cs_rate_tol: 0.02
+  cs_e_tol: 0.002
   stop_at_cs: true
   cs_min_strain: 0.15
 bm:
@@ -68,7 +68,7 @@ benchmark:
       neighbor-multi: {lammps.neighbor: multi}
       skin-0.1: {lammps.skin_fraction: 0.1}
       skin-1.0: {lammps.skin_fraction: 1.0}
-      # output interval; 0.01 would leave 3 outputs in the 0.03 window (critical_state needs 5)
+      # output interval; 0.01 would leave 5 outputs in the 0.05 window (too few for its trend)
       output-0.001: {shear.output_strain: 0.001}
       output-0.005: {shear.output_strain: 0.005}
       no-stop: {shear.stop_at_cs: false}            # the full 25 % of axial strain

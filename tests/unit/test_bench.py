@@ -208,7 +208,7 @@ def test_cause_kinds():
     assert bench.cause_kind("ERROR: Fix triax: the kinetic energy 1 J exceeds ...") == "kinetic energy"
     assert bench.cause_kind("ERROR: Fix triax: the servo cannot hold its target: ...") == "servo"
     assert bench.cause_kind("ERROR: Lost atoms: original 1000 current 998") == "lost atoms"
-    assert bench.cause_kind("ERROR: isotropic servo did not settle at 1e9 Pa within ...") == "not settled"
+    assert bench.cause_kind("ERROR: the isotropic consolidation to 1e9 Pa did not become stationary within ...") == "not stationary"
     assert bench.cause_kind("ERROR: something else") == "other" and bench.cause_kind("") == ""
 
 
@@ -288,7 +288,7 @@ def test_the_case_command_rejects_settings_without_a_run_a_lone_knob_and_another
         tmp_path, capsys):
     cfg, runs = loaded(bench_raw())
     settings = json.dumps(bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], "gain", 0.5))
-    files = [a for n in ("dense", "info", "plugin", "out", "log") for a in (f"--{n}", str(tmp_path / n))]
+    files = [a for n in ("restart", "info", "plugin", "out", "log") for a in (f"--{n}", str(tmp_path / n))]
     for args, message in [
             (["--settings", json.dumps(cfg["shear"])], "--settings: not the JSON of a run's shear"),
             (["--settings", settings, "--knob", "gain"], "--knob and --value go together"),

@@ -80,10 +80,18 @@ def test_every_case_is_its_overrides_on_the_studys_settings(shipped_plan):
     cases = p["cases"]
     base = cases["baseline"]["config"]
     smoke = study.load_config(REPO / "configs" / "smoke.yaml")
-    for sec in ("material", "sample", "preparation"):
+    for sec in ("material", "preparation"):
         assert base[sec] == smoke[sec], sec
-    # the baseline is the smoke study's shearing (the stop at critical state included)
-    assert base["shear"] == smoke["shear"]
+    # the smoke study's scene at 1000 particles (the smoke study has 600 on 3 replicates;
+    # the benchmark uses one sample per case)
+    same = lambda s, **k: {**s, "n_particles": 0, "replicates": 0, **k}  # noqa: E731
+    assert same(base["sample"]) == same(smoke["sample"])
+    assert base["sample"]["n_particles"] == 1000
+    # the smoke study's shearing, with the stop at critical state (the default test)
+    cs_keys = ("cs_window", "cs_rate_tol", "cs_e_tol", "stop_at_cs")
+    assert {k: v for k, v in base["shear"].items() if k not in cs_keys} == \
+        {k: v for k, v in smoke["shear"].items() if k not in cs_keys}
+    assert base["shear"]["stop_at_cs"] is True
     assert cases["rate-10"]["config"]["shear"]["strain_rate"] == 10.0
     assert cases["rate-10"]["config"]["shear"]["timestep_fraction"] == 0.2
     assert cases["neighbor-multi"]["config"]["lammps"]["neighbor"] == "multi"
@@ -97,11 +105,13 @@ def test_every_case_is_its_overrides_on_the_studys_settings(shipped_plan):
 
 def test_samples_are_shared_unless_sample_preparation_or_seed_differ(shipped_plan):
     cases = shipped_plan["cases"]
-    shared = {c for c, v in cases.items() if v["sample"] == cases["baseline"]["sample"]}
+    # both runs start from the same preparation (smooth, the preparation's G)
+    assert all(v["samples"][U] == v["samples"][D] for v in cases.values())
+    shared = {c for c, v in cases.items() if v["samples"][U] == cases["baseline"]["samples"][U]}
     assert {"reference", "rate-10", "f-0.4", "skin-0.1", "neighbor-multi", "output-0.005", "no-stop"} <= shared
     for own in ("N-2000", "N-600", "seed-2"):
         assert own not in shared
-    assert cases["N-2000"]["sample"] != cases["seed-2"]["sample"]
+    assert cases["N-2000"]["samples"][U] != cases["seed-2"]["samples"][U]
 
 
 @pytest.mark.parametrize("override, message", [
@@ -144,10 +154,13 @@ def test_a_samples_key_is_the_digest_of_its_settings_and_a_run_job_has_its_cases
     # a case that changes the time-step fraction shares the study's sample (prepared with the
     # study's f) and runs with its own f
     f04 = p["cases"]["f-0.4"]
-    assert f04["sample"] == p["cases"]["baseline"]["sample"]
-    assert p["samples"][f04["sample"]]["prepare"]["shear"]["timestep_fraction"] == 0.2
+    assert f04["samples"][U] == p["cases"]["baseline"]["samples"][U]
     assert stages.shear_settings(f04["config"], p["runs"][U])["shear"]["timestep_fraction"] == 0.4
-    n600 = p["samples"][p["cases"]["N-600"]["sample"]]
+    # a case that changes the rate shares it too: prepared with the study's stationarity scales
+    rate10 = p["cases"]["rate-10"]
+    assert rate10["samples"][U] == p["cases"]["baseline"]["samples"][U]
+    assert p["samples"][rate10["samples"][U]]["prepare"]["shear"]["strain_rate"] == 50.0
+    n600 = p["samples"][p["cases"]["N-600"]["samples"][U]]
     assert n600["sample"]["sample"]["n_particles"] == 600
 
 

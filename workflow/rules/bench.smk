@@ -20,8 +20,10 @@ if BENCH_STABILITY:
     # no other case.
     rule bench_stability_case:
         input:
-            data=rules.prepare.output.data,
-            info=rules.prepare.output.info,
+            restart=lambda wc: (f"{RES}/samples/r0/"
+                                f"{RUNS[STABILITY_JOBS[wc.case]['run']]['preparation']}.restart"),
+            info=lambda wc: (f"{RES}/samples/r0/"
+                             f"{RUNS[STABILITY_JOBS[wc.case]['run']]['preparation']}.json"),
             plugin=PLUGIN,
         output:
             f"{STABILITY_DIR}/{{case}}.json",
@@ -40,7 +42,7 @@ if BENCH_STABILITY:
             case="|".join(re.escape(c) for c in STABILITY_JOBS),
         shell:
             "{sys.executable} -m demtriax.bench.stability case --settings {params.settings:q}"
-            " {params.knob} --run-shear-modulus {params.run_g} --dense {input.data}"
+            " {params.knob} --run-shear-modulus {params.run_g} --restart {input.restart}"
             " --info {input.info} --plugin {input.plugin} --out {output} --log {log.lmp}"
             " > {log.py} 2>&1 || {{ cat {log.py} >&2; exit 1; }}"
 

@@ -11,7 +11,7 @@ if BENCH_ACCURACY:
     ACC_DIR = f"{RES}/bench/accuracy"
     ACC_CASES = ACC["cases"]
     ACC_RUNS = ACC["runs"]
-    ACC_SAMPLE_USERS = {k: sorted(c for c, v in ACC_CASES.items() if v["sample"] == k)
+    ACC_SAMPLE_USERS = {k: sorted(c for c, v in ACC_CASES.items() if k in v["samples"].values())
                         for k in ACC["samples"]}
 
     # a dry run shows the predicted cost of every case (full final strain; a run that stops
@@ -27,8 +27,9 @@ if BENCH_ACCURACY:
         input:
             plugin=PLUGIN,
         output:
-            data=f"{ACC_DIR}/samples/{{sample}}/dense.data",
-            info=f"{ACC_DIR}/samples/{{sample}}/dense.json",
+            restart=f"{ACC_DIR}/samples/{{sample}}/prepared.restart",
+            data=f"{ACC_DIR}/samples/{{sample}}/prepared.data",
+            info=f"{ACC_DIR}/samples/{{sample}}/prepared.json",
             record=f"{ACC_DIR}/samples/{{sample}}/sample.json",
         params:
             settings=lambda wc: settings_param(ACC["samples"][wc.sample]),
@@ -47,7 +48,8 @@ if BENCH_ACCURACY:
     def _acc_run(wildcards, input, output, params, log):
         c = ACC_CASES[wildcards.case]
         dtx_acc.run_case(settings_of(params), wildcards.case, c["overrides"], c["knob"],
-                         c["sample"], Path(input.data), Path(input.info), Path(input.plugin),
+                         c["samples"][wildcards.run], Path(input.restart), Path(input.info),
+                         Path(input.plugin),
                          Path(output.json), Path(output.series), Path(log[0]))
 
     # the reference's two runs are the longest: a rule of their own, to start them first
@@ -57,8 +59,10 @@ if BENCH_ACCURACY:
         rule:
             name: _name
             input:
-                data=lambda wc: f"{ACC_DIR}/samples/{ACC_CASES[wc.case]['sample']}/dense.data",
-                info=lambda wc: f"{ACC_DIR}/samples/{ACC_CASES[wc.case]['sample']}/dense.json",
+                restart=lambda wc: (f"{ACC_DIR}/samples/"
+                                    f"{ACC_CASES[wc.case]['samples'][wc.run]}/prepared.restart"),
+                info=lambda wc: (f"{ACC_DIR}/samples/"
+                                 f"{ACC_CASES[wc.case]['samples'][wc.run]}/prepared.json"),
                 plugin=PLUGIN,
             output:
                 json=f"{ACC_DIR}/runs/{{case}}/{{run}}.json",

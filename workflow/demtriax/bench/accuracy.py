@@ -10,11 +10,13 @@ drained run) plus `benchmark.accuracy`:
   config is checked with study.load_config, so a bad override stops the workflow
   with the field named.
 
-Each case runs every run of the study's run table from its prepared sample, with
-the run's shear settings of the case's config (demtriax.stages) as its job's params.
-Cases whose sample, preparation, material and seed are equal share one sample,
-prepared with the study's own settings otherwise (time-step fraction, neighbour
-list) and keyed by the digest of its sample and prepare settings.  Per case the
+Each case runs every run of the study's run table from its prepared sample (the
+first replicate's packing, prepared with the run's contact law and G), with the run's
+shear settings of the case's config (demtriax.stages) as its job's params.  Cases
+whose sample, preparation, material and seed are equal share one prepared sample,
+made with the study's own settings otherwise (time-step fraction, neighbour list,
+the shear scales of the stationarity test) and keyed by the digest of its sample and
+prepare settings.  Per case the
 measures are
 
 - M_cs: the mean of the undrained and the drained run's q/p' at critical state,
@@ -99,9 +101,11 @@ def case_config(raw: dict, overrides: dict | None, where: str) -> dict:
                           f"{exc}") from exc
 
 
-def sample_settings(cfg: dict) -> dict:
-    """What a prepared sample is made with: the sample and prepare stages' settings."""
-    return {"sample": stages.sample_settings(cfg), "prepare": stages.prepare_settings(cfg)}
+def sample_settings(cfg: dict, prep_id: str) -> dict:
+    """What a prepared sample is made with: the first replicate's sample settings and the
+    settings of the preparation `prep_id` (demtriax.study.preparations)."""
+    return {"sample": stages.sample_settings(cfg, 0),
+            "prepare": stages.prepare_settings(cfg, prep_id)}
 
 
 def knob_of(overrides: dict | None) -> str:
@@ -115,10 +119,10 @@ def knob_of(overrides: dict | None) -> str:
 def plan(raw: dict) -> dict:
     """Everything the rules need, from the raw study config (as read from YAML).
 
-    Returns {"cases": name -> {config, overrides, knob, sample}, "samples": key ->
-    sample_settings to prepare it with, "runs": run id -> run (the study's run table),
-    "undrained": run id, "drained": run id, "chosen": [case names]}.  A sample's key
-    is the digest of its settings.
+    Returns {"cases": name -> {config, overrides, knob, samples: run id -> sample key},
+    "samples": key -> sample_settings to prepare it with, "runs": run id -> run (the
+    study's run table), "undrained": run id, "drained": run id, "chosen": [case names]}.
+    A sample's key is the digest of its settings.
     """
     raw = coerce_numbers(raw)
     study_cfg = study.load_config(raw)
@@ -153,11 +157,14 @@ def plan(raw: dict) -> dict:
         scfg = copy.deepcopy(study_cfg)
         for k in SAMPLE_SECTIONS:
             scfg[k] = copy.deepcopy(cfg[k])
-        made_with = sample_settings(scfg)
-        key = "s" + digest(made_with, 10)
-        samples[key] = made_with
+        keys = {}
+        for rid, run in runs.items():
+            made_with = sample_settings(scfg, run["preparation"])
+            keys[rid] = "s" + digest(made_with, 10)
+            samples[keys[rid]] = made_with
         cases[name] = {"config": cfg, "overrides": dict(over or {}),
-                       "knob": REFERENCE if name == REFERENCE else knob_of(over), "sample": key}
+                       "knob": REFERENCE if name == REFERENCE else knob_of(over),
+                       "samples": keys}
     chosen = list(spec.get("chosen") or [BASELINE])
     for c in chosen:
         if c not in cases_spec:
@@ -177,7 +184,9 @@ def cost_table(p: dict) -> str:
     total = 0.0
     for key, made_with in sorted(p["samples"].items()):
         # the model reads the prepare settings and the sample section
-        pr = cost.predict_prepare({**made_with["prepare"], "sample": made_with["sample"]["sample"]})
+        prep = made_with["prepare"]
+        pr = cost.predict_preparation({**prep, "sample": made_with["sample"]["sample"]},
+                                      prep["preparation_of"]["id"])
         total += pr["seconds"]
         lines.append(f"  {'sample ' + key:<20} {pr['particles']:>6d} {pr['steps']:>10d} "
                      f"{pr['seconds']:>8.0f}s")
@@ -200,11 +209,13 @@ def prepare_sample(made_with: dict, key: str, plugin: Path, out_dir: Path, log: 
     t0 = time.perf_counter()
     runner.make_sample(made_with["sample"], out_dir / "loose.data", out_dir / "loose.json")
     info = runner.prepare(made_with["prepare"], out_dir / "loose.data", out_dir / "loose.json",
-                          Path(plugin), out_dir / "dense.data", out_dir / "dense.json", Path(log))
+                          Path(plugin), out_dir / "prepared.restart", out_dir / "prepared.data",
+                          out_dir / "prepared.json", Path(log))
     rec = {"sample": key, "users": sorted(users), "n": info["n"],
-           "seed": made_with["sample"]["seed"],
-           "dense_void_ratio": info["dense_void_ratio"], "p_eff": info["p_eff"],
-           "coordination": info["coordination"], "prepare_wall_time_s": info["wall_time_s"],
+           "seed": made_with["sample"]["seed"], "preparation": info["preparation"],
+           "dense_void_ratio": info["e0"], "p_eff": info["p_eff"],
+           "coordination": info["Z0"], "preparation_steps": info["consolidation_steps"],
+           "prepare_wall_time_s": info["wall_time_s"],
            "wall_time_s": time.perf_counter() - t0, "cpu_time_s": info["cpu_time_s"],
            "timestep_s": info["timestep_s"], "settings": made_with}
     write_json(out_dir / "sample.json", rec)
@@ -222,8 +233,8 @@ def run_measures(cols: dict, window: float, rate: float, d50: float, density: fl
 
 
 def run_case(settings: dict, case: str, overrides: dict, knob: str, sample: str,
-             dense: Path, prep_json: Path, plugin: Path, out_json: Path, out_series: Path,
-             log: Path) -> dict:
+             prep_restart: Path, prep_json: Path, plugin: Path, out_json: Path,
+             out_series: Path, log: Path) -> dict:
     """One run of one case (`settings`: its shear settings): shear, keep the series, write
     the run's measures and costs.
 
@@ -233,7 +244,8 @@ def run_case(settings: dict, case: str, overrides: dict, knob: str, sample: str,
     out_json = Path(out_json)
     work = out_json.parent / f".{out_json.stem}.work"
     work.mkdir(parents=True, exist_ok=True)
-    meta = runner.shear(settings, Path(dense), Path(prep_json), Path(plugin), work / "run.nc",
+    meta = runner.shear(settings, Path(prep_restart), Path(prep_json), Path(plugin),
+                        work / "run.nc",
                         work / "run.series.txt", Path(log))
     cols = series.read(work / "run.series.txt")
     sh, lmp = settings["shear"], settings["lammps"]
@@ -741,8 +753,8 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
           "|---|---|---|---|---|---|---|---|"]
     total_saved = 0.0
     for s in sorted(samples, key=lambda s: (s["n"], s["seed"])):
-        users = sorted(c for c in df.index if df.loc[c, "sample"] == s["sample"])
-        n_runs = 2 * len(users)
+        users = sorted({r["case"] for r in records if r["sample"] == s["sample"]})
+        n_runs = sum(r["sample"] == s["sample"] for r in records)
         saved = (n_runs - 1) * s["cpu_time_s"]
         total_saved += saved
         L.append(f"| {s['sample']} | {s['n']} | {s['seed']} | {', '.join(users)} | {n_runs} | "

@@ -1,6 +1,7 @@
 """The stability stress test (configs/bench-stability.yaml).
 
-Runs of the study's run table are sheared, from the one prepared sample, with one
+Runs of the study's run table are sheared, from their preparation of the first
+replicate (the run's contact law and G), with one
 knob moved away from its default at a time.  A case is (run, knob, value); a knob
 is a set of dotted-key overrides of the run's shear settings
 (demtriax.stages.shear_settings: the config restricted to what the shear stage
@@ -28,7 +29,7 @@ sweep value reruns no other case.  Each job runs in its own process,
 
 A run that fix triax or LAMMPS stops (an overlap above 30 % of the smaller
 radius, kinetic energy above p' sum(d^3), a servo that cannot hold its target,
-a non-finite stress, lost atoms, an isotropic stage that does not settle) is
+a non-finite stress, lost atoms, an isotropic stage that does not become stationary) is
 recorded as unstable with the cause it named: that is the measurement, not a
 failure of the workflow.  The report gives, per sweep and run, the largest
 stable value, the first unstable value with its cause, and the margin of the
@@ -196,7 +197,7 @@ _CAUSE_KINDS = [
     ("overlap", re.compile(r"overlap of", re.I)),
     ("kinetic energy", re.compile(r"kinetic energy", re.I)),
     ("servo", re.compile(r"servo cannot hold", re.I)),
-    ("not settled", re.compile(r"did not settle", re.I)),
+    ("not stationary", re.compile(r"did not become stationary", re.I)),
     ("non-finite stress", re.compile(r"not finite", re.I)),
     ("lost atoms", re.compile(r"lost atoms", re.I)),
 ]
@@ -218,24 +219,28 @@ def cause_kind(cause: str) -> str:
 
 
 def _failure_place(log: Path) -> tuple[str, int | None]:
-    """Where a run stopped: 'consolidation' (before its isotropic stage settled) or 'shear',
+    """Where a run stopped: 'consolidation' (before its isotropic stage became stationary) or 'shear',
     and the step number the cause names (shear steps count from the start of shearing)."""
     try:
         text = Path(log).read_text(errors="replace")
     except OSError:
         return "", None
-    stage = "shear" if re.search(r"^settled at", text, re.M) else "consolidation"
+    consolidating = (re.search(r"^fix iso ", text, re.M)
+                     and not re.search(r"^CONSOLIDATED", text, re.M))
+    stage = "consolidation" if consolidating else "shear"
     m = re.search(r"^ERROR.*?at step (\d+)", text, re.M)
     return stage, int(m.group(1)) if m else None
 
 
 def run_stability_case(settings: dict, knob: str | None, value: float | None,
-                       run_shear_modulus: float, dense: Path, info: Path, plugin: Path,
-                       out_json: Path, log: Path) -> dict:
+                       run_shear_modulus: float, prep_restart: Path, info: Path,
+                       plugin: Path, out_json: Path, log: Path) -> dict:
     """Shear one run with the case's settings (case_settings); record whether it held.
 
     `knob` and `value` name the case (None: the baseline), `run_shear_modulus` is the
-    run's own G (before the case's overrides).
+    run's own G (before the case's overrides); `prep_restart` and `info` are the
+    run's preparation of the first replicate (a case with another G or stress first
+    consolidates from it: runner.needs_consolidation).
     """
     s, run = settings, settings["run"]
     sh = s["shear"]
@@ -245,7 +250,7 @@ def run_stability_case(settings: dict, knob: str | None, value: float | None,
     work = Path(tempfile.mkdtemp(dir=Path(out_json).parent, prefix=f".{Path(out_json).stem}."))
     try:
         # the time step and shear steps the run gets (the runner's own variables)
-        lmp_vars = runner.shear_variables(s, sample, dense, plugin, work / "run.work")
+        lmp_vars = runner.shear_variables(s, sample, prep_restart, plugin, work / "run.work")
         dt = lmp_vars["dt"]
         result = {
             "job": Path(out_json).stem, "run": run["run_id"], "contact": run["contact"],
@@ -265,7 +270,7 @@ def run_stability_case(settings: dict, knob: str | None, value: float | None,
             result["bm_cap_applied"] = vals["cap"]
             result["bm_cap_strain_ratio"] = vals["cap"] / (rate * dt)
         try:
-            meta = runner.shear(s, dense, info, plugin, work / "run.nc",
+            meta = runner.shear(s, prep_restart, info, plugin, work / "run.nc",
                                 work / "run.series.txt", log)
             cols = series.read(work / "run.series.txt")
             result.update(stable=True, cause="", cause_kind="", stage="", fail_step=None,
@@ -316,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
     c.add_argument("--value", type=float, default=None, help="the knob's value")
     c.add_argument("--run-shear-modulus", required=True, type=float,
                    help="the run's own G, before the case's overrides (for the report)")
-    for name in ("dense", "info", "plugin", "out", "log"):
+    for name in ("restart", "info", "plugin", "out", "log"):
         c.add_argument(f"--{name}", required=True, type=Path)
     a = ap.parse_args(argv)
     from .. import env  # noqa: PLC0415
@@ -333,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--value {a.value:g}: the settings have {KNOBS[knob].keys[0]} = "
                  f"{KNOBS[knob].default(settings):g}")
     env.ensure_runtime_env()
-    run_stability_case(settings, knob, a.value, a.run_shear_modulus, a.dense, a.info, a.plugin,
+    run_stability_case(settings, knob, a.value, a.run_shear_modulus, a.restart, a.info, a.plugin,
                        a.out, a.log)
     return 0
 
@@ -479,7 +484,7 @@ def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Pat
     atomic(out_dir / "stability.csv", lambda t: df.to_csv(t, index=False))
     atomic(out_dir / "stability_summary.csv", lambda t: summ.to_csv(t, index=False))
 
-    markers = {"overlap": "X", "kinetic energy": "s", "servo": "^", "not settled": "v",
+    markers = {"overlap": "X", "kinetic energy": "s", "servo": "^", "not stationary": "v",
                "non-finite stress": "D", "lost atoms": "P", "other": "*"}
     for knob in order:
         spec = KNOBS[knob]
@@ -552,13 +557,13 @@ def _index_md(df, summ, order) -> str:
         "# Stability stress test",
         "",
         f"Each case shears one run of the study's run table ({_g(n_part, '{:.0f}')} particles, "
-        f"{_g(float(df.n_steps.max()), '{:.0f}')} shear steps at most) from the one prepared "
-        "sample with one knob moved from its default, all else at the study's values (the "
+        f"{_g(float(df.n_steps.max()), '{:.0f}')} shear steps at most) from its preparation "
+        "(the first replicate's sample, with the run's contact law and G) with one knob moved from its default, all else at the study's values (the "
         "sweeps: `benchmark.stability` of the study's config). A case is unstable when fix triax or LAMMPS stopped it, "
         "with the cause it named: an overlap above 30 % of the smaller radius, kinetic energy "
         "above p' sum(d^3) (both checked every 20 steps), a servo error above 50 % for 5000 "
         "steps in a row, a non-finite stress, lost atoms, or an isotropic stage that did not "
-        "settle. *Stage* says whether it stopped while consolidating to the run's stress with "
+        "become stationary. *Stage* says whether it stopped while consolidating to the run's stress with "
         "the run's G and time step (the start of every run) or while shearing; *step* is the "
         "step the cause names (shear steps count from the start of shearing).",
         "",
