@@ -1,13 +1,15 @@
 # The default study: the same kinds of run as paper.yaml at reduced scale, so that
 # `snakemake --cores 2` finishes it in minutes on a 2-core laptop.
 # What it trades away (see README "The smoke study"):
-#   - N = 1000 particles instead of 28,309 (a cell about 5 d_max across);
+#   - N = 600 particles instead of 28,309 (a cell about 4.2 d_max across), on 3 replicate
+#     samples: what fits in 10 minutes on 2 cores (README "The smoke study");
 #   - sizes 0.3-1.0 mm instead of 0.1-1.0 mm (the fines below 0.3 mm are cut, so
 #     the smallest particle, and with it the time step, is 3x larger);
 #   - strain rate 50 /s instead of 1 /s (inertial number ~5e-3 at 150 kPa, ~5e-4 at 10 MPa,
 #     above the quasi-static limit 7.9e-5 the paper keeps to);
-#   - final axial strain 0.25 as in the paper, but each run stops once it reaches critical
-#     state (stop_at_cs below; measured saving in README "Stopping at critical state").
+#   - final axial strain 0.25 as in the paper, every run to the end: at this N the trend
+#     test cannot tell a stationary window from a drifting one before then (README
+#     "Stopping at critical state"), and a 10 % window instead of 5 %.
 study: smoke
 seed: 20200401
 lammps:
@@ -23,11 +25,12 @@ sample:
   # (diameter mm, % passing by mass): the curve through the paper's D10..D60, Cu, Cc
   psd_mm: [[0.1, 0], [0.2264, 10], [0.297, 30], [0.516, 50], [0.680, 60], [1.0, 100]]
   size_range_mm: [0.3, 1.0]
-  n_particles: 1000
+  n_particles: 600
   loose_solid_fraction: 0.30
+  replicates: 3           # every run on 3 samples (seeds 20200401, +1, +2): means with intervals
 preparation:
   confining_stress: 1.5e5   # sigma'_0 [Pa]
-  shear_modulus: 2.9e10     # G of the preparation [Pa]
+  shear_modulus: 2.9e10     # G of the drained and constant-p' runs [Pa]
   max_rate: 500.0
   tolerance: 0.005
 shear:
@@ -35,15 +38,15 @@ shear:
   final_strain: 0.25
   timestep_fraction: 0.2
   output_strain: 0.0025
-  # critical state: the means over the last 3 % of axial strain; reached when they
-  # are within 10 % (p', q) and 0.005 (e) of the means over the 3 % before. With
-  # stop_at_cs the runs end there (checked every 1 % from 15 % on: the crushing figures
-  # compare the crushing run with its twin at 15 %), not at final_strain.
-  cs_window: 0.03
-  cs_rate_tol: 0.10
-  cs_e_tol: 0.005
-  stop_at_cs: true
-  cs_min_strain: 0.15
+  # critical state: the means over the last 10 % of axial strain; reached when the 95 %
+  # interval of the trend of p' and q over that window lies within 5 % per 1 % of strain
+  # (of e within 0.002 per 1 %, on the paths whose volume moves). The defaults (5 %, 2 %)
+  # are for samples large enough to resolve them; 600 particles fluctuate too much.
+  cs_window: 0.10
+  cs_rate_tol: 0.05
+  cs_e_tol: 0.002
+  stop_at_cs: false
+  cs_min_strain: 0.15     # with stop_at_cs: the crushing comparison is at 15 %
 bm:
   # the paper's constants (K_w 2.2 GPa, S_r 0.95, P_atm 100 kPa, P_a >= 0.25 P_atm,
   # cap 2.3e-9 per step, dissipation 0.9999 per step, the 1/2 of Appendix A), with the
@@ -53,12 +56,12 @@ bm:
 # Crushing at reduced scale (physics.md section 5; defaults in demtriax/crushing.py). With the
 # paper's sigma_0 = 760 MPa (at d0 = 1.29 mm) this sample hardly crushes: its p' stays near
 # 50 MPa (paper ~95 MPa) and contact forces scale with p' d^2, on smaller particles. So
-# sigma_0 is cut to 1/10 here so that crushing actually happens. The fines are r_lim = 0.1 mm
-# instead of the paper's 50 um: 50 um would cut the time step 3x below that of the sample's
-# smallest particle (r = 0.15 mm); 0.1 mm costs 1.5x.
+# sigma_0 is cut to 1/10 here so that crushing actually happens. The fines are r_lim = 0.15 mm,
+# the sample's smallest radius, as the paper's 50 um is its smallest radius: the time step
+# stays that of the sample (50 um would cut it 3x).
 crushing:
   sigma0_Pa: 7.6e7
-  comminution_radius_m: 1.0e-4
+  comminution_radius_m: 1.5e-4
 runs:
   undrained:
     methods: [CV, BM]
