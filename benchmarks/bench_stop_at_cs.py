@@ -48,13 +48,15 @@ def run_study(cfg_path: Path, cores: int) -> None:
                     str(REPO / "Snakefile")], check=True, env=env.runtime_env(), cwd=REPO)
 
 
-def after_stop_trend(cols: dict, stop: dict) -> dict:
-    """How p' and q moved from the stop to the end: slope per 1 % of strain, relative."""
+def after_stop_trend(cols: dict, stop: dict, window: float) -> dict:
+    """How p' and q moved from the stop to the end: slope per 1 % of strain, relative to the
+    value at the stop; NaN where less than one window of strain is left after the stop (a
+    slope over fewer outputs is the fluctuation, not the trend)."""
     ea = cols["axial_strain"]
     later = ea >= stop["strain_end"] - 1e-12
     out = {}
     for key, name in (("p", "p_eff"), ("q", "q")):
-        if later.sum() < 3:
+        if later.sum() < 3 or ea[-1] - stop["strain_end"] < window - 1e-9:
             out[key] = float("nan")
             continue
         slope = np.polyfit(ea[later] / 0.01, cols[name][later], 1)[0]
@@ -83,7 +85,8 @@ def replay(runs: dict, cfg: dict, window: float, rate_tol: float, e_tol: float) 
         for q in QUANTITIES:
             row[f"{q}_stop"], row[f"{q}_final"] = float(at[q]), float(final[q])
         row["bound_p"], row["bound_q"] = at["p_trend_bound"], at["q_trend_bound"]
-        moved = after_stop_trend(cols, stop) if stop else {"p": float("nan"), "q": float("nan")}
+        moved = (after_stop_trend(cols, stop, window) if stop
+                 else {"p": float("nan"), "q": float("nan")})
         row["after_p"], row["after_q"] = moved["p"], moved["q"]
         rows.append(row)
     return rows
@@ -97,7 +100,7 @@ def report(rows: list[dict], label: str) -> None:
           f"({100 * (1 - steps / full):.1f} % saved)")
     print(f"  {'run':26s} {'stops':>5s} {'strain':>13s} "
           + " ".join(f"{'Δ' + q + ' / CI½':>22s}" for q in QUANTITIES))
-    worst_after = {"p": 0.0, "q": 0.0}
+    worst_after = {"p": float("nan"), "q": float("nan")}
     outside = 0
     for rid in dict.fromkeys(r["run"] for r in rows):
         rr = [r for r in rows if r["run"] == rid]
@@ -114,16 +117,18 @@ def report(rows: list[dict], label: str) -> None:
         for r in rr:
             for key in ("p", "q"):
                 if np.isfinite(r[f"after_{key}"]):
-                    worst_after[key] = max(worst_after[key], abs(r[f"after_{key}"]))
+                    worst_after[key] = np.nanmax([worst_after[key], abs(r[f"after_{key}"])])
         print(f"  {rid:26s} {sum(r['stopped'] for r in rr):5d} "
               f"{min(strains):6.3f}-{max(strains):5.3f} " + " ".join(f"{c:>22s}" for c in cells))
     bounds = [max(r["bound_p"], r["bound_q"]) for r in rows if r["stopped"]]
     print(f"  stop value outside the final ensemble's 95 % half-width: {outside} "
           "(run, quantity) pair(s) ('!')")
     if n_stop:
+        n_after = sum(np.isfinite(r["after_p"]) for r in rows)
         print(f"  at the stops: the largest trend bound of p', q {max(bounds):.4f} per 1 %; "
-              f"what they really still moved to the final strain: p' {worst_after['p']:.4f}, "
-              f"q {worst_after['q']:.4f} per 1 % (largest |slope|)")
+              f"what they really still moved to the final strain (the {n_after} stops with at "
+              f"least one window left): p' {worst_after['p']:.4f}, q {worst_after['q']:.4f} "
+              "per 1 % (largest |slope|)")
 
 
 def main(argv=None) -> int:
