@@ -75,8 +75,9 @@ def prepare_settings(cfg: dict, prep_id: str) -> dict:
 
 def shear_settings(cfg: dict, run: dict, replicate: int = 0) -> dict:
     """What one shear run of one replicate reads: the common fields, those of its stress
-    path and contact law (registry: `reads`), crushing for a crushing run, the run, its
-    replicate, and the stress of its preparation (a run at another stress consolidates)."""
+    path and contact law (registry: `reads`), crushing for a crushing run, the run (its
+    preparation named in it) and its replicate.  What its preparation did comes in with the
+    preparation's files (a run at another stress, law or G consolidates from it)."""
     from .study import replicate_seed  # noqa: PLC0415
 
     p, c = registry.path(run["method"]), registry.contact(run["contact"])
@@ -87,7 +88,6 @@ def shear_settings(cfg: dict, run: dict, replicate: int = 0) -> dict:
     out["run"] = copy.deepcopy(run)
     out["replicate"] = int(replicate)
     out["seed"] = replicate_seed(cfg, replicate)         # of its sample, for the record
-    out["preparation_stress"] = cfg["preparation"]["confining_stress"]
     out["run_file_format"] = RUN_FILE_FORMAT
     return out
 
