@@ -217,6 +217,15 @@ def critical_state_table(ds, labels, ref) -> Table:
              "Paper values: p'_cs and q_cs per run where the text gives them; M = 0.72 for "
              "all runs. " + SINGLE_REALISATIONS, _VERDICT_NOTE,
              f"Reference file: {_shown_path(ref.get('_path'))}"]
+    if "cs_reached" in ds and ds.sizes.get("run", 0):
+        passed = np.nansum(np.asarray(ds["cs_reached"].values, dtype=float).reshape(
+            ds.sizes["run"], -1), axis=1)
+        notes.insert(1, "Replicates whose final window passed the trend test (no trend of p' "
+                        "and q, and of e where the volume moves, beyond the tolerance): "
+                        + ", ".join(f"{labels[i]} {int(passed[i])}/{k}"
+                                    for i in display_order(ds))
+                        + ". Where it did not, the values are the means over the last window "
+                          "of a test that had not been shown stationary.")
     return _per_run_table("cs_comparison", "Critical state per run, beside the paper",
                           _CS_QUANTITIES, ds, labels, ref, notes)
 
