@@ -36,8 +36,6 @@ shear:                     # the smoke study's shearing, with the default stop a
   cs_e_tol: 0.002
   stop_at_cs: true
   cs_min_strain: 0.15
-bm:
-  reference_scene: {strain_rate: 1.0, r_min: 5.0e-5}
 runs:
   undrained:               # p'_cs, q_peak and q/p' at critical state
     methods: [CV]

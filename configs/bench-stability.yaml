@@ -44,7 +44,7 @@ benchmark:
     # each list is a sweep; `runs` names the runs it shears (default: every run)
     timestep_fractions: [0.1, 0.2, 0.4, 1.0, 1.5, 2.0]
     gains: [0.05, 0.2, 0.5, 1.0]
-    bm_caps: [2.3e-9, 2.3e-7, 2.3e-5, 1.0e-3, 1.0e-2]
+    bm_dilatancy_rates: [0.05, 0.22, 1.0, 10.0, 100.0]
     strain_rates: [5, 50, 500, 5000, 50000]
     shear_moduli: [1.0e7, 2.0e7, 3.0e7, 1.0e8, 1.46e9, 1.0e10, 1.0e11]
     confining_stresses: [1.5e5, 1.0e7, 3.0e7, 3.0e8, 1.0e9]
@@ -52,7 +52,7 @@ benchmark:
       timestep_fractions: [cv-smooth-G2.9e10, cv-smooth-G1.46e9, cv-rough-G2.9e10,
                            cv-rough-G1.46e9, bm-smooth-G1.46e9]
       gains: [cv-smooth-G2.9e10, constp-p1.5e5]
-      bm_caps: [bm-smooth-G1.46e9]
+      bm_dilatancy_rates: [bm-smooth-G1.46e9]
       strain_rates: [cv-smooth-G1.46e9]
       shear_moduli: [cv-smooth-G1.46e9, cv-rough-G1.46e9]
       confining_stresses: [cv-smooth-G1.46e9, constp-p1.5e5]

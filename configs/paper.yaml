@@ -30,7 +30,7 @@ shear:
   timestep_fraction: 0.2
   output_strain: 0.001
   cs_window: 0.05
-bm: {}   # the paper's constants, per time step (see workflow/schemas/config.schema.yaml)
+bm: {}   # the paper's constants and its air-volume criterion (workflow/schemas/config.schema.yaml)
 crushing: {}   # the paper's constants (Hanley et al. 2015; demtriax/crushing.py DEFAULTS)
 runs:
   undrained:

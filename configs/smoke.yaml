@@ -47,12 +47,7 @@ shear:
   cs_e_tol: 0.002
   stop_at_cs: false
   cs_min_strain: 0.15     # with stop_at_cs: the crushing comparison is at 15 %
-bm:
-  # the paper's constants (K_w 2.2 GPa, S_r 0.95, P_atm 100 kPa, P_a >= 0.25 P_atm,
-  # cap 2.3e-9 per step, dissipation 0.9999 per step, the 1/2 of Appendix A), with the
-  # per-step cap and dissipation taken per step of the paper's scene (1 /s, R_min
-  # 0.05 mm): this scene's steps cover 150 times more axial strain
-  reference_scene: {strain_rate: 1.0, r_min: 5.0e-5}
+bm: {}   # the paper's constants and its air-volume criterion (workflow/schemas/config.schema.yaml)
 # Crushing at reduced scale (physics.md section 5; defaults in demtriax/crushing.py). With the
 # paper's sigma_0 = 760 MPa (at d0 = 1.29 mm) this sample hardly crushes: its p' stays near
 # 50 MPa (paper ~95 MPa) and contact forces scale with p' d^2, on smaller particles. So

@@ -8,24 +8,34 @@ double triax_bm_fluid_bulk_modulus(double p_abs, double sr, double kw)
   return TriaxBM::fluid_bulk_modulus(p_abs, sr, kw);
 }
 
-/* Run n steps of the update rule on a given sequence of sigma'_3 increments.
-   params: kw sr patm pmin_factor p_max cap dissipation ctf (8 values);
-   state in/out: u p_abs kf stored capped (5 values);
-   out_strain[k]: the strain applied at step k; out_state[5k..5k+4]: the state after step k. */
+/* Run n steps of the update rule on a given sequence of sigma'_3 increments and
+   axial strain increments, from zero strain.
+   params: kw sr patm pmin_factor p_max dilatancy decay_strain ctf air final_strain (10);
+   state in/out: u p_abs kf stored capped air_bound bound (7 values);
+   out_strain[k]: the strain applied at step k; out_state[7k..7k+6]: the state after step k.
+   eps_a and eps_v are the sums of d_eps_a and of the applied strains. */
 void triax_bm_steps(const double *params, double *state, int n, const double *dsig3,
-                    const double *porosity, double *out_strain, double *out_state)
+                    const double *porosity, const double *d_eps_a, double *out_strain,
+                    double *out_state)
 {
-  TriaxBM::Params p{params[0], params[1], params[2], params[3],
-                    params[4], params[5], params[6], params[7]};
-  TriaxBM::State s{state[0], state[1], state[2], state[3], (int) state[4]};
+  TriaxBM::Params p{params[0], params[1], params[2], params[3], params[4],
+                    params[5], params[6], params[7], params[8], params[9]};
+  TriaxBM::State s{state[0], state[1], state[2], state[3], (int) state[4], (int) state[5],
+                   state[6]};
+  double eps_a = 0.0, eps_v = 0.0;
   for (int k = 0; k < n; k++) {
-    out_strain[k] = TriaxBM::step(p, s, dsig3[k], porosity[k]);
+    out_strain[k] = TriaxBM::step(p, s, dsig3[k], porosity[k], d_eps_a[k], eps_a, eps_v);
+    eps_a += d_eps_a[k];
+    eps_v += out_strain[k];
     if (out_state) {
-      out_state[5 * k] = s.u;
-      out_state[5 * k + 1] = s.p_abs;
-      out_state[5 * k + 2] = s.kf;
-      out_state[5 * k + 3] = s.stored;
-      out_state[5 * k + 4] = s.capped;
+      double *o = out_state + 7 * k;
+      o[0] = s.u;
+      o[1] = s.p_abs;
+      o[2] = s.kf;
+      o[3] = s.stored;
+      o[4] = s.capped;
+      o[5] = s.air_bound;
+      o[6] = s.bound;
     }
   }
   state[0] = s.u;
@@ -33,5 +43,7 @@ void triax_bm_steps(const double *params, double *state, int n, const double *ds
   state[2] = s.kf;
   state[3] = s.stored;
   state[4] = s.capped;
+  state[5] = s.air_bound;
+  state[6] = s.bound;
 }
 }

@@ -1,8 +1,19 @@
 /* The bulk-modulus (BM) method: air in the pore fluid (Keishing & Hanley 2020,
    Sec. 2.2, 3.2, Appendix A).  Small inline functions: fix triax calls them
-   every step, bm_api.cpp exports them with C linkage for tests and figures. */
+   every step, bm_api.cpp exports them with C linkage for tests and figures.
+
+   The bound on the volume change is stated per unit of axial strain, so that it
+   does not depend on the time step or the strain rate: a step that shortens the
+   cell by d_eps_a may change its volume by at most D * |d_eps_a| (D the largest
+   dilatancy rate |d eps_v / d eps_a|), and the excess held back decays by
+   exp(-|d_eps_a| / decay_strain).  With the air-volume criterion (the paper's:
+   |eps_v| never beyond the air in the pore fluid, (1 - S_r) n_0), the bound is
+   also at most the air volume still free on the side the step moves to, spread
+   over the axial strain left to the run's final strain. */
 #ifndef TRIAXSTYLES_BM_LAW_H
 #define TRIAXSTYLES_BM_LAW_H
+
+#include <cmath>
 
 namespace TriaxBM {
 
@@ -12,9 +23,11 @@ struct Params {
   double patm;           // atmospheric pressure P_atm [Pa]
   double pmin_factor;    // lower bound of P_a as a fraction of P_atm
   double p_max;          // upper bound of P_a: the total confining stress sigma_3 [Pa]
-  double cap;            // largest |volumetric strain| applied in one step
-  double dissipation;    // factor on the stored excess strain each step
+  double dilatancy;      // largest |d eps_v / d eps_a| one step may apply, D
+  double decay_strain;   // axial strain over which the stored excess decays by 1/e
   double ctf;            // continuous-time factor on Eq. 6 (Appendix A: 1/2)
+  double air;            // air volume fraction (1 - S_r) n_0; < 0: no air criterion
+  double final_strain;   // the run's final axial strain (the air criterion spreads to it)
 };
 
 struct State {
@@ -22,7 +35,9 @@ struct State {
   double p_abs;     // absolute fluid pressure P_a used this step [Pa]
   double kf;        // pore-fluid bulk modulus K_f this step [Pa]
   double stored;    // stored excess volumetric strain (carried to the next step)
-  int capped;       // 1 if the cap limited this step
+  int capped;       // 1 if the bound limited this step
+  int air_bound;    // 1 if the air criterion set this step's bound (tighter than D)
+  double bound;     // the bound of this step, per unit axial strain
 };
 
 // Eq. 7: 1/K_f = 1/K_w + (1 - S_r)/P_a
@@ -41,23 +56,49 @@ inline double fluid_pressure(const Params &p, double u)
   return pa;
 }
 
+/* The bound of one step per unit axial strain: D, or with the air criterion the
+   air volume still free on the side of `direction` (+1 contraction, -1 dilation;
+   eps_v compression positive) over the axial strain left, if that is smaller. */
+inline double rate_bound(const Params &p, double direction, double eps_a, double eps_v,
+                         double d_eps_a, int *air_bound)
+{
+  *air_bound = 0;
+  if (p.air < 0.0) return p.dilatancy;
+  double room = p.air - direction * eps_v;
+  if (room < 0.0) room = 0.0;
+  double left = p.final_strain - eps_a;
+  if (left < d_eps_a) left = d_eps_a;    // at or past the final strain: what is left
+  double air_rate = (left > 0.0) ? room / left : 0.0;
+  if (air_rate < p.dilatancy) {
+    *air_bound = 1;
+    return air_rate;
+  }
+  return p.dilatancy;
+}
+
 /* One time step.  dsig3 = sigma'_3(t) - sigma'_3(t - dt), so du = -dsig3 (Eq. 4);
-   porosity = (V - V_s)/V.  Returns the compressive volumetric strain to apply
-   this step: ctf * (du/K_f) * porosity (Eq. 6 as a strain, times 1/2), plus the
-   stored excess, limited to +-cap; what the cap holds back is stored, and the
-   store is multiplied by the dissipation factor. */
-inline double step(const Params &p, State &s, double dsig3, double porosity)
+   porosity = (V - V_s)/V; d_eps_a = |axial strain of this step|; eps_a, eps_v: the
+   axial and volumetric strain since the start of shearing.  Returns the compressive
+   volumetric strain to apply this step: ctf * (du/K_f) * porosity (Eq. 6 as a strain,
+   times 1/2), plus the stored excess, limited to +-bound * d_eps_a; what the bound
+   holds back is stored and decays with the axial strain. */
+inline double step(const Params &p, State &s, double dsig3, double porosity, double d_eps_a,
+                   double eps_a, double eps_v)
 {
   double du = -dsig3;
   s.u += du;
   s.p_abs = fluid_pressure(p, s.u);
   s.kf = fluid_bulk_modulus(s.p_abs, p.sr, p.kw);
   double request = p.ctf * du / s.kf * porosity + s.stored;
+  double da = std::fabs(d_eps_a);
+  s.bound = rate_bound(p, request >= 0.0 ? 1.0 : -1.0, eps_a, eps_v, da, &s.air_bound);
+  double cap = s.bound * da;
   double applied = request;
-  if (applied > p.cap) applied = p.cap;
-  if (applied < -p.cap) applied = -p.cap;
+  if (applied > cap) applied = cap;
+  if (applied < -cap) applied = -cap;
   s.capped = (applied != request) ? 1 : 0;
-  s.stored = (request - applied) * p.dissipation;
+  if (!s.capped) s.air_bound = 0;    // the criterion set nothing this step
+  s.stored = (request - applied) * std::exp(-da / p.decay_strain);
   return applied;
 }
 

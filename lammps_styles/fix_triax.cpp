@@ -19,8 +19,8 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
-static constexpr int NVECTOR = 27;
-static constexpr int NRESTART = 18;
+static constexpr int NVECTOR = 31;
+static constexpr int NRESTART = 24;
 // the creep rate before its window is full: larger than any rate, and a number an input
 // script's if can compare
 static constexpr double NOT_YET = 1.0e300;
@@ -85,9 +85,12 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   servo_patience = 5000;
   // the BM constants have no defaults here: the workflow passes every one (its
   // config schema holds the paper's values)
-  bm = TriaxBM::Params{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  bm = TriaxBM::Params{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0};
+  bm_air_on = 0;
   int bm_given = 0;    // bit k: keyword k of bm_keywords given
-  static const char *bm_keywords[] = {"kw", "sr", "patm", "pmin", "cap", "dissipation", "ctf"};
+  static const char *bm_keywords[] = {"kw", "sr", "patm", "pmin", "dilatancy", "decay", "ctf",
+                                      "air", "final"};
+  const int n_bm_keywords = 9;
 
   int iarg = 3;
   while (iarg < narg) {
@@ -172,11 +175,19 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
       stiff_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       if (stiff_every < 1) error->all(FLERR, "Fix triax every must be >= 1, got {}", stiff_every);
       iarg += 2;
-    } else if (key == "kw" || key == "sr" || key == "patm" || key == "pmin" || key == "cap" ||
-               key == "dissipation" || key == "ctf") {
+    } else if (key == "air") {
+      need(1);
+      std::string v = arg[iarg + 1];
+      if (v != "on" && v != "off")
+        error->all(FLERR, "Fix triax air (the air-volume criterion) must be on or off, got {}", v);
+      bm_air_on = (v == "on") ? 1 : 0;
+      bm_given |= 1 << 7;
+      iarg += 2;
+    } else if (key == "kw" || key == "sr" || key == "patm" || key == "pmin" ||
+               key == "dilatancy" || key == "decay" || key == "ctf" || key == "final") {
       need(1);
       double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      for (int k = 0; k < 7; k++)
+      for (int k = 0; k < n_bm_keywords; k++)
         if (key == bm_keywords[k]) bm_given |= 1 << k;
       if (key == "kw") {
         if (!(v > 0.0)) error->all(FLERR, "Fix triax kw (bulk modulus of water) must be > 0 Pa, got {}", v);
@@ -192,14 +203,20 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
         if (!(v > 0.0 && v <= 1.0))
           error->all(FLERR, "Fix triax pmin (lower bound of P_a / P_atm) must be in (0, 1], got {}", v);
         bm.pmin_factor = v;
-      } else if (key == "cap") {
+      } else if (key == "dilatancy") {
+        if (!(v >= 0.0 && std::isfinite(v)))
+          error->all(FLERR, "Fix triax dilatancy (largest |d eps_v/d eps_a| per step) must be "
+                     "finite and >= 0, got {}", v);
+        bm.dilatancy = v;
+      } else if (key == "decay") {
         if (!(v > 0.0))
-          error->all(FLERR, "Fix triax cap (volumetric strain per step) must be > 0, got {}", v);
-        bm.cap = v;
-      } else if (key == "dissipation") {
-        if (!(v > 0.0 && v <= 1.0))
-          error->all(FLERR, "Fix triax dissipation (factor on the stored strain) must be in (0, 1], got {}", v);
-        bm.dissipation = v;
+          error->all(FLERR, "Fix triax decay (axial strain of the stored excess's decay) must "
+                     "be > 0, got {}", v);
+        bm.decay_strain = v;
+      } else if (key == "final") {
+        if (!(v > 0.0))
+          error->all(FLERR, "Fix triax final (the run's final axial strain) must be > 0, got {}", v);
+        bm.final_strain = v;
       } else {
         if (!(v > 0.0 && v <= 1.0))
           error->all(FLERR, "Fix triax ctf (continuous-time factor) must be in (0, 1], got {}", v);
@@ -209,8 +226,8 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     } else {
       error->all(FLERR,
                  "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
-                 "alpha, maxrate, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, cap, "
-                 "dissipation, ctf",
+                 "alpha, maxrate, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, dilatancy, "
+                 "decay, ctf, air, final",
                  key);
     }
   }
@@ -227,12 +244,13 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   if ((path == CV || path == BM) && target > 0.0)
     error->all(FLERR, "Fix triax path {} sets the volume: target is not allowed", path_names[path]);
   if (bm_given && path != BM)
-    error->all(FLERR, "Fix triax keywords kw, sr, patm, pmin, cap, dissipation, ctf are for path bm only");
+    error->all(FLERR, "Fix triax keywords kw, sr, patm, pmin, dilatancy, decay, ctf, air, final "
+               "are for path bm only");
   if (path == BM)
-    for (int k = 0; k < 7; k++)
+    for (int k = 0; k < n_bm_keywords; k++)
       if (!(bm_given & (1 << k)))
         error->all(FLERR, "Fix triax path bm needs '{} <value>' (every one of kw, sr, patm, pmin, "
-                   "cap, dissipation, ctf)", bm_keywords[k]);
+                   "dilatancy, decay, ctf, air, final)", bm_keywords[k]);
 
   estar = gmod / (1.0 - poisson);
 
@@ -256,7 +274,10 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   servo_err = 0.0;
   servo_bad_steps = 0;
   vol_target = 0.0;
-  bms = TriaxBM::State{0.0, bm.patm, TriaxBM::fluid_bulk_modulus(bm.patm, bm.sr, bm.kw), 0.0, 0};
+  bms = TriaxBM::State{0.0, bm.patm, TriaxBM::fluid_bulk_modulus(bm.patm, bm.sr, bm.kw), 0.0, 0,
+                       0, bm.dilatancy};
+  bm_n0 = 0.0;
+  bm_steps = bm_capped_steps = bm_air_steps = 0;
   sig3_prev = 0.0;
   vsolid = 0.0;
   vsolid_step = -1;
@@ -310,6 +331,8 @@ void FixTriax::setup(int)
     sig3_0 = 0.5 * (sigma[0] + sigma[1]);
     sig3_prev = sig3_0;
     bm.p_max = sig3_0 + bm.patm;    // [choice] sigma_3 = sigma'_3,0 + P_atm
+    bm_n0 = (vol0 - solid_volume()) / vol0;
+    set_air();
     ref_set = 1;
   }
   pressure->addstep(update->ntimestep + 1);
@@ -486,8 +509,13 @@ void FixTriax::strain_increments(double *de)
       if (path == BM) {
         const double sig3 = 0.5 * (sx + sy);
         const double vs = solid_volume();
-        dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol);
+        const double eps_a = -log(domain->prd[2] / len0[2]);
+        const double eps_v = -log(vol / vol0);
+        dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol, de[2], eps_a, eps_v);
         sig3_prev = sig3;
+        bm_steps++;
+        bm_capped_steps += bms.capped;
+        bm_air_steps += bms.air_bound;
         vol_target = vol * exp(-dev);
       } else {
         vol_target = vol_cv;
@@ -631,6 +659,14 @@ double FixTriax::compute_vector(int n)
       return bms.stored;
     case 24:
       return bms.capped;
+    case 27:
+      return (path == BM && bm_steps > 0) ? (double) bm_capped_steps / bm_steps : std::nan("");
+    case 28:
+      return (path == BM) ? (1.0 - bm.sr) * bm_n0 : std::nan("");
+    case 29:
+      return (path == BM) ? bms.bound : std::nan("");
+    case 30:
+      return (path == BM && bm_steps > 0) ? (double) bm_air_steps / bm_steps : std::nan("");
     case 25:
       return vol - solid_volume();
     case 26:
@@ -651,6 +687,12 @@ void FixTriax::write_restart(FILE *fp)
                           bms.kf,          bms.stored, (double) bms.capped, servo_err,
                           (double) servo_bad_steps};
   for (int k = 0; k < 3; k++) buf[15 + k] = rate[k];
+  buf[18] = bm_n0;
+  buf[19] = (double) bm_steps;
+  buf[20] = (double) bm_capped_steps;
+  buf[21] = (double) bm_air_steps;
+  buf[22] = (double) bms.air_bound;
+  buf[23] = bms.bound;
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf, sizeof(double), NRESTART, fp);
@@ -675,5 +717,20 @@ void FixTriax::restart(char *buf)
   servo_err = vals[13];
   servo_bad_steps = (bigint) vals[14];
   for (int k = 0; k < 3; k++) rate[k] = vals[15 + k];
+  bm_n0 = vals[18];
+  bm_steps = (bigint) vals[19];
+  bm_capped_steps = (bigint) vals[20];
+  bm_air_steps = (bigint) vals[21];
+  bms.air_bound = (int) vals[22];
+  bms.bound = vals[23];
   bm.p_max = sig3_0 + bm.patm;
+  set_air();
+}
+
+/* the air volume fraction of the criterion, from the porosity at the start of
+   shearing: (1 - S_r) n_0, or -1 (no criterion) */
+
+void FixTriax::set_air()
+{
+  bm.air = bm_air_on ? (1.0 - bm.sr) * bm_n0 : -1.0;
 }

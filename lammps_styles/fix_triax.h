@@ -24,9 +24,13 @@
      sr S          degree of saturation, 0 < S <= 1 (0.95)
      patm P        atmospheric pressure [Pa] (1e5)
      pmin F        lower bound of P_a as a fraction of P_atm, 0 < F <= 1 (0.25)
-     cap C         largest |volumetric strain| per step, > 0 (2.3e-9)
-     dissipation D factor on the stored excess strain per step, 0 < D <= 1 (0.9999)
+     dilatancy D   largest |d eps_v / d eps_a| a step may apply, >= 0: a step that
+                   shortens the cell by d eps_a changes its volume by at most D |d eps_a|
+     decay E       axial strain over which the stored excess decays by 1/e, > 0
      ctf X         continuous-time factor on Eq. 6, 0 < X <= 1 (0.5, Appendix A)
+     air on|off    the air-volume criterion: |eps_v| never beyond (1 - S_r) n_0, the air
+                   still free spread over the axial strain left to `final` (bm_law.h)
+     final E       the run's final axial strain, > 0
 
    Stresses are computed from contact forces (the virial part of the pressure
    tensor, Love-Weber), compression positive.  Strains are logarithmic,
@@ -45,11 +49,15 @@
      18-20 applied compressive strain rates x y z [1/s]
      21 mean affine stiffness estimate (C_xx+C_yy+C_zz)/3 [Pa]
      22 absolute fluid pressure P_a [Pa]   23 pore-fluid bulk modulus K_f [Pa]
-     24 stored excess volumetric strain   25 cap active this step (0/1)
+     24 stored excess volumetric strain   25 bound active this step (0/1)
      26 pore-fluid volume V - V_s [m3]
      27 |de/dt| [1/s]: least-squares slope of e over the last creep_window steps (1e300 until
         the window is full or with creep_window 0)
-   (22, 23 are NaN on paths other than bm; 15 is the accumulated u on bm.)
+     28 share of the bm steps so far with the bound active
+     29 air volume fraction (1 - S_r) n_0 (n_0 the porosity at the start of shearing)
+     30 the bound of this step, per unit axial strain
+     31 share of the bm steps so far where the air criterion set the bound
+   (22, 23, 28-31 are NaN on paths other than bm; 15 is the accumulated u on bm.)
 */
 
 #ifndef TRIAXSTYLES_FIX_TRIAX_H
@@ -109,6 +117,9 @@ class FixTriax : public Fix {
   TriaxBM::Params bm;
   TriaxBM::State bms;
   double sig3_prev;
+  int bm_air_on;          // the air-volume criterion
+  double bm_n0;           // porosity at the start of shearing
+  bigint bm_steps, bm_capped_steps, bm_air_steps;
   double vsolid;
   bigint vsolid_step;
 
@@ -118,6 +129,7 @@ class FixTriax : public Fix {
   void strain_increments(double *);
   void apply_box_change(const double *);
   double solid_volume();
+  void set_air();
   void sample_creep();
   double creep_rate() const;
   double stress_scale() const;

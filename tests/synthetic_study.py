@@ -89,15 +89,22 @@ def _series(method, contact, g, sigma0, p_cs, n=251, offset_e=0.0):
     df["fluid_pressure_abs"] = np.nan
     df["fluid_bulk_modulus"] = np.nan
     df["bm_stored_strain"] = 0.0
-    df["bm_cap_active"] = 0.0
+    df["bm_bound_active"] = 0.0
     df["pore_volume"] = 1e-7 * e / (1 + e0)
+    for name in ("bm_bound_active_share", "bm_air_volume", "bm_dilatancy_bound",
+                 "bm_air_bound_share"):
+        df[name] = np.nan
     if method == "BM":
         u = -(p - p0)
         pa = np.clip(PATM + u, 0.25 * PATM, sigma0 + PATM)
         df["fluid_pressure_abs"] = pa
         df["fluid_bulk_modulus"] = 1.0 / (1.0 / KW + (1 - SR) / pa)
         df["bm_stored_strain"] = 1e-4 * fast
-        df["bm_cap_active"] = (ea > 0.01).astype(float)
+        df["bm_bound_active"] = (ea > 0.01).astype(float)
+        df["bm_bound_active_share"] = np.cumsum(df["bm_bound_active"]) / np.arange(1, n + 1)
+        df["bm_air_volume"] = (1 - SR) * e0 / (1 + e0)
+        df["bm_dilatancy_bound"] = 0.07
+        df["bm_air_bound_share"] = df["bm_bound_active_share"]
         df["pore_volume"] = 1e-7 * e / (1 + e0)
     return df
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, lammps
 
+from demtriax import bm
 from demtriax.config import fill_defaults, schema
 from demtriax.psd import PSD
 from demtriax.sample import make_loose_sample, write_lammps_data
@@ -200,52 +201,87 @@ def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):
 
 # ------------------------------------------------------------------ BM path
 PA, KF, STORED, CAPPED, VFLUID, VS = 21, 22, 23, 24, 25, 16
+SHARE, AIR, BOUND, AIR_SHARE = 27, 28, 29, 30
 # the paper's constants: the config schema's defaults of the bm section
 BM_PAPER = fill_defaults({}, schema()["properties"]["bm"])
+MATERIAL = {"density": RHO, "poisson_ratio": NU}
+
+
+def bm_values(**over) -> dict:
+    """Every bm keyword of fix triax (each is required): the paper's, but `over`."""
+    return {**bm.fix_values(BM_PAPER, MATERIAL, G, 0.02), **over}
 
 
 def bm_words(**over) -> str:
-    """Every bm keyword of fix triax (each is required), the paper's values but `over`."""
-    c = BM_PAPER
-    values = {"kw": c["K_w"], "sr": c["S_r"], "patm": c["P_atm"], "pmin": c["min_pressure_factor"],
-              "cap": c["max_vol_strain_per_step"], "dissipation": c["stored_strain_dissipation"],
-              "ctf": c["continuous_time_factor"], **over}
-    return " ".join(f"{k} {v}" for k, v in values.items())
+    return " ".join(f"{k} {v}" for k, v in bm_values(**over).items())
+
+
+def bm_run(plugin, data, steps, **over):
+    """The fix's vector after every step of a BM shear."""
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(plugin, data, 0.25))
+    lmp.command(f"fix tx all triax path bm erate {ERATE} {SERVO} {bm_words(**over)}")
+    lmp.command("run 0")
+    rows = [vector(lmp, "tx", 31)]
+    for _ in range(steps):
+        lmp.command("run 1 pre no post no")
+        rows.append(vector(lmp, "tx", 31))
+    lmp.close()
+    return np.array(rows)
 
 
 def test_bm_fix_applies_the_update_rule_step_by_step(triax_plugin, dense):
-    """The fix's volume follows bm.steps() fed with the fix's own sigma'_3 sequence."""
-    from demtriax import bm
-
-    sr, cap, dissipation = 0.95, 2.0e-6, 0.999
-    lmp = new_lammps()
-    lmp.commands_list(setup_commands(triax_plugin, dense[0], 0.25))
-    lmp.command(f"fix tx all triax path bm erate {ERATE} {SERVO} "
-                f"{bm_words(sr=sr, cap=cap, dissipation=dissipation)}")
-    lmp.command("run 0")
-    rows = [vector(lmp, "tx", 26)]
-    for _ in range(300):
-        lmp.command("run 1 pre no post no")
-        rows.append(vector(lmp, "tx", 26))
-    lmp.close()
-    rows = np.array(rows)
+    """The fix's volume follows bm.steps() fed with the fix's own sigma'_3 sequence and
+    axial strain per step, the bound per unit axial strain and the air criterion on."""
+    values = bm_values(sr=0.95, dilatancy=0.05, decay=1.0e-4, final=0.002)
+    rows = bm_run(triax_plugin, dense[0], 300, **{k: values[k] for k in
+                                                  ("sr", "dilatancy", "decay", "final")})
     s3 = 0.5 * (rows[:, SXX] + rows[:, SYY])
     vol, vs = rows[:, VOL], rows[0, VS]
-    params = bm.Params.from_config(BM_PAPER, s3[0] + 1.0e5, sr=sr, cap=cap,
-                                   dissipation=dissipation)
-    applied, state = bm.steps(params, np.diff(s3), (vol[:-1] - vs) / vol[:-1])
+    n0 = (vol[0] - vs) / vol[0]
+    params = bm.params(values, s3[0] + 1.0e5, n0)
+    applied, state = bm.steps(params, np.diff(s3), (vol[:-1] - vs) / vol[:-1], ERATE * DT)
     np.testing.assert_allclose(vol[1:], vol[:-1] * np.exp(-applied), rtol=1e-13)
     np.testing.assert_allclose(rows[1:, DU], state[:, 0], rtol=1e-9, atol=1e-6)
     np.testing.assert_allclose(rows[1:, PA], state[:, 1], rtol=1e-12)
     np.testing.assert_allclose(rows[1:, STORED], state[:, 3], rtol=1e-9, atol=1e-18)
-    assert np.all(np.abs(np.diff(rows[:, EPS_V])) <= cap * (1 + 1e-9))
+    np.testing.assert_array_equal(rows[1:, CAPPED], state[:, 4])
+    np.testing.assert_allclose(rows[1:, BOUND], state[:, 6], rtol=1e-9)
+    assert state[:, 4].sum() > 0                           # the bound acted
+    # per unit axial strain: no step beyond D |d eps_a|
+    assert np.all(np.abs(applied) <= 0.05 * ERATE * DT * (1 + 1e-12))
+    assert np.all(np.abs(np.diff(rows[:, EPS_V])) <= 0.05 * ERATE * DT * (1 + 1e-6))
     np.testing.assert_allclose(rows[:, VFLUID], vol - vs, rtol=1e-12)
+    np.testing.assert_allclose(rows[1:, AIR], 0.05 * n0, rtol=1e-12)
+    np.testing.assert_allclose(rows[1:, SHARE], np.cumsum(state[:, 4]) / np.arange(1, 301),
+                               rtol=1e-12)
     # sigma_xx = sigma_yy is kept while the volume changes
     assert np.all(np.abs(rows[50:, SXX] - rows[50:, SYY]) < 0.02 * rows[50:, P])
 
 
-def test_bm_full_saturation_is_near_cv(triax_plugin, dense):
-    rows = shear(triax_plugin, dense[0], f"path bm erate {ERATE} {bm_words(sr=1.0, cap=1e-6)}")
+def test_bm_air_criterion_holds_the_volume_within_the_air(triax_plugin, dense):
+    """With a bound far above what the air allows, |eps_v| stays within the air volume and
+    the criterion sets the bound; without the criterion it does not.  (A very compressible
+    water, K_w 1 MPa, with little air, S_r 0.9999: the fluid asks for far more volume
+    change than its air over these 400 steps.)"""
+    steps = 400
+    final = steps * ERATE * DT
+    fluid = {"kw": 1.0e6, "sr": 0.9999, "dilatancy": 10.0, "final": final}
+    on = bm_run(triax_plugin, dense[0], steps, air="on", **fluid)
+    air = on[-1, AIR]
+    assert np.all(np.abs(on[:, EPS_V]) <= air * (1 + 1e-9))
+    assert on[-1, AIR_SHARE] > 0
+    off = bm_run(triax_plugin, dense[0], steps, air="off", **fluid)
+    assert np.max(np.abs(off[:, EPS_V])) > 2 * air
+    assert np.all(off[1:, AIR_SHARE] == 0)
+
+
+@pytest.mark.parametrize("air", ["on", "off"])
+def test_bm_full_saturation_is_near_cv(triax_plugin, dense, air):
+    # no air: with the criterion the volume is held (air volume 0); without it only the
+    # water's compressibility moves it
+    rows = shear(triax_plugin, dense[0], f"path bm erate {ERATE} "
+                 f"{bm_words(sr=1.0, dilatancy=1.0, air=air)}")
     assert rows[-1, EPS_A] > 0.01
     assert np.max(np.abs(rows[:, EPS_V])) < 1e-4
     assert np.all(rows[:, KF] == pytest.approx(2.2e9))
@@ -255,9 +291,10 @@ def test_bm_full_saturation_is_near_cv(triax_plugin, dense):
     ("sr 0", "sr (degree of saturation) must be in (0, 1]"),
     ("sr 1.2", "sr (degree of saturation) must be in (0, 1]"),
     ("kw 0", "kw (bulk modulus of water) must be > 0"),
-    ("cap -1e-9", "cap (volumetric strain per step) must be > 0"),
-    ("dissipation 1.5", "dissipation (factor on the stored strain) must be in (0, 1]"),
-    ("dissipation 0", "dissipation (factor on the stored strain) must be in (0, 1]"),
+    ("dilatancy -0.1", "dilatancy (largest |d eps_v/d eps_a| per step) must be finite and >= 0"),
+    ("decay 0", "decay (axial strain of the stored excess's decay) must be > 0"),
+    ("final 0", "final (the run's final axial strain) must be > 0"),
+    ("air maybe", "air (the air-volume criterion) must be on or off"),
 ])
 def test_bm_bad_arguments(triax_plugin, loose_data, arg, message):
     lmp = new_lammps()
@@ -293,7 +330,7 @@ def test_bm_servo_is_stable(triax_plugin, dense, gmod):
     dt = timestep(0.2e-3, RHO, gmod, NU, 0.2)
     e_hm = 2 * gmod * (1 + NU)
     servo = f"alpha 0.2 maxrate 500 stiffness {gmod} {NU}"
-    cap = 1e-7
+    cap = 1e-7                  # per step: the bound over the axial strain of a step
     for sr in (0.9, 0.95, 1.0):
         lmp = new_lammps()
         cmds = setup_commands(triax_plugin, dense[0], 0.0)
@@ -305,7 +342,7 @@ def test_bm_servo_is_stable(triax_plugin, dense, gmod):
         lmp.command("unfix iso")
         lmp.command(f"pair_coeff * * hertz/material {e_hm} 0.0 {NU} tangential mindlin/force "
                     "NULL 0.0 0.25 damping viscoelastic")
-        lmp.command(f"fix tx all triax path bm erate 100 {servo} {bm_words(sr=sr, cap=cap)}")
+        lmp.command(f"fix tx all triax path bm erate 100 {servo} {bm_words(sr=sr, dilatancy=cap / (100 * dt), air='off')}")
         lmp.command("run 0")
         rows = []
         for _ in range(30):

@@ -27,14 +27,20 @@ def frame(final=0.3, n=301, p0=300e3, bm=False) -> dict:
         "n_particles": np.full(n, 10000, dtype=np.int64), "ke": np.full(n, 1e-9),
         # fix triax gives P_a and K_f on the BM path alone (NaN elsewhere)
         "fluid_pressure_abs": np.full(n, np.nan), "fluid_bulk_modulus": np.full(n, np.nan),
-        "bm_stored_strain": np.zeros(n), "bm_cap_active": np.zeros(n),
+        "bm_stored_strain": np.zeros(n), "bm_bound_active": np.zeros(n),
         "pore_volume": np.full(n, 3.75e-7),
+        "bm_bound_active_share": np.full(n, np.nan), "bm_air_volume": np.full(n, np.nan),
+        "bm_dilatancy_bound": np.full(n, np.nan), "bm_air_bound_share": np.full(n, np.nan),
     }
     if bm:
         cols["fluid_pressure_abs"] = np.linspace(1e5, 2.5e4, n)
         cols["fluid_bulk_modulus"] = 1.0 / (1 / 2.2e9 + 0.05 / cols["fluid_pressure_abs"])
         cols["bm_stored_strain"] = np.full(n, 1e-6)
-        cols["bm_cap_active"] = (np.arange(n) % 2).astype(float)
+        cols["bm_bound_active"] = (np.arange(n) % 2).astype(float)
+        cols["bm_bound_active_share"] = np.full(n, 0.5)
+        cols["bm_air_volume"] = np.full(n, 0.0175)
+        cols["bm_dilatancy_bound"] = np.full(n, 0.07)
+        cols["bm_air_bound_share"] = np.full(n, 0.5)
     assert list(cols) == list(series.COLUMNS)
     return cols
 

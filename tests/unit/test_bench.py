@@ -36,7 +36,8 @@ def test_cases_cover_every_sweep_and_its_runs():
         "run": "cv-smooth-G2.9e10", "knob": "timestep_fraction", "value": 1.5, "default": 0.2,
         "job": "cv-smooth-G2.9e10-f1.5e0"}
     assert cases["constp-p1.5e5-gain5e-2"]["value"] == 0.05
-    assert cases["bm-smooth-G1.46e9-cap1e-2"]["default"] == 2.3e-9
+    # the paper's per-step cap per axial strain of its scene at G = 1.46 GPa
+    assert cases["bm-smooth-G1.46e9-D1e2"]["default"] == pytest.approx(0.0492, rel=2e-3)
     assert cases["cv-smooth-G1.46e9-rate5e3"]["knob"] == "strain_rate"
     # G and the confining stress: the default is the run's own
     assert cases["cv-rough-G1.46e9-G1e7"]["default"] == 1.46e9
@@ -58,11 +59,11 @@ def test_cases_cover_every_sweep_and_its_runs():
 
 def test_a_sweep_without_runs_shears_every_run_and_the_cap_every_bm_run():
     raw = bench_raw()
-    raw["benchmark"]["stability"] = {"gains": [0.1, 0.2], "bm_caps": [1e-8]}
+    raw["benchmark"]["stability"] = {"gains": [0.1, 0.2], "bm_dilatancy_rates": [0.1]}
     cfg, runs = loaded(raw)
     cases = bench.stability_cases(cfg, runs)
     gains = [c for c in cases.values() if c["knob"] == "gain"]
-    caps = [c for c in cases.values() if c["knob"] == "bm_cap"]
+    caps = [c for c in cases.values() if c["knob"] == "bm_dilatancy"]
     assert sorted({c["run"] for c in gains}) == sorted(runs) and len(gains) == 2 * len(runs)
     assert sorted(c["run"] for c in caps) == sorted(r for r in runs if runs[r]["method"] == "BM")
     assert len(caps) == 4
@@ -86,7 +87,7 @@ def test_a_knob_overrides_the_runs_shear_settings_on_a_copy():
     assert changed("cv-smooth-G1.46e9", "confining_stress", 1e7) == {
         "run.consolidation_stress": 1e7, "run.confining_stress": 1e7}
     assert changed("cv-smooth-G1.46e9", "shear_modulus", 1e8) == {"run.shear_modulus": 1e8}
-    assert changed("bm-smooth-G1.46e9", "bm_cap", 2.3e-6) == {"bm.max_vol_strain_per_step": 2.3e-6}
+    assert changed("bm-smooth-G1.46e9", "bm_dilatancy", 0.3) == {"bm.max_dilatancy_rate": 0.3}
     assert changed("cv-smooth-G1.46e9", "gain", 0.5) == {"shear.gain": 0.5}
     assert changed("cv-smooth-G1.46e9", "strain_rate", 500.0) == {"shear.strain_rate": 500.0}
     assert changed("cv-smooth-G1.46e9", "timestep_fraction", 0.4) == {
@@ -95,8 +96,8 @@ def test_a_knob_overrides_the_runs_shear_settings_on_a_copy():
     assert bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], None, None) == \
         stages.shear_settings(cfg, runs["cv-smooth-G1.46e9"])
     # a CV run's settings have no BM section: the cap cannot be set on one
-    with pytest.raises(ConfigError, match="bm.max_vol_strain_per_step is not among the settings"):
-        bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], "bm_cap", 1e-8)
+    with pytest.raises(ConfigError, match="bm.max_dilatancy_rate is not among the settings"):
+        bench.case_settings(cfg, runs["cv-smooth-G1.46e9"], "bm_dilatancy", 0.1)
     assert (cfg, runs) == before
 
 
@@ -128,7 +129,7 @@ def _with_stability(block):
     ({"strain_rates": [0.0]}, "benchmark.stability.strain_rates.0: 0.0 is less than or equal"),
     ({"shear_moduli": ["1 GPa"]}, "benchmark.stability.shear_moduli.0: '1 GPa' is not of type"),
     ({"confining_stresses": [2e9]}, "benchmark.stability.confining_stresses.0: 2000000000.0 is greater"),
-    ({"bm_caps": [0.5]}, "benchmark.stability.bm_caps.0: 0.5 is greater than the maximum of 0.01"),
+    ({"bm_dilatancy_rates": [5000.0]}, "benchmark.stability.bm_dilatancy_rates.0: 5000.0 is greater than the maximum of 1000"),
     ({"gain": [0.2]}, "benchmark.stability: Additional properties are not allowed ('gain'"),
     ({"gains": [0.2], "runs": {"gain": ["cv-smooth-G2.9e10"]}},
      "benchmark.stability.runs: Additional properties are not allowed ('gain'"),
@@ -142,9 +143,9 @@ def test_bad_sweep_values_are_rejected_naming_the_field(block, message):
 @pytest.mark.parametrize("block, methods, message", [
     ({"gains": [0.2], "runs": {"gains": ["cv-smooth-G9e9"]}}, None,
      "benchmark.stability.runs.gains: ['cv-smooth-G9e9'] not in the study's run table"),
-    ({"bm_caps": [1e-8], "runs": {"bm_caps": ["cv-smooth-G1.46e9"]}}, None,
-     "benchmark.stability.runs.bm_caps: ['cv-smooth-G1.46e9'] are not BM runs"),
-    ({"bm_caps": [1e-8]}, ["CV"], "benchmark.stability.bm_caps: the study has no BM run"),
+    ({"bm_dilatancy_rates": [0.1], "runs": {"bm_dilatancy_rates": ["cv-smooth-G1.46e9"]}}, None,
+     "benchmark.stability.runs.bm_dilatancy_rates: ['cv-smooth-G1.46e9'] are not BM runs"),
+    ({"bm_dilatancy_rates": [0.1]}, ["CV"], "benchmark.stability.bm_dilatancy_rates: the study has no BM run"),
     ({"gains": [0.2], "runs": {"strain_rates": ["cv-smooth-G1.46e9"]}}, None,
      "benchmark.stability.runs.strain_rates: names runs for a sweep that is not given"),
     ({"gains": [0.123451, 0.123452]}, None,

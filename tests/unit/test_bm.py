@@ -20,16 +20,19 @@ def test_fluid_bulk_modulus_eq7():
     assert kf[1] == pytest.approx(9.99546e5, rel=1e-6)  # ~ P_a/(1-S_r) = 1e6: air dominates
 
 
+DEA = 1.0e-6      # axial strain per step
+
+
 def no_cap(**kw):
-    return Params(kw=KW, sr=SR, patm=PATM, pmin_factor=0.25, p_max=1e7, cap=1.0,
-                  dissipation=0.9999, ctf=0.5, **kw)
+    return Params(kw=KW, sr=SR, patm=PATM, pmin_factor=0.25, p_max=1e7, dilatancy=1e9,
+                  decay_strain=1.0, ctf=0.5, **kw)
 
 
 @pytest.mark.parametrize("du_total", [2.0e3, -2.0e3, 2.0e4])
-def test_uncapped_sequence_matches_the_finite_form_to_first_order(du_total):
+def test_unbounded_sequence_matches_the_finite_form_to_first_order(du_total):
     n0, steps = 0.35, 2000
     dsig3 = np.full(steps, -du_total / steps)          # du = -dsig3
-    applied, state = bm.steps(no_cap(), dsig3, n0)
+    applied, state = bm.steps(no_cap(), dsig3, n0, DEA)
     eps = applied.sum()
     # exact finite form of the pore-fluid compression (water + Boyle's air)
     exact = n0 * (SR * du_total / KW + (1 - SR) * du_total / (PATM + du_total))
@@ -39,56 +42,113 @@ def test_uncapped_sequence_matches_the_finite_form_to_first_order(du_total):
     assert eps == pytest.approx(0.5 * exact, rel=2 * x)
     assert eps == pytest.approx(0.5 * one_jump, rel=2 * x)
     assert state[-1, 0] == pytest.approx(du_total, rel=1e-12)    # u accumulates du
-    assert np.all(state[:, 4] == 0)                              # the cap never acted
+    assert np.all(state[:, 4] == 0)                              # the bound never acted
     assert np.all(state[:, 3] == 0.0)                            # nothing stored
 
 
-def test_pressure_bounds_and_cap_are_never_violated():
+def test_pressure_bounds_and_the_bound_are_never_violated():
     rng = np.random.default_rng(3)
-    p = Params(kw=KW, sr=0.9, patm=PATM, pmin_factor=0.25, p_max=2.5e5, cap=2.3e-9,
-               dissipation=0.9999, ctf=0.5)
+    p = Params(kw=KW, sr=0.9, patm=PATM, pmin_factor=0.25, p_max=2.5e5, dilatancy=0.2,
+               decay_strain=1e-4, ctf=0.5)
+    dea = rng.uniform(0.5e-8, 2e-8, 20000)              # a step that changes
     dsig3 = rng.normal(0.0, 2.0e4, 20000) + np.linspace(-3e3, 3e3, 20000)
-    applied, state = bm.steps(p, dsig3, 0.4)
-    assert np.all(np.abs(applied) <= p.cap)
+    applied, state = bm.steps(p, dsig3, 0.4, dea)
+    assert np.all(np.abs(applied) <= p.dilatancy * dea * (1 + 1e-12))
     assert state[:, 1].min() >= 0.25 * PATM
     assert state[:, 1].max() <= 2.5e5
     assert state[:, 1].min() == 0.25 * PATM and state[:, 1].max() == 2.5e5   # both bounds reached
     assert state[:, 4].sum() > 0
 
 
-def test_stored_excess_decays_by_the_dissipation_factor():
-    d = 0.99
-    p = Params(kw=KW, sr=SR, patm=PATM, pmin_factor=0.25, p_max=1e7, cap=1e-6,
-               dissipation=d, ctf=0.5)
-    # one large pore-pressure jump, then nothing: the store drains by the cap and decays
+def test_stored_excess_decays_with_axial_strain():
+    decay = 1e-4
+    p = Params(kw=KW, sr=SR, patm=PATM, pmin_factor=0.25, p_max=1e7, dilatancy=1.0,
+               decay_strain=decay, ctf=0.5)
+    # one large pore-pressure jump, then nothing: the store drains by the bound and decays
     dsig3 = np.zeros(200)
     dsig3[0] = -5.0e4
-    applied, state = bm.steps(p, dsig3, 0.4)
+    applied, state = bm.steps(p, dsig3, 0.4, DEA)
     stored = state[:, 3]
-    assert stored[0] > 10 * p.cap
+    assert stored[0] > 10 * DEA
+    f = np.exp(-DEA / decay)
     for k in range(1, 200):
         request = stored[k - 1]
-        assert applied[k] == pytest.approx(np.clip(request, -p.cap, p.cap), rel=1e-15)
-        assert stored[k] == pytest.approx((request - applied[k]) * d, rel=1e-12, abs=1e-30)
+        assert applied[k] == pytest.approx(np.clip(request, -DEA, DEA), rel=1e-15)
+        assert stored[k] == pytest.approx((request - applied[k]) * f, rel=1e-12, abs=1e-30)
     assert np.all(np.diff(stored) < 0)
-    assert stored[-1] < stored[0] * d ** 199
+
+
+def test_the_bound_is_per_unit_axial_strain_whatever_the_step():
+    """Under a request far above the bound, the volume change over a given axial strain is
+    D times it, whether that strain takes n steps or 2n or n/2 (the time step halved or
+    doubled), and whether the steps are equal or not."""
+    p = Params(kw=KW, sr=SR, patm=PATM, pmin_factor=0.25, p_max=2.5e5, dilatancy=0.2,
+               decay_strain=1e-4, ctf=0.5)
+    strain, dsig_per_strain = 0.01, 1e9         # sigma'_3 rises: dilation requested
+    totals = []
+    for n in (5000, 10000, 20000):
+        dea = np.full(n, strain / n)
+        applied, state = bm.steps(p, np.full(n, dsig_per_strain * strain / n), 0.35, dea)
+        assert state[-1, 4] == 1
+        totals.append(applied.sum())
+    rng = np.random.default_rng(1)
+    dea = rng.uniform(0.5, 1.5, 10000)
+    dea *= strain / dea.sum()
+    applied, _ = bm.steps(p, dsig_per_strain * dea, 0.35, dea)
+    totals.append(applied.sum())
+    assert np.allclose(totals, -0.2 * strain, rtol=1e-3)
+
+
+def test_air_criterion_spreads_the_air_to_the_final_strain():
+    """With a bound above what the air allows, the dilation reaches the air volume at the
+    final strain at a constant rate air/final, and never goes beyond it, after the final
+    strain neither; without the criterion it does."""
+    n0, sr, final, n = 0.35, 0.95, 0.2, 20000
+    air = bm.air_volume(sr, n0)
+    dea = np.full(n, 1.25 * final / n)          # on to 125 % of the final strain
+    dsig3 = np.full(n, 1e3)                     # sigma'_3 rises all along
+    p = Params(kw=KW, sr=sr, patm=PATM, pmin_factor=0.25, p_max=2.5e5, dilatancy=0.5,
+               decay_strain=1e-4, ctf=0.5, air=air, final_strain=final)
+    applied, state = bm.steps(p, dsig3, n0, dea)
+    eps_v = np.cumsum(applied)
+    assert np.all(np.abs(eps_v) <= air * (1 + 1e-12))
+    at_final = int(round(0.8 * n)) - 1
+    assert eps_v[at_final] == pytest.approx(-air, rel=1e-6)
+    assert np.all(state[: at_final, 5] == 1)               # the air set the bound
+    np.testing.assert_allclose(state[10: at_final, 6], air / final, rtol=1e-6)
+    assert abs(eps_v[-1]) <= air * (1 + 1e-12)
+    off, _ = bm.steps(Params(**{**p.__dict__, "air": -1.0}), dsig3, n0, dea)
+    assert np.cumsum(off)[-1] == pytest.approx(-0.5 * 1.25 * final, rel=1e-6)
 
 
 def test_full_saturation_reduces_to_water():
-    p = Params(kw=KW, sr=1.0, patm=PATM, pmin_factor=0.25, p_max=1e7, cap=1.0,
-               dissipation=0.9999, ctf=0.5)
-    applied, _ = bm.steps(p, np.full(100, -1e3), 0.35)
+    p = Params(kw=KW, sr=1.0, patm=PATM, pmin_factor=0.25, p_max=1e7, dilatancy=1.0,
+               decay_strain=1.0, ctf=0.5)
+    applied, _ = bm.steps(p, np.full(100, -1e3), 0.35, DEA)
     assert applied.sum() == pytest.approx(0.5 * 0.35 * 1e5 / KW, rel=1e-12)
+    # with the air criterion there is no air to use: the volume is held
+    held, _ = bm.steps(Params(**{**p.__dict__, "air": 0.0, "final_strain": 0.25}),
+                       np.full(100, -1e3), 0.35, DEA)
+    assert np.all(held == 0.0)
 
 
-def test_step_scale_takes_the_constants_per_reference_step():
-    paper = schema_default("bm")
-    paper = fill_defaults(paper, schema()["properties"]["bm"])
-    cfg = {**paper, "reference_scene": {"strain_rate": 1.0, "r_min": 5e-5}}
-    assert bm.step_scale(cfg, 50.0, 1.5e-4) == pytest.approx(150.0)
-    v = bm.fix_values(cfg, 50.0, 1.5e-4)
-    assert v["cap"] == pytest.approx(150 * 2.3e-9)
-    assert v["dissipation"] == pytest.approx(0.9999 ** 150)
-    plain = bm.fix_values(paper, 50.0, 1.5e-4)       # the schema's defaults: the paper's
-    assert plain["cap"] == 2.3e-9 and plain["dissipation"] == 0.9999
-    assert plain["ctf"] == 0.5 and plain["sr"] == 0.95 and plain["kw"] == 2.2e9
+def test_paper_scene_bounds():
+    """The paper's per-step cap and dissipation taken per axial strain of a step of its
+    scene (1 /s, R_min 0.05 mm, f = 0.2 assumed): D = 0.22 at 29 GPa, 0.049 at 1.46 GPa,
+    as measured on the runs (physics.md section 4)."""
+    paper = fill_defaults(schema_default("bm"), schema()["properties"]["bm"])
+    rho, nu = 2675.0, 0.2
+    for g, d_expected in ((2.9e10, 0.2192), (1.46e9, 0.0492)):
+        dt_r = np.pi * 5e-5 * np.sqrt(rho / g) / (0.1631 * nu + 0.8766)   # by hand
+        d_eps = 1.0 * 0.2 * dt_r
+        rate, decay = bm.paper_scene_bounds(paper, rho, nu, g)
+        assert rate == pytest.approx(2.3e-9 / d_eps, rel=1e-12)
+        assert rate == pytest.approx(d_expected, rel=2e-3)
+        assert decay == pytest.approx(d_eps / -np.log(0.9999), rel=1e-12)
+    v = bm.fix_values(paper, {"density": rho, "poisson_ratio": nu}, 2.9e10, 0.25)
+    assert v["air"] == "on" and v["final"] == 0.25       # the paper's criterion by default
+    assert v["ctf"] == 0.5 and v["sr"] == 0.95 and v["kw"] == 2.2e9
+    given = bm.fix_values({**paper, "max_dilatancy_rate": 0.1, "stored_decay_strain": 1e-3,
+                           "air_volume_criterion": False},
+                          {"density": rho, "poisson_ratio": nu}, 2.9e10, 0.25)
+    assert (given["dilatancy"], given["decay"], given["air"]) == (0.1, 1e-3, "off")

@@ -11,7 +11,8 @@ from demtriax import __version__, gather, stats
 from run_files import make_run
 
 BM_COLUMNS = {"fluid_pressure_abs": "Pa", "fluid_bulk_modulus": "Pa", "bm_stored_strain": "1",
-              "bm_cap_active": "1", "pore_volume": "m3"}
+              "bm_bound_active": "1", "pore_volume": "m3", "bm_bound_active_share": "1",
+              "bm_air_volume": "1", "bm_dilatancy_bound": "1", "bm_air_bound_share": "1"}
 
 
 def test_gather(tmp_path):

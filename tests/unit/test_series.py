@@ -43,7 +43,10 @@ def test_fix_triax_indices_are_the_fixs_own():
               "p_eff": "p'", "q": "q", "volume": "V", "void_ratio": "void ratio",
               "excess_pore_pressure": "excess pore pressure", "servo_error": "servo error",
               "fluid_pressure_abs": "absolute fluid pressure", "fluid_bulk_modulus": "bulk modulus",
-              "bm_stored_strain": "stored excess", "bm_cap_active": "cap active",
+              "bm_stored_strain": "stored excess", "bm_bound_active": "bound active",
+              "bm_bound_active_share": "share of the bm steps", "bm_air_volume": "air volume",
+              "bm_dilatancy_bound": "the bound of this step",
+              "bm_air_bound_share": "air criterion set the bound",
               "pore_volume": "pore-fluid volume", "sxx": "sigma xx"}
     for name, word in expect.items():
         n = int(re.fullmatch(r"f_triax\[(\d+)\]", series.COLUMNS[name][0]).group(1))

@@ -117,10 +117,11 @@ def other_value(key: str, value, node: dict):
         return {"lammps.executable": ["lmp"], "lammps.prefix": ["/opt/lammps"],
                 "shear.max_rate": [500.0], "slurm.partition": ["debug"],
                 "slurm.account": ["demtriax"],
-                "bm.reference_scene": [{"strain_rate": 1.0, "r_min": 5e-5}],
                 "sample.size_range_mm": [[0.45, 0.6]], "sample.cell_size": []}.get(key, [])
     if isinstance(value, str):
-        return [value + "x"]
+        # a number or the named default (bm.max_dilatancy_rate: paper_scene)
+        return {"bm.max_dilatancy_rate": [0.1],
+                "bm.stored_decay_strain": [1e-3]}.get(key, [value + "x"])
     if isinstance(value, list):
         if value and isinstance(value[0], list):           # psd points
             out = copy.deepcopy(value)

@@ -3,19 +3,33 @@
 The update rule is implemented once, in C++ (lammps_styles/bm_law.h), where
 fix triax inlines it; these wrappers call that code through the plugin's C
 entry points.  `fix_values` turns a study's `bm` config into the values of
-the fix's keywords, scaling the per-step constants to the run's step if asked.
+the fix's keywords.
+
+The bound on the volume change is per unit of axial strain (the largest
+dilatancy rate D = |d eps_v/d eps_a| a step may apply), and the stored excess
+decays with axial strain, so neither depends on the time step or the strain
+rate.  The paper gives its bound per time step (2.3e-9, and 0.9999 on the
+store); `paper_scene_bounds` turns them into D and a decay strain through the
+axial strain per step of the paper's scene: its rate (1 /s) times f * dt_R
+of its smallest radius (0.05 mm) at the run's G and material, with f = 0.2
+assumed (the paper gives neither f nor its time step).
 """
 
 from __future__ import annotations
 
 import ctypes
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import plugin_lib
+from .timestep import timestep
 
 _D = ctypes.POINTER(ctypes.c_double)
+PAPER_SCENE = "paper_scene"
+# the state the C entry point carries: u, P_a, K_f, stored, capped, air_bound, bound
+STATE_FIELDS = ("u", "p_abs", "kf", "stored", "capped", "air_bound", "bound")
 
 
 def _lib():
@@ -23,7 +37,7 @@ def _lib():
     lib.triax_bm_fluid_bulk_modulus.restype = ctypes.c_double
     lib.triax_bm_fluid_bulk_modulus.argtypes = [ctypes.c_double] * 3
     lib.triax_bm_steps.restype = None
-    lib.triax_bm_steps.argtypes = [_D, _D, ctypes.c_int, _D, _D, _D, _D]
+    lib.triax_bm_steps.argtypes = [_D, _D, ctypes.c_int, _D, _D, _D, _D, _D]
     return lib
 
 
@@ -35,77 +49,96 @@ def fluid_bulk_modulus(p_abs, s_r, k_w):
     return float(out) if out.ndim == 0 else out
 
 
+def air_volume(s_r: float, porosity: float) -> float:
+    """The air in the pore fluid as a fraction of the total volume: (1 - S_r) n."""
+    return (1.0 - float(s_r)) * float(porosity)
+
+
+def paper_scene_step(bm_cfg: dict, density: float, poisson_ratio: float,
+                     shear_modulus: float) -> float:
+    """Axial strain per time step of the paper's scene (bm.paper_scene) at this G."""
+    sc = bm_cfg["paper_scene"]
+    dt = timestep(sc["r_min"], density, shear_modulus, poisson_ratio, sc["timestep_fraction"])
+    return sc["strain_rate"] * dt
+
+
+def paper_scene_bounds(bm_cfg: dict, density: float, poisson_ratio: float,
+                       shear_modulus: float) -> tuple[float, float]:
+    """(D, decay strain): bm.max_dilatancy_rate and bm.stored_decay_strain, each the
+    value given or, as `paper_scene`, the paper's per-step constant taken per axial
+    strain of a step of its scene: D = cap/d_eps_a, decay = d_eps_a/(-ln dissipation)."""
+    sc = bm_cfg["paper_scene"]
+    d_eps = paper_scene_step(bm_cfg, density, poisson_ratio, shear_modulus)
+    rate = bm_cfg["max_dilatancy_rate"]
+    decay = bm_cfg["stored_decay_strain"]
+    if rate == PAPER_SCENE:
+        rate = sc["max_vol_strain_per_step"] / d_eps
+    if decay == PAPER_SCENE:
+        decay = d_eps / -math.log(sc["stored_strain_dissipation"])
+    return float(rate), float(decay)
+
+
 @dataclass
 class Params:
-    """The constants of the update rule, per step (the fix's keywords)."""
+    """The constants of the update rule (the fix's keywords); air < 0: no air criterion."""
 
     kw: float
     sr: float
     patm: float
     pmin_factor: float
     p_max: float
-    cap: float
-    dissipation: float
+    dilatancy: float
+    decay_strain: float
     ctf: float
-
-    @classmethod
-    def from_config(cls, bm_cfg: dict, p_max: float, **overrides) -> "Params":
-        """From a (complete) config's `bm` section, per step as given (no rescaling)."""
-        c = bm_cfg
-        return cls(**{"kw": c["K_w"], "sr": c["S_r"], "patm": c["P_atm"],
-                      "pmin_factor": c["min_pressure_factor"], "p_max": p_max,
-                      "cap": c["max_vol_strain_per_step"],
-                      "dissipation": c["stored_strain_dissipation"],
-                      "ctf": c["continuous_time_factor"], **overrides})
+    air: float = -1.0
+    final_strain: float = 1.0
 
     def array(self) -> np.ndarray:
-        return np.array([self.kw, self.sr, self.patm, self.pmin_factor, self.p_max, self.cap,
-                         self.dissipation, self.ctf], dtype=float)
+        return np.array([self.kw, self.sr, self.patm, self.pmin_factor, self.p_max,
+                         self.dilatancy, self.decay_strain, self.ctf, self.air,
+                         self.final_strain], dtype=float)
 
 
-def steps(params: Params, dsig3, porosity, state=None):
-    """Run the update rule over increments of sigma'_3 (one per step).
+def steps(params: Params, dsig3, porosity, d_eps_a, state=None):
+    """Run the update rule over increments of sigma'_3 and of axial strain (one per step),
+    from zero strain.
 
-    Returns (applied strain per step, state per step as a (n, 5) array of
-    u, P_a, K_f, stored strain, cap active).  `porosity` is (V - V_s)/V per step
-    (a scalar is broadcast).
+    Returns (applied strain per step, state per step as an (n, 7) array of
+    STATE_FIELDS).  `porosity` is (V - V_s)/V per step, `d_eps_a` the axial strain of
+    each step (scalars are broadcast).
     """
     d = np.ascontiguousarray(dsig3, dtype=float)
     n = d.size
     por = np.ascontiguousarray(np.broadcast_to(np.asarray(porosity, dtype=float), d.shape))
+    dea = np.ascontiguousarray(np.broadcast_to(np.asarray(d_eps_a, dtype=float), d.shape))
     st = np.array(state if state is not None else
-                  [0.0, params.patm, fluid_bulk_modulus(params.patm, params.sr, params.kw), 0.0, 0.0],
-                  dtype=float)
+                  [0.0, params.patm, fluid_bulk_modulus(params.patm, params.sr, params.kw), 0.0,
+                   0.0, 0.0, params.dilatancy], dtype=float)
     out = np.zeros(n)
-    out_state = np.zeros((n, 5))
+    out_state = np.zeros((n, len(STATE_FIELDS)))
     prm = params.array()
     _lib().triax_bm_steps(prm.ctypes.data_as(_D), st.ctypes.data_as(_D), n, d.ctypes.data_as(_D),
-                          por.ctypes.data_as(_D), out.ctypes.data_as(_D),
-                          out_state.ctypes.data_as(_D))
+                          por.ctypes.data_as(_D), dea.ctypes.data_as(_D),
+                          out.ctypes.data_as(_D), out_state.ctypes.data_as(_D))
     return out, out_state
 
 
-def step_scale(bm_cfg: dict, strain_rate: float, r_min: float) -> float:
-    """How many steps of the reference scene one step of this run stands for.
-
-    The paper's per-step cap and dissipation were set for its own scene
-    (rate 1 /s, R_min 0.05 mm).  With `reference_scene: {strain_rate, r_min}`,
-    a run whose steps cover more axial strain (a faster rate, a larger R_min,
-    so a larger step at the same f and G) applies them per equivalent step:
-    scale = (rate/rate_ref) * (r_min/r_min_ref).  Without it, scale = 1.
-    """
-    ref = bm_cfg["reference_scene"]
-    if not ref:
-        return 1.0
-    return (strain_rate / ref["strain_rate"]) * (r_min / ref["r_min"])
-
-
-def fix_values(bm_cfg: dict, strain_rate: float, r_min: float) -> dict:
-    """fix triax's bm keywords (kw, sr, patm, pmin, cap, dissipation, ctf) for this run,
-    from a complete config's `bm` section, the per-step constants rescaled by step_scale."""
+def fix_values(bm_cfg: dict, material: dict, shear_modulus: float, final_strain: float) -> dict:
+    """fix triax's bm keywords (kw, sr, patm, pmin, dilatancy, decay, ctf, air, final) for a
+    run of this G and final strain, from a complete config's `bm` and `material`."""
     c = bm_cfg
-    s = step_scale(c, strain_rate, r_min)
+    rate, decay = paper_scene_bounds(c, material["density"], material["poisson_ratio"],
+                                     shear_modulus)
     return {"kw": c["K_w"], "sr": c["S_r"], "patm": c["P_atm"], "pmin": c["min_pressure_factor"],
-            "cap": c["max_vol_strain_per_step"] * s,
-            "dissipation": c["stored_strain_dissipation"] ** s,
-            "ctf": c["continuous_time_factor"]}
+            "dilatancy": rate, "decay": decay, "ctf": c["continuous_time_factor"],
+            "air": "on" if c["air_volume_criterion"] else "off", "final": float(final_strain)}
+
+
+def params(values: dict, p_max: float, porosity0: float) -> Params:
+    """The Params of the update rule from fix_values() (the air volume from the
+    porosity at the start of shearing), as the fix sets them."""
+    v = values
+    return Params(kw=v["kw"], sr=v["sr"], patm=v["patm"], pmin_factor=v["pmin"], p_max=p_max,
+                  dilatancy=v["dilatancy"], decay_strain=v["decay"], ctf=v["ctf"],
+                  air=air_volume(v["sr"], porosity0) if v["air"] == "on" else -1.0,
+                  final_strain=v["final"])

@@ -102,6 +102,14 @@ def fill_defaults(instance, node: dict):
     return instance
 
 
+def _message(error) -> str:
+    """The validator's message; for a value that fits none of a field's alternatives
+    (oneOf), what the field accepts, from its description."""
+    if error.validator == "oneOf" and error.schema.get("description"):
+        return f"{error.message}: it must be {' '.join(error.schema['description'].split())}"
+    return error.message
+
+
 def _path_of(error) -> str:
     return ".".join(str(p) for p in error.absolute_path) or "(top level)"
 
@@ -113,7 +121,7 @@ def validate(cfg: dict) -> None:
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(cfg), key=lambda e: list(e.absolute_path))
     if errors:
-        lines = [f"{_path_of(e)}: {e.message}" for e in errors]
+        lines = [f"{_path_of(e)}: {_message(e)}" for e in errors]
         raise ConfigError("config is not valid:\n  " + "\n  ".join(lines))
 
 

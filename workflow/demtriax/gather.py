@@ -34,8 +34,9 @@ from .stats import DEFAULT_CONFIDENCE, mean_ci
 STUDY_SERIES = ("p_eff q excess_pore_pressure void_ratio vol_strain shear_strain coordination "
                 "mech_coordination fabric_dev overlap_mean overlap_max n_particles "
                 "inertial_number").split()
-OPTIONAL_SERIES = ("fluid_pressure_abs fluid_bulk_modulus bm_stored_strain bm_cap_active "
-                   "pore_volume").split()
+OPTIONAL_SERIES = ("fluid_pressure_abs fluid_bulk_modulus bm_stored_strain bm_bound_active "
+                   "pore_volume bm_bound_active_share bm_air_volume bm_dilatancy_bound "
+                   "bm_air_bound_share").split()
 RUN_COORDS = {
     "method": ("1", "stress path (" + "|".join(registry.PATHS) + ")"),
     "contact": ("1", "contact law (" + "|".join(registry.CONTACTS) + ")"),
@@ -64,6 +65,10 @@ RUN_RECORD = {
                              "(core-seconds) for the steps the run took (demtriax.cost)"),
     "stopped_at_cs": ("stopped_at_cs", "1", "the run ended at critical state (1) before its "
                                             "final strain, or not (0)"),
+    "bm_air_criterion": ("bm_air_criterion", "1", "BM runs: the air-volume criterion on (1) or "
+                                                  "off (0); NaN on other paths"),
+    "bm_dilatancy_bound": ("bm_max_dilatancy_rate", "1", "BM runs: the bound D on |d eps_v / "
+                                                      "d eps_a| per step, as configured"),
 }
 AT_COMPARE = ("p_eff_at_15pct", "Pa", "p' at 15 % axial strain (NaN if the run ends before)")
 RUN_PROVENANCE = ("settings_digest", "lammps_version", "package_version", "git_commit",
@@ -73,7 +78,9 @@ ENSEMBLE = ("p_cs", "q_cs", "M_cs", "e_cs", "cs_reached", "e0", "Z0", "consolida
             "G_sec_initial", "q_peak", "stress_ratio_peak", "coordination_cs",
             "mech_coordination_cs", "fabric_dev_cs", "fabric_dev_peak", "overlap_mean_cs",
             "overlap_max_peak", "vol_strain_cs", "p_eff_at_15pct", "strain_end",
-            "inertial_number_max", "cpu_time_s", "n_steps")
+            "inertial_number_max", "cpu_time_s", "n_steps", "vol_strain_end",
+            "vol_strain_max_abs", "bm_air_fraction", "bm_air_used", "bm_bound_active_fraction",
+            "bm_air_bound_fraction")
 STAT_SUFFIXES = {"mean": "ensemble mean of", "se": "standard error of the mean of",
                  "ci_low": "lower end of the 95 % Student-t interval of the mean of",
                  "ci_high": "upper end of the 95 % Student-t interval of the mean of",

@@ -68,6 +68,17 @@ MEASURES: dict[str, tuple[str, str]] = {
     "p_min": ("Pa", "smallest mean effective stress of the series"),
     "overlap_mean_max": ("1", "largest mean overlap / mean radius of the series"),
     "servo_error_max": ("1", "largest relative servo error of the series"),
+    "vol_strain_end": ("1", "volumetric strain at the last output (compression positive)"),
+    "vol_strain_max_abs": ("1", "largest |volumetric strain| of the run"),
+    # the BM path (NaN on the others)
+    "bm_air_fraction": ("1", "air in the pore fluid, (1 - S_r) n0, as a fraction of the volume"),
+    "bm_air_used": ("1", "largest |volumetric strain| over the air volume (above 1: the run "
+                         "left the BM method's criterion)"),
+    "bm_bound_active_fraction": ("1", "share of the steps with the bound on the volume change "
+                                   "active"),
+    "bm_air_bound_fraction": ("1", "share of the steps where the air-volume criterion set the "
+                                "bound"),
+    "bm_dilatancy_bound_end": ("1", "bound on |d eps_v / d eps_a| at the last output"),
 }
 
 
@@ -152,4 +163,26 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
     out["p_min"] = _stat(np.nanmin, p)
     out["overlap_mean_max"] = _stat(np.nanmax, col["overlap_mean"])
     out["servo_error_max"] = _stat(np.nanmax, np.abs(col["servo_error"]))
+    out.update(bm_measures(col))
+    return out
+
+
+def bm_measures(col: dict) -> dict:
+    """The volume change against the air in the pore fluid, and how much the BM bound
+    acted (the BM columns' values at the last output; NaN where a run has none)."""
+    ev = col["vol_strain"]
+    out = {"vol_strain_end": float(ev[-1]), "vol_strain_max_abs": _stat(np.nanmax, np.abs(ev))}
+
+    def last(name):
+        v = np.asarray(col.get(name, [math.nan]), dtype=float)
+        return float(v[-1]) if v.size else math.nan
+
+    air = last("bm_air_volume")
+    out["bm_air_fraction"] = air
+    # no air (S_r = 1): undefined, the run is near-CV
+    out["bm_air_used"] = (out["vol_strain_max_abs"] / air if math.isfinite(air) and air > 0
+                          else math.nan)
+    out["bm_bound_active_fraction"] = last("bm_bound_active_share")
+    out["bm_air_bound_fraction"] = last("bm_air_bound_share")
+    out["bm_dilatancy_bound_end"] = last("bm_dilatancy_bound")
     return out

@@ -50,7 +50,8 @@ class StressPath:
 def _bm_keywords(cfg: dict, run: dict, scene: dict) -> list[str]:
     from . import bm  # noqa: PLC0415
 
-    return _words(*bm.fix_values(cfg["bm"], scene["strain_rate"], scene["r_min"]).items())
+    return _words(*bm.fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
+                                 cfg["shear"]["final_strain"]).items())
 
 
 def _target_keywords(cfg: dict, run: dict, scene: dict) -> list[str]:

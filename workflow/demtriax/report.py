@@ -54,7 +54,7 @@ __all__ = ["FIGURES", "TABLE_KEYS", "PAGES", "output_names", "make_report", "bui
 
 DPI = 150
 FIGURES = figs.FIGURES
-TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "scale", "provenance")
+TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "provenance")
 PAGES = ("report.html", "report.md", "index.html")
 _REQUIRED = ("axial_strain", "method", "contact", "shear_modulus", "confining_stress", "crushing")
 

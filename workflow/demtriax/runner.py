@@ -417,8 +417,10 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "cs_window": sh["cs_window"],
     }
     if run["method"] == "BM":
-        meta["bm_constants"] = json.dumps(bm.fix_values(s["bm"], rate, prep["d_min"] / 2.0),
-                                          sort_keys=True)
+        values = bm.fix_values(s["bm"], s["material"], run["shear_modulus"], sh["final_strain"])
+        meta["bm_constants"] = json.dumps(values, sort_keys=True)
+        meta["bm_air_criterion"] = int(values["air"] == "on")
+        meta["bm_dilatancy_bound"] = values["dilatancy"]
     if crush:
         meta["crushing_constants"] = json.dumps(
             {k: variables[k] for k in variables if k.startswith("crush_") and k != "crush_series"},

@@ -56,9 +56,18 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "fluid_bulk_modulus": ("f_triax[23]", "Pa", "pore-fluid bulk modulus K_f (BM method, Eq. 7)"),
     "bm_stored_strain": ("f_triax[24]", "1",
                          "stored excess volumetric strain carried to the next step (BM method)"),
-    "bm_cap_active": ("f_triax[25]", "1",
-                      "per-step volumetric-strain cap active (1) or not (0) (BM method)"),
+    "bm_bound_active": ("f_triax[25]", "1",
+                        "bound on the volume change active (1) or not (0) this step (BM method)"),
     "pore_volume": ("f_triax[26]", "m3", "pore volume V - V_s"),
+    "bm_bound_active_share": ("f_triax[28]", "1",
+                              "share of the steps so far with the bound active (BM method)"),
+    "bm_air_volume": ("f_triax[29]", "1",
+                      "air volume (1 - S_r) n0 as a fraction of the volume (BM method)"),
+    "bm_dilatancy_bound": ("f_triax[30]", "1",
+                           "bound of the step on |d eps_v / d eps_a| (BM method)"),
+    "bm_air_bound_share": ("f_triax[31]", "1",
+                           "share of the steps so far where the air-volume criterion set the "
+                           "bound (BM method)"),
 }
 
 CRUSH_COLUMNS: dict[str, tuple[str, str, str]] = {

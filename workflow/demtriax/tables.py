@@ -33,7 +33,7 @@ from .reference import paper_run
 from .stats import verdict
 
 __all__ = ["Table", "fmt", "critical_state_table", "micro_table", "ratio_table", "csl_table",
-           "scale_table", "provenance_table", "all_tables", "NOT_GIVEN", "SINGLE_REALISATIONS"]
+           "bm_table", "scale_table", "provenance_table", "all_tables", "NOT_GIVEN", "SINGLE_REALISATIONS"]
 
 NOT_GIVEN = "—"
 SINGLE_REALISATIONS = ("The paper's values are single realisations of its full-scale scene "
@@ -309,6 +309,58 @@ def ratio_table(ds, labels, ref) -> Table:
                      "ci_high", "n", "paper", "paper_source", "verdict"]), notes)
 
 
+def bm_table(ds, labels, ref) -> Table:
+    """The BM runs' volume change against the air in the pore fluid, flagged per run."""
+    n, ids, method, *_ = _runs(ds)
+    header = ["run", "air (1 − S_r)·n₀ [%]", "largest |ε_v| [%]", "ε_v at CS [%]",
+              "paper ε_v at CS [%]", "verdict", "bound active [% of steps]",
+              "set by the air [% of steps]", "air criterion", "air"]
+    lo_p, hi_p = (ref.get("trends", {}).get("bm_dilation_cs_range") or [math.nan, math.nan])
+    paper_text = (f"{-100 * float(hi_p):.3g} to {-100 * float(lo_p):.3g}"
+                  if math.isfinite(float(lo_p)) else NOT_GIVEN)
+    rows, records = [], []
+    k = ds.sizes.get("replicate", 1)
+    for i in display_order(ds):
+        if method[i] != "BM":
+            continue
+        cells = {q: _ens(ds, q, i) for q in ("bm_air_fraction", "vol_strain_max_abs",
+                                              "vol_strain_cs", "bm_bound_active_fraction",
+                                              "bm_air_bound_fraction")}
+        used = np.asarray(ds["bm_air_used"].values[i], dtype=float).ravel()
+        over = [f"r{j}" for j in range(used.size) if used[j] > 1.0 + 1e-6]
+        flag = ("EXCEEDS the air in " + ", ".join(over)) if over else (
+            "within" if np.isfinite(used).any() else "n/a (no air)")
+        crit = _col(ds, "bm_air_criterion", n).reshape(n, -1)[i]
+        crit_text = ("on" if np.nanmax(crit) == 1 else "off") if np.isfinite(crit).any() \
+            else "n/a"
+        ev_mean, ev_lo, ev_hi, _ = cells["vol_strain_cs"]
+        # the paper's range is of dilation, |eps_v|; ours is compression positive
+        v = (verdict(-ev_hi, -ev_lo, (float(lo_p), float(hi_p)), "range")
+             if math.isfinite(float(lo_p)) else NOT_GIVEN)
+        rows.append([labels[i], fmt_ci(*cells["bm_air_fraction"][:3], scale=0.01),
+                     fmt_ci(*cells["vol_strain_max_abs"][:3], scale=0.01),
+                     fmt_ci(ev_mean, ev_lo, ev_hi, scale=0.01), paper_text, v,
+                     fmt_ci(*cells["bm_bound_active_fraction"][:3], scale=0.01),
+                     fmt_ci(*cells["bm_air_bound_fraction"][:3], scale=0.01), crit_text, flag])
+        rec = {"run": ids[i], "label": labels[i], "criterion": crit_text, "exceeds_air": ",".join(over),
+               "verdict_vol_strain_cs": v}
+        for q, (m, lo, hi, kk) in cells.items():
+            rec.update({f"{q}_mean": m, f"{q}_ci_low": lo, f"{q}_ci_high": hi, f"{q}_n": kk})
+        records.append(rec)
+    notes = [f"Means over {k} replicate(s) ± the half-width of their 95 % interval. ε_v is "
+             "compression positive: dilation is negative. The BM method's criterion (the "
+             "paper's): |ε_v| never beyond the air in the pore fluid, (1 − S_r)·n₀ with n₀ the "
+             "porosity at the start of shearing. A run flagged EXCEEDS has left the method.",
+             "The bound: a step may change the volume by at most D times its axial strain; "
+             "with the criterion, D is at most the air still free over the axial strain left "
+             "to the final strain (README \"BM method\").",
+             "Paper: dilation of about 1–2 % at critical state (trends.bm_dilation_cs_range)."]
+    if not rows:
+        notes.insert(0, "No BM runs in this study.")
+    return Table("bm", "BM runs: volume change against the air in the pore fluid", header,
+                 rows, pd.DataFrame.from_records(records), notes)
+
+
 # --------------------------------------------------------------------------- #
 # CSL fit, scale, provenance
 # --------------------------------------------------------------------------- #
@@ -482,5 +534,6 @@ def _cost_model_note(pred, cpu) -> str:
 
 def all_tables(ds, labels, ref, csl) -> list[Table]:
     return [csl_table(csl, ref), critical_state_table(ds, labels, ref),
-            micro_table(ds, labels, ref), ratio_table(ds, labels, ref), scale_table(ds, ref),
+            micro_table(ds, labels, ref), ratio_table(ds, labels, ref), bm_table(ds, labels, ref),
+            scale_table(ds, ref),
             provenance_table(ds, labels)]

@@ -156,26 +156,50 @@ properties:
     additionalProperties: false
     default: {}
     description: >
-      Bulk-modulus (BM) method constants, the paper's values by default. The cap and the
-      dissipation act per time step; with reference_scene they are taken as per step of
-      that scene and scaled to the run's step (see README).
+      Bulk-modulus (BM) method constants, the paper's values by default. The bound on the
+      volume change is per unit of axial strain (a dilatancy rate), so it does not depend
+      on the time step or the strain rate; by default it is the paper's per-step cap taken
+      per step of the paper's scene (paper_scene), and the paper's air-volume criterion
+      holds |eps_v| within (1 - S_r) n0 (see README).
     properties:
       K_w: {type: number, exclusiveMinimum: 0, default: 2.2e9, description: "bulk modulus of water [Pa]"}
       S_r: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.95, description: "degree of saturation, (0, 1]"}
       P_atm: {type: number, exclusiveMinimum: 0, default: 1.0e5, description: "atmospheric pressure [Pa]"}
       min_pressure_factor: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25, description: "P_a >= factor * P_atm"}
-      max_vol_strain_per_step: {type: number, exclusiveMinimum: 0, default: 2.3e-9, description: "cap on |volumetric strain| per step"}
-      stored_strain_dissipation: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9999, description: "factor on the stored excess per step"}
       continuous_time_factor: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "factor on Eq. 6 (Appendix A: 0.5)"}
-      reference_scene:
-        type: [object, "null"]
-        default: null
+      max_dilatancy_rate:
+        oneOf: [{type: number, minimum: 0}, {const: paper_scene}]
+        default: paper_scene
+        description: >
+          a number >= 0, the largest |d eps_v / d eps_a| one step may apply, or paper_scene:
+          the paper's per-step cap over the axial strain per step of its scene at the run's G
+      stored_decay_strain:
+        oneOf: [{type: number, exclusiveMinimum: 0}, {const: paper_scene}]
+        default: paper_scene
+        description: >
+          a number > 0, the axial strain over which the excess the bound holds back decays
+          by 1/e, or paper_scene: the paper's per-step dissipation taken per step of its scene
+      air_volume_criterion:
+        type: boolean
+        default: true
+        description: >
+          the paper's criterion: |eps_v| never beyond the air in the pore fluid,
+          (1 - S_r) n0; the bound is then at most the air still free spread over the axial
+          strain left to the final strain
+      paper_scene:
+        type: object
         additionalProperties: false
-        required: [strain_rate, r_min]
-        description: "the scene the per-step constants were set for (the paper's: 1 /s, 5e-5 m)"
+        default: {}
+        description: >
+          the paper's per-step constants and the scene they were set for: its rate and
+          smallest radius, and an assumed time-step fraction (the paper gives neither f nor
+          its time step), with the run's material and G
         properties:
-          strain_rate: {type: number, exclusiveMinimum: 0}
-          r_min: {type: number, exclusiveMinimum: 0}
+          max_vol_strain_per_step: {type: number, exclusiveMinimum: 0, default: 2.3e-9, description: "the paper's cap on |volumetric strain| per step"}
+          stored_strain_dissipation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.9999, description: "the paper's factor on the stored excess per step"}
+          strain_rate: {type: number, exclusiveMinimum: 0, default: 1.0, description: "the paper's axial strain rate [1/s]"}
+          r_min: {type: number, exclusiveMinimum: 0, default: 5.0e-5, description: "the paper's smallest radius [m]"}
+          timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "assumed: dt = f * dt_R of the paper's scene"}
   rough:
     type: object
     additionalProperties: false
@@ -215,7 +239,7 @@ properties:
         description: >
           The stability stress test (demtriax/bench.py): each list is a sweep of one knob, every
           other setting at the study's value; every run of the study is sheared with each value
-          (every BM run for bm_caps) unless `runs` names the runs of that sweep.
+          (every BM run for bm_dilatancy_rates) unless `runs` names the runs of that sweep.
         properties:
           timestep_fractions:
             type: array
@@ -229,12 +253,12 @@ properties:
             uniqueItems: true
             items: {type: number, exclusiveMinimum: 0, maximum: 1}
             description: "the servo gain alpha (shear.gain) to sweep; fix triax accepts (0, 1]"
-          bm_caps:
+          bm_dilatancy_rates:
             type: array
             minItems: 1
             uniqueItems: true
-            items: {type: number, exclusiveMinimum: 0, maximum: 0.01}
-            description: "the BM cap bm.max_vol_strain_per_step to sweep, for the BM runs (per step of bm.reference_scene if given)"
+            items: {type: number, exclusiveMinimum: 0, maximum: 1000}
+            description: "the BM bound bm.max_dilatancy_rate (|d eps_v/d eps_a| per step) to sweep, for the BM runs"
           strain_rates:
             type: array
             minItems: 1
@@ -256,11 +280,11 @@ properties:
           runs:
             type: object
             additionalProperties: false
-            description: "per sweep, the run ids it shears (default: every run; every BM run for bm_caps)"
+            description: "per sweep, the run ids it shears (default: every run; every BM run for bm_dilatancy_rates)"
             properties:
               timestep_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               gains: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              bm_caps: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              bm_dilatancy_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               strain_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
@@ -294,6 +318,27 @@ properties:
             uniqueItems: true
             items: {type: string}
             description: the cases proposed as the study's defaults, reported with their error and speed-up (default [baseline])
+      bm:
+        type: object
+        additionalProperties: false
+        required: [variants]
+        description: >
+          BM sensitivity (configs/bench-bm.yaml, benchmarks/bench_bm.py): each variant runs the
+          study with its overrides (dotted keys of the config, e.g. bm.S_r: 0.9) on the study's
+          replicates; the study itself is the variant 'default'. The config is a study of its
+          own too: snakemake with it runs the default variant.
+        properties:
+          variants:
+            type: object
+            minProperties: 1
+            description: variant name -> overrides
+            propertyNames:
+              pattern: "^[A-Za-z0-9_.-]+$"
+              not: {const: default}
+            additionalProperties:
+              type: object
+              minProperties: 1
+              propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"}
   slurm:
     type: object
     additionalProperties: false

@@ -12,7 +12,7 @@ knob               list in benchmark.stability  what it sets (shear settings)   
 =================  ===========================  =====================================  =======
 timestep_fraction  timestep_fractions           shear.timestep_fraction (dt = f dt_R)  larger
 gain               gains                        shear.gain (alpha of fix triax)        larger
-bm_cap             bm_caps                      bm.max_vol_strain_per_step (BM runs)   larger
+bm_dilatancy       bm_dilatancy_rates           bm.max_dilatancy_rate (BM runs)        larger
 strain_rate        strain_rates                 shear.strain_rate (inertial number)    larger
 shear_modulus      shear_moduli                 run.shear_modulus (the particles' G)   smaller
 confining_stress   confining_stresses           run.consolidation_stress and           larger
@@ -20,7 +20,7 @@ confining_stress   confining_stresses           run.consolidation_stress and    
                                                 where the run has a target)
 =================  ===========================  =====================================  =======
 
-Each list shears every run of the study (every BM run for bm_caps) unless
+Each list shears every run of the study (every BM run for bm_dilatancy_rates) unless
 `benchmark.stability.runs.<list>` names the runs.  A case whose settings are the
 run's own is the run's baseline: it is computed once (job `<run>-default`) and
 shared by every sweep of that run.  A job's params are its settings, so a new
@@ -80,8 +80,14 @@ class Knob:
         return {k: float(value) for k in keys}
 
     def default(self, settings: dict) -> float:
-        """The knob's value in a run's shear settings."""
-        return float(get_dotted(settings, self.keys[0]))
+        """The knob's value in a run's shear settings (the BM bound as the run applies it,
+        where it is given as the paper's scene)."""
+        value = get_dotted(settings, self.keys[0])
+        if value == bm_mod.PAPER_SCENE:
+            m = settings["material"]
+            return bm_mod.paper_scene_bounds(settings["bm"], m["density"], m["poisson_ratio"],
+                                             settings["run"]["shear_modulus"])[0]
+        return float(value)
 
 
 KNOBS: dict[str, Knob] = {k.name: k for k in [
@@ -90,8 +96,8 @@ KNOBS: dict[str, Knob] = {k.name: k for k in [
          reference="smallest"),
     Knob("gain", "gains", "gain", "Servo gain alpha",
          "servo gain alpha of fix triax (shear.gain)", "larger", ("shear.gain",)),
-    Knob("bm_cap", "bm_caps", "cap", "BM cap on the volumetric strain per step",
-         "bm.max_vol_strain_per_step", "larger", ("bm.max_vol_strain_per_step",), bm_only=True),
+    Knob("bm_dilatancy", "bm_dilatancy_rates", "D", "BM bound on the dilatancy rate",
+         "bm.max_dilatancy_rate", "larger", ("bm.max_dilatancy_rate",), bm_only=True),
     Knob("strain_rate", "strain_rates", "rate", "Strain rate (inertial number)",
          "axial strain rate [1/s]", "larger", ("shear.strain_rate",), reference="smallest"),
     Knob("shear_modulus", "shear_moduli", "G", "Particle shear modulus G (default f)",
@@ -266,9 +272,9 @@ def run_stability_case(settings: dict, knob: str | None, value: float | None,
                                                run["consolidation_stress"]),
         }
         if run["method"] == "BM":
-            vals = bm_mod.fix_values(s["bm"], rate, sample["d_min"] / 2.0)
-            result["bm_cap_applied"] = vals["cap"]
-            result["bm_cap_strain_ratio"] = vals["cap"] / (rate * dt)
+            vals = bm_mod.fix_values(s["bm"], s["material"], g, sh["final_strain"])
+            result["bm_dilatancy_bound"] = vals["dilatancy"]
+            result["bm_cap_per_step"] = vals["dilatancy"] * rate * dt
         try:
             meta = runner.shear(s, prep_restart, info, plugin, work / "run.nc",
                                 work / "run.series.txt", log)

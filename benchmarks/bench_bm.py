@@ -1,0 +1,285 @@
+#!/usr/bin/env python
+"""BM sensitivity: the bound on the dilatancy rate, S_r, the air criterion, the 1/2 of
+Appendix A and the time step, on replicate ensembles.
+
+    .venv/bin/python benchmarks/bench_bm.py [--config configs/bench-bm.yaml] [--cores 2]
+        [--out reports/bench-bm]
+
+The config is a study (its runs: CV and BM, on K replicates) with `benchmark.bm.variants`:
+variant name -> overrides.  Every variant, the study itself first (`default`), is run
+through the workflow under the study's name, so a variant that changes only bm.* reruns
+only the BM runs (the samples, preparations and CV runs are reused).  After each variant
+its study.nc is kept as results/<study>/variants/<variant>.nc with its overrides; a kept
+file whose overrides are unchanged is not run again, so an interrupted benchmark goes on
+from the next variant.
+
+Per variant and BM run it reports, as ensemble means with 95 % Student-t intervals:
+eps_v at critical state, the largest |eps_v| against the air (1 - S_r) n0, p'_cs, the
+paired BM/CV ratio of p'_cs (per replicate, the runs share the sample), the share of steps
+with the bound active and with the air criterion setting it.  For the time-step variants
+it gives the paired difference of eps_v at critical state from the default against the
+default's own interval.  Report: <out>/index.md, variants.csv, bm_sensitivity.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "workflow"))
+
+from demtriax import config, env, stats, study  # noqa: E402
+
+DEFAULT = "default"
+QUANTITIES = {
+    "vol_strain_cs": ("ε_v at CS [%]", 100.0),
+    "vol_strain_max_abs": ("largest |ε_v| [%]", 100.0),
+    "bm_air_fraction": ("air (1 − S_r)·n₀ [%]", 100.0),
+    "bm_air_used": ("largest |ε_v| / air", 1.0),
+    "p_cs": ("p'_cs [MPa]", 1e-6),
+    "bm_bound_active_fraction": ("bound active [% of steps]", 100.0),
+    "bm_air_bound_fraction": ("air set the bound [% of steps]", 100.0),
+}
+
+
+def variants(raw: dict) -> dict[str, dict]:
+    """name -> overrides, the default first, then the variants that touch only bm.* (they
+    rerun only the BM runs), then the others."""
+    given = raw["benchmark"]["bm"]["variants"]
+    order = sorted(given, key=lambda v: not all(k.startswith("bm.") for k in given[v]))
+    return {DEFAULT: {}, **{v: given[v] for v in order}}
+
+
+def variant_config(raw: dict, overrides: dict) -> dict:
+    out = copy.deepcopy(raw)
+    out.pop("benchmark", None)
+    for key, value in overrides.items():
+        config.set_dotted(out, key, value, where="benchmark.bm.variants")
+    study.load_config(out)               # a bad override stops here, naming the field
+    return out
+
+
+def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path) -> Path | None:
+    """The variant's study.nc (kept under results/<study>/variants/), or None if it failed."""
+    res = REPO / "results" / raw["study"]
+    kept = res / "variants" / f"{name}.nc"
+    record = kept.with_suffix(".json")
+    if kept.exists() and record.exists() and json.loads(record.read_text()) == overrides:
+        print(f"[{name}] up to date: {kept.relative_to(REPO)}")
+        return kept
+    cfg_path = work / f"{name}.yaml"
+    cfg_path.write_text(config.canonical(variant_config(raw, overrides)))
+    snakemake = str(Path(sys.executable).parent / "snakemake")
+    print(f"[{name}] {overrides or 'the study as configured'}", flush=True)
+    done = subprocess.run([snakemake, "--cores", str(cores), "--keep-going", "--configfile",
+                           str(cfg_path), "--directory", str(REPO), "--snakefile",
+                           str(REPO / "Snakefile"), "--quiet", "rules",
+                           f"results/{raw['study']}/study.nc"],     # no report per variant
+                          env=env.runtime_env(), cwd=REPO)
+    if done.returncode != 0:
+        print(f"[{name}] failed (exit {done.returncode}): left out of the report")
+        return None
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(res / "study.nc", kept)
+    record.write_text(json.dumps(overrides, sort_keys=True))
+    return kept
+
+
+def _largest(values) -> float:
+    v = np.asarray(values, dtype=float)
+    return float(np.max(v[np.isfinite(v)])) if np.isfinite(v).any() else math.nan
+
+
+def _ci(values) -> dict:
+    return stats.mean_ci(values)
+
+
+def summarise(name: str, overrides: dict, nc: Path) -> list[dict]:
+    import xarray as xr  # noqa: PLC0415
+
+    with xr.open_dataset(nc) as ds:
+        ds = ds.load()
+    rows = []
+    runs = [str(r) for r in ds["run"].values]
+    for i, rid in enumerate(runs):
+        if str(ds["method"].values[i]) != "BM":
+            continue
+        row = {"variant": name, "overrides": json.dumps(overrides, sort_keys=True),
+               "run": rid, "shear_modulus": float(ds["shear_modulus"].values[i]),
+               "contact": str(ds["contact"].values[i])}
+        for q in QUANTITIES:
+            vals = ds[q].values[i]
+            s = _ci(vals)
+            row.update({f"{q}_mean": s["mean"], f"{q}_ci_low": s["ci_low"],
+                        f"{q}_ci_high": s["ci_high"]})
+            row[f"{q}_values"] = [float(v) for v in np.asarray(vals, dtype=float)]
+        row["bm_max_dilatancy_rate"] = _largest(ds["bm_max_dilatancy_rate"].values[i])
+        row["exceeds_air"] = int(_largest(ds["bm_air_used"].values[i]) > 1 + 1e-6)
+        # the paired BM/CV ratio of p'_cs
+        kinds = [str(k) for k in ds["pair_kind"].values] if "pair" in ds.dims else []
+        for m, kind in enumerate(kinds):
+            if kind == "BM/CV" and str(ds["numerator"].values[m]) == rid:
+                vals = ds["ratio_p_cs"].values[m]
+                s = _ci(vals)
+                row.update(ratio_mean=s["mean"], ratio_ci_low=s["ci_low"],
+                           ratio_ci_high=s["ci_high"],
+                           ratio_values=[float(v) for v in np.asarray(vals, dtype=float)])
+        rows.append(row)
+    return rows
+
+
+def _fmt(row, q, scale, digits=3):
+    m, lo, hi = row[f"{q}_mean"], row[f"{q}_ci_low"], row[f"{q}_ci_high"]
+    if not math.isfinite(m):
+        return "n/a"
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{m * scale:.{digits}g}"
+    return f"{m * scale:.{digits}g} ± {0.5 * (hi - lo) * scale:.2g}"
+
+
+def _ratio(row):
+    if "ratio_mean" not in row or not math.isfinite(row["ratio_mean"]):
+        return "n/a"
+    return (f"{row['ratio_mean']:.3g} [{row['ratio_ci_low']:.3g}, "
+            f"{row['ratio_ci_high']:.3g}]")
+
+
+def timestep_check(rows: list[dict]) -> list[str]:
+    """Paired differences of eps_v at CS of the f variants from the default, per BM run."""
+    out = []
+    base = {r["run"]: r for r in rows if r["variant"] == DEFAULT}
+    for r in rows:
+        if not r["variant"].startswith("f") or r["run"] not in base:
+            continue
+        b = base[r["run"]]
+        d = np.asarray(r["vol_strain_cs_values"]) - np.asarray(b["vol_strain_cs_values"])
+        s = _ci(d)
+        half = 0.5 * (b["vol_strain_cs_ci_high"] - b["vol_strain_cs_ci_low"])
+        within = abs(s["mean"]) < half
+        out.append(f"| {r['variant']} | {r['run']} | {100 * s['mean']:+.3g} "
+                   f"[{100 * s['ci_low']:+.3g}, {100 * s['ci_high']:+.3g}] | "
+                   f"{100 * half:.2g} | {'yes' if within else 'no'} |")
+    return out
+
+
+def figure(rows: list[dict], out: Path) -> None:
+    import matplotlib  # noqa: PLC0415
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), layout="constrained")
+    sweep = [r for r in rows if r["variant"].startswith("D0.") and "-" not in r["variant"]]
+    for g, colour in ((2.9e10, "C0"), (1.46e9, "C1")):
+        rr = sorted((r for r in sweep if r["shear_modulus"] == g),
+                    key=lambda r: r["bm_max_dilatancy_rate"])
+        if not rr:
+            continue
+        d = [r["bm_max_dilatancy_rate"] for r in rr]
+        for ax, q, scale in ((axes[0], "vol_strain_cs", 100.0), (axes[1], "p_cs", 1e-6)):
+            m = np.array([r[f"{q}_mean"] for r in rr]) * scale
+            lo = np.array([r[f"{q}_ci_low"] for r in rr]) * scale
+            hi = np.array([r[f"{q}_ci_high"] for r in rr]) * scale
+            ax.errorbar(d, m, yerr=[m - lo, hi - m], marker="o", color=colour, capsize=3,
+                        label=f"G = {g / 1e9:.3g} GPa")
+        m = np.array([r.get("ratio_mean", np.nan) for r in rr])
+        lo = np.array([r.get("ratio_ci_low", np.nan) for r in rr])
+        hi = np.array([r.get("ratio_ci_high", np.nan) for r in rr])
+        axes[2].errorbar(d, m, yerr=[m - lo, hi - m], marker="o", color=colour, capsize=3,
+                         label=f"G = {g / 1e9:.3g} GPa")
+        # the default (paper's scene and the air criterion) at its own D
+        for r in rows:
+            if r["variant"] == DEFAULT and r["shear_modulus"] == g:
+                axes[0].plot(r["bm_max_dilatancy_rate"], 100 * r["vol_strain_cs_mean"], "*",
+                             color=colour, ms=12)
+                axes[1].plot(r["bm_max_dilatancy_rate"], 1e-6 * r["p_cs_mean"], "*",
+                             color=colour, ms=12)
+                axes[2].plot(r["bm_max_dilatancy_rate"], r.get("ratio_mean", np.nan), "*",
+                             color=colour, ms=12, label=f"default (air criterion), "
+                             f"{g / 1e9:.3g} GPa")
+    axes[0].axhspan(-2, -1, color="0.85", label="paper: 1–2 % dilation")
+    axes[2].axhline(0.44, color="k", ls="--", lw=1, label="paper BM/CV 0.44 (29 GPa)")
+    for ax, title in zip(axes, ("ε_v at critical state [%]", "p'_cs [MPa]", "BM/CV p'_cs")):
+        ax.set_xlabel("bound D on |dε_v/dε_a|")
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    axes[1].set_yscale("log")
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+
+
+def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: list[str]) -> None:
+    import pandas as pd  # noqa: PLC0415
+
+    out.mkdir(parents=True, exist_ok=True)
+    flat = [{k: v for k, v in r.items() if not k.endswith("_values")} for r in rows]
+    pd.DataFrame(flat).to_csv(out / "variants.csv", index=False)
+    figure(rows, out / "bm_sensitivity.png")
+    k = raw["sample"].get("replicates", 1)
+    lines = [
+        "# BM sensitivity benchmark", "",
+        f"`benchmarks/bench_bm.py --config configs/bench-bm.yaml`: the study `{raw['study']}` "
+        f"({raw['sample']['n_particles']} particles, {k} replicates, "
+        f"{raw['shear']['strain_rate']} /s to {raw['shear']['final_strain']}, f = "
+        f"{raw['shear']['timestep_fraction']}) with each variant's overrides. Means over the "
+        "replicates ± the half-width of their 95 % Student-t interval; BM/CV is paired per "
+        "replicate (the runs share the sample). ε_v is compression positive (dilation < 0).",
+        "",
+        "The default is the paper's per-step cap and dissipation taken per axial strain of "
+        "a step of its scene (1 /s, R_min 0.05 mm, f = 0.2 assumed): D = 0.22 at 29 GPa, "
+        "0.049 at 1.46 GPa, with the paper's air-volume criterion (|ε_v| ≤ (1 − S_r)·n₀).", "",
+        "| variant | overrides | run | D | " + " | ".join(h for h, _ in QUANTITIES.values())
+        + " | BM/CV p'_cs | beyond the air |",
+        "|---|---|---|---|" + "---|" * len(QUANTITIES) + "---|---|"]
+    for r in rows:
+        lines.append(f"| {r['variant']} | `{r['overrides']}` | {r['run']} | "
+                     f"{r['bm_max_dilatancy_rate']:.3g} | "
+                     + " | ".join(_fmt(r, q, s) for q, (_, s) in QUANTITIES.items())
+                     + f" | {_ratio(r)} | {'YES' if r['exceeds_air'] else 'no'} |")
+    lines += ["", "## The time step (acceptance: halving or doubling f moves ε_v at CS by "
+              "less than the ensemble interval)", "",
+              "| variant | run | Δε_v at CS vs default [%], paired, 95 % CI | default's "
+              "half-width [%] | within |", "|---|---|---|---|---|", *timestep_check(rows), ""]
+    if failed:
+        lines += [f"Variants that failed (left out): {', '.join(failed)}", ""]
+    lines += ["![BM sensitivity](bm_sensitivity.png)", "",
+              f"Runs per variant: {runs}.", ""]
+    (out / "index.md").write_text("\n".join(lines))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--config", type=Path, default=REPO / "configs" / "bench-bm.yaml")
+    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=REPO / "reports" / "bench-bm")
+    a = ap.parse_args(argv)
+    raw = config.read_yaml(a.config)
+    if not (raw.get("benchmark") or {}).get("bm"):
+        raise SystemExit(f"{a.config}: no benchmark.bm section (variant name -> overrides)")
+    study.load_config(raw)
+    work = REPO / "build" / "bench" / "bm"
+    work.mkdir(parents=True, exist_ok=True)
+    rows, failed = [], []
+    for name, overrides in variants(raw).items():
+        nc = run_variant(raw, name, overrides, a.cores, work)
+        if nc is None:
+            failed.append(name)
+            continue
+        rows += summarise(name, overrides, nc)
+    runs = sorted(study.run_table(study.load_config(variant_config(raw, {}))))
+    write_report(rows, runs, raw, a.out, failed)
+    print(f"report: {a.out / 'index.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""The BM sensitivity benchmark's plan (benchmarks/bench_bm.py): its variants, their configs
+and the summary of a variant's study.nc."""
+import importlib.util
+
+import pytest
+
+import synthetic_study as syn
+from demtriax import config, study
+from demtriax.paths import REPO
+
+spec = importlib.util.spec_from_file_location("bench_bm", REPO / "benchmarks" / "bench_bm.py")
+bench_bm = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(bench_bm)
+
+RAW = config.read_yaml(REPO / "configs" / "bench-bm.yaml")
+
+
+def test_the_default_first_then_the_variants_that_rerun_only_bm_runs():
+    names = list(bench_bm.variants(RAW))
+    assert names[0] == "default"
+    given = RAW["benchmark"]["bm"]["variants"]
+    bm_only = [all(k.startswith("bm.") for k in given[n]) for n in names[1:]]
+    assert bm_only == sorted(bm_only, reverse=True)          # bm-only ones come first
+    assert set(names[1:]) == set(given)
+
+
+def test_every_variant_is_a_valid_study_of_the_same_name():
+    for name, overrides in bench_bm.variants(RAW).items():
+        cfg = study.load_config(bench_bm.variant_config(RAW, overrides))
+        assert cfg["study"] == RAW["study"] and "benchmark" not in cfg
+        for key, value in overrides.items():
+            assert config.get_dotted(cfg, key) == value, (name, key)
+
+
+def test_a_bad_override_names_the_field():
+    with pytest.raises(config.ConfigError, match="bm.S_r"):
+        bench_bm.variant_config(RAW, {"bm.S_r": 1.5})
+
+
+def test_summary_of_a_study(tmp_path):
+    nc = syn.make_study(tmp_path)
+    rows = bench_bm.summarise("x", {"bm.S_r": 0.9}, nc)
+    assert rows and all(r["run"].startswith("bm") for r in rows)
+    for r in rows:
+        assert r["variant"] == "x" and "vol_strain_cs_mean" in r and "p_cs_ci_low" in r
