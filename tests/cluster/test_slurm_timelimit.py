@@ -1,6 +1,6 @@
 """A shear job killed at its SLURM time limit resumes when the same command is run again.
 
-One tiny run (1 rank, CV smooth, G = 0.1 GPa) sized to shear for well over 90 s,
+One tiny run (1 rank, CV smooth, G = 0.1 GPa) sized to shear for about twice 90 s,
 checkpointing every 0.15 % of axial strain, goes through `--profile profiles/slurm` with
 the shear rule's wall time overridden as a user would (`--set-resources shear:runtime=1`).
 SLURM's smallest limit is one minute and slurmctld checks limits on its own 30-s period,
@@ -31,12 +31,13 @@ REPO = tiny.REPO
 STUDY = "timelimit"
 RUN = "cv-smooth-G1e8"
 TARGET = f"results/{STUDY}/runs/{RUN}/r0.nc"
-# 1.9 million steps: about 100 s of shear on one core of the 2-core test machine (the
-# job about 105 s), clearly beyond the 60-90 s the job lives, and short enough that the
-# rest after the kill fits the resumed job within a minute; a checkpoint every ~5 s
+# 3.8 million steps: 145-200 s of shear on one core of the 2-core test machines seen so
+# far, so that even a CPU twice as fast is still shearing when the job is killed (it lives
+# 60-90 s; with half as many steps one machine finished its run at 72 s, inside that window,
+# and the test failed there); a checkpoint every 0.15 % of strain (5-7 s)
 CONFIG = tiny.config(
     STUDY, 13, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
-    shear={"strain_rate": 0.02, "final_strain": 0.027, "output_strain": 0.0005,
+    shear={"strain_rate": 0.02, "final_strain": 0.054, "output_strain": 0.0005,
            "checkpoint_strain": 0.0015, "stop_at_cs": False})
 LIMIT = ("--set-resources", "shear:runtime=1")       # minutes: SLURM's smallest
 
@@ -93,7 +94,8 @@ def timelimit(slurm, tmp_path_factory):
         workdir = res / "runs" / RUN / "r0.work"
         after_kill = {
             "files": sorted(p.name for p in workdir.iterdir()) if workdir.is_dir() else [],
-            "outputs": sorted(p.name for p in (res / "runs" / RUN).iterdir() if p.is_file()),
+            "outputs": (sorted(p.name for p in (res / "runs" / RUN).iterdir() if p.is_file())
+                        if (res / "runs" / RUN).is_dir() else []),
             "log": (res / "logs" / "r0" / f"{RUN}.log").read_text(errors="replace"),
             "series": (workdir / "series.txt").read_text() if (workdir / "series.txt").exists() else "",
             "locks": sorted(p.name for p in (work / ".snakemake" / "locks").glob("*")),
