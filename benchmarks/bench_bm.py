@@ -80,11 +80,11 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path) -
     cfg_path.write_text(config.canonical(variant_config(raw, overrides)))
     snakemake = str(Path(sys.executable).parent / "snakemake")
     print(f"[{name}] {overrides or 'the study as configured'}", flush=True)
-    done = subprocess.run([snakemake, "--cores", str(cores), "--keep-going", "--configfile",
-                           str(cfg_path), "--directory", str(REPO), "--snakefile",
-                           str(REPO / "Snakefile"), "--quiet", "rules",
-                           f"results/{raw['study']}/study.nc"],     # no report per variant
-                          env=env.runtime_env(), cwd=REPO)
+    # the study.nc alone: no report per variant
+    done = subprocess.run([snakemake, f"results/{raw['study']}/study.nc", "--cores",
+                           str(cores), "--keep-going", "--configfile", str(cfg_path),
+                           "--directory", str(REPO), "--snakefile", str(REPO / "Snakefile"),
+                           "--quiet", "rules"], env=env.runtime_env(), cwd=REPO)
     if done.returncode != 0:
         print(f"[{name}] failed (exit {done.returncode}): left out of the report")
         return None
@@ -171,6 +171,26 @@ def timestep_check(rows: list[dict]) -> list[str]:
     return out
 
 
+def where_the_fluid_acts(rows: list[dict]) -> list[str]:
+    """The share of steps on which the bound, not the fluid law, set the volume change."""
+    def span(rr):
+        v = [100 * r["bm_bound_active_fraction_mean"] for r in rr
+             if math.isfinite(r["bm_bound_active_fraction_mean"])]
+        return f"{min(v):.3g}–{max(v):.3g} %" if v else "n/a"
+
+    air = [r for r in rows if "S_r\": 1.0" not in r["overrides"]]
+    no_air = [r for r in rows if "S_r\": 1.0" in r["overrides"]]
+    water = [r for r in no_air if "air_volume_criterion\": false" in r["overrides"]]
+    held = [r for r in no_air if r not in water]
+    return [f"- With air in the fluid (S_r < 1), the bound was active on {span(air)} of the "
+            "steps of every variant and run (means over the replicates): K_f, S_r and the ½ "
+            "of Appendix A set the volume change on the other steps alone.",
+            f"- With S_r = 1 (no air) and no criterion, the bound was active on {span(water)} "
+            "of the steps: the fluid is the water alone (K_f = K_w) and sets the volume change. "
+            f"With the criterion there is no air to use: the bound is zero ({span(held)} of the "
+            "steps) and the volume is held."]
+
+
 def figure(rows: list[dict], out: Path) -> None:
     import matplotlib  # noqa: PLC0415
     matplotlib.use("Agg")
@@ -244,6 +264,7 @@ def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: lis
                      f"{r['bm_max_dilatancy_rate']:.3g} | "
                      + " | ".join(_fmt(r, q, s) for q, (_, s) in QUANTITIES.items())
                      + f" | {_ratio(r)} | {'YES' if r['exceeds_air'] else 'no'} |")
+    lines += ["", "## Where the fluid law acts", "", *where_the_fluid_acts(rows)]
     lines += ["", "## The time step (acceptance: halving or doubling f moves ε_v at CS by "
               "less than the ensemble interval)", "",
               "| variant | run | Δε_v at CS vs default [%], paired, 95 % CI | default's "
