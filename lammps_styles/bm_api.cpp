@@ -8,6 +8,11 @@ double triax_bm_fluid_bulk_modulus(double p_abs, double sr, double kw)
   return TriaxBM::fluid_bulk_modulus(p_abs, sr, kw);
 }
 
+double triax_bm_air_volume(double sr, double porosity)
+{
+  return TriaxBM::air_volume(sr, porosity);
+}
+
 /* Run n steps of the update rule on a given sequence of sigma'_3 increments and
    axial strain increments, from zero strain.
    params: kw sr patm pmin_factor p_max dilatancy decay_strain ctf air final_strain (10);

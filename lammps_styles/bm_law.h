@@ -46,6 +46,12 @@ inline double fluid_bulk_modulus(double p_abs, double sr, double kw)
   return 1.0 / (1.0 / kw + (1.0 - sr) / p_abs);
 }
 
+// the air in the pore fluid as a fraction of the total volume: (1 - S_r) n
+inline double air_volume(double sr, double porosity)
+{
+  return (1.0 - sr) * porosity;
+}
+
 // P_a = P_atm + u, limited to pmin_factor*P_atm <= P_a <= sigma_3
 inline double fluid_pressure(const Params &p, double u)
 {

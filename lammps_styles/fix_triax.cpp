@@ -662,7 +662,7 @@ double FixTriax::compute_vector(int n)
     case 27:
       return (path == BM && bm_steps > 0) ? (double) bm_capped_steps / bm_steps : std::nan("");
     case 28:
-      return (path == BM) ? (1.0 - bm.sr) * bm_n0 : std::nan("");
+      return (path == BM) ? TriaxBM::air_volume(bm.sr, bm_n0) : std::nan("");
     case 29:
       return (path == BM) ? bms.bound : std::nan("");
     case 30:
@@ -732,5 +732,5 @@ void FixTriax::restart(char *buf)
 
 void FixTriax::set_air()
 {
-  bm.air = bm_air_on ? (1.0 - bm.sr) * bm_n0 : -1.0;
+  bm.air = bm_air_on ? TriaxBM::air_volume(bm.sr, bm_n0) : -1.0;
 }

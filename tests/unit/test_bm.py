@@ -105,6 +105,7 @@ def test_air_criterion_spreads_the_air_to_the_final_strain():
     strain neither; without the criterion it does."""
     n0, sr, final, n = 0.35, 0.95, 0.2, 20000
     air = bm.air_volume(sr, n0)
+    assert air == pytest.approx((1 - sr) * n0, rel=1e-15)      # by hand
     dea = np.full(n, 1.25 * final / n)          # on to 125 % of the final strain
     dsig3 = np.full(n, 1e3)                     # sigma'_3 rises all along
     p = Params(kw=KW, sr=sr, patm=PATM, pmin_factor=0.25, p_max=2.5e5, dilatancy=0.5,

@@ -36,6 +36,8 @@ def _lib():
     lib = plugin_lib.load()
     lib.triax_bm_fluid_bulk_modulus.restype = ctypes.c_double
     lib.triax_bm_fluid_bulk_modulus.argtypes = [ctypes.c_double] * 3
+    lib.triax_bm_air_volume.restype = ctypes.c_double
+    lib.triax_bm_air_volume.argtypes = [ctypes.c_double] * 2
     lib.triax_bm_steps.restype = None
     lib.triax_bm_steps.argtypes = [_D, _D, ctypes.c_int, _D, _D, _D, _D, _D]
     return lib
@@ -51,7 +53,7 @@ def fluid_bulk_modulus(p_abs, s_r, k_w):
 
 def air_volume(s_r: float, porosity: float) -> float:
     """The air in the pore fluid as a fraction of the total volume: (1 - S_r) n."""
-    return (1.0 - float(s_r)) * float(porosity)
+    return _lib().triax_bm_air_volume(float(s_r), float(porosity))
 
 
 def paper_scene_step(bm_cfg: dict, density: float, poisson_ratio: float,
