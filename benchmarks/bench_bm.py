@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import hashlib
 import json
 import math
 import shutil
@@ -45,6 +46,7 @@ QUANTITIES = {
     "vol_strain_max_abs": ("largest |ε_v| [%]", 100.0),
     "bm_air_fraction": ("air (1 − S_r)·n₀ [%]", 100.0),
     "bm_air_used": ("largest |ε_v| / air", 1.0),
+    "bm_beyond_air": ("replicates beyond the air [%]", 100.0),
     "p_cs": ("p'_cs [MPa]", 1e-6),
     "bm_bound_active_fraction": ("bound active [% of steps]", 100.0),
     "bm_air_bound_fraction": ("air set the bound [% of steps]", 100.0),
@@ -73,7 +75,8 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path) -
     res = REPO / "results" / raw["study"]
     kept = res / "variants" / f"{name}.nc"
     record = kept.with_suffix(".json")
-    if kept.exists() and record.exists() and json.loads(record.read_text()) == overrides:
+    what = {"overrides": overrides, "code": code_digest()}
+    if kept.exists() and record.exists() and json.loads(record.read_text()) == what:
         print(f"[{name}] up to date: {kept.relative_to(REPO)}")
         return kept
     cfg_path = work / f"{name}.yaml"
@@ -90,17 +93,21 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path) -
         return None
     kept.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(res / "study.nc", kept)
-    record.write_text(json.dumps(overrides, sort_keys=True))
+    record.write_text(json.dumps(what, sort_keys=True))
     return kept
 
 
-def _largest(values) -> float:
-    v = np.asarray(values, dtype=float)
-    return float(np.max(v[np.isfinite(v)])) if np.isfinite(v).any() else math.nan
-
-
-def _ci(values) -> dict:
-    return stats.mean_ci(values)
+def code_digest() -> str:
+    """A digest of the code the runs read (the plugin's sources, the LAMMPS scripts, the
+    package): a kept variant is reused only if it was run by the same code."""
+    h = hashlib.sha256()
+    for folder, pattern in (("lammps_styles", "*"), ("workflow/lammps", "*"),
+                            ("workflow/demtriax", "*.py")):
+        for f in sorted((REPO / folder).rglob(pattern)):
+            if f.is_file():
+                h.update(str(f.relative_to(REPO)).encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def summarise(name: str, overrides: dict, nc: Path) -> list[dict]:
@@ -116,23 +123,22 @@ def summarise(name: str, overrides: dict, nc: Path) -> list[dict]:
         row = {"variant": name, "overrides": json.dumps(overrides, sort_keys=True),
                "run": rid, "shear_modulus": float(ds["shear_modulus"].values[i]),
                "contact": str(ds["contact"].values[i])}
+        # the ensemble statistics study.nc carries (demtriax.gather), and the values per
+        # replicate for the paired differences
         for q in QUANTITIES:
-            vals = ds[q].values[i]
-            s = _ci(vals)
-            row.update({f"{q}_mean": s["mean"], f"{q}_ci_low": s["ci_low"],
-                        f"{q}_ci_high": s["ci_high"]})
-            row[f"{q}_values"] = [float(v) for v in np.asarray(vals, dtype=float)]
-        row["bm_max_dilatancy_rate"] = _largest(ds["bm_max_dilatancy_rate"].values[i])
-        row["exceeds_air"] = int(_largest(ds["bm_air_used"].values[i]) > 1 + 1e-6)
+            for stat in ("mean", "ci_low", "ci_high"):
+                row[f"{q}_{stat}"] = float(ds[f"{q}_{stat}"].values[i])
+            row[f"{q}_values"] = [float(v) for v in np.asarray(ds[q].values[i], dtype=float)]
+        d = np.asarray(ds["bm_max_dilatancy_rate"].values[i], dtype=float)   # one per run
+        row["bm_max_dilatancy_rate"] = float(d[np.isfinite(d)][0]) if np.isfinite(d).any() \
+            else math.nan
+        row["exceeds_air"] = int(np.nanmax(ds["bm_beyond_air"].values[i]) == 1)
         # the paired BM/CV ratio of p'_cs
         kinds = [str(k) for k in ds["pair_kind"].values] if "pair" in ds.dims else []
         for m, kind in enumerate(kinds):
             if kind == "BM/CV" and str(ds["numerator"].values[m]) == rid:
-                vals = ds["ratio_p_cs"].values[m]
-                s = _ci(vals)
-                row.update(ratio_mean=s["mean"], ratio_ci_low=s["ci_low"],
-                           ratio_ci_high=s["ci_high"],
-                           ratio_values=[float(v) for v in np.asarray(vals, dtype=float)])
+                row.update({f"ratio_{stat}": float(ds[f"ratio_p_cs_{stat}"].values[m])
+                            for stat in ("mean", "ci_low", "ci_high")})
         rows.append(row)
     return rows
 
@@ -162,7 +168,7 @@ def timestep_check(rows: list[dict]) -> list[str]:
             continue
         b = base[r["run"]]
         d = np.asarray(r["vol_strain_cs_values"]) - np.asarray(b["vol_strain_cs_values"])
-        s = _ci(d)
+        s = stats.mean_ci(d)
         half = 0.5 * (b["vol_strain_cs_ci_high"] - b["vol_strain_cs_ci_low"])
         within = abs(s["mean"]) < half
         out.append(f"| {r['variant']} | {r['run']} | {100 * s['mean']:+.3g} "

@@ -509,9 +509,8 @@ void FixTriax::strain_increments(double *de)
       if (path == BM) {
         const double sig3 = 0.5 * (sx + sy);
         const double vs = solid_volume();
-        const double eps_a = -log(domain->prd[2] / len0[2]);
-        const double eps_v = -log(vol / vol0);
-        dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol, de[2], eps_a, eps_v);
+        dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol, de[2], axial_strain(),
+                            vol_strain());
         sig3_prev = sig3;
         bm_steps++;
         bm_capped_steps += bms.capped;
@@ -612,11 +611,23 @@ double FixTriax::solid_volume()
   return vsolid;
 }
 
+/* compressive log strains since the start of shearing (0 before the reference is set) */
+
+double FixTriax::axial_strain() const
+{
+  return ref_set ? -log(domain->prd[2] / len0[2]) : 0.0;
+}
+
+double FixTriax::vol_strain() const
+{
+  return ref_set ? -log(domain->xprd * domain->yprd * domain->zprd / vol0) : 0.0;
+}
+
 double FixTriax::compute_vector(int n)
 {
   const double *prd = domain->prd;
   const double vol = prd[0] * prd[1] * prd[2];
-  const double eps_a = ref_set ? -log(prd[2] / len0[2]) : 0.0;
+  const double eps_a = axial_strain();
   const double eps_r = ref_set ? -0.5 * log(prd[0] * prd[1] / (len0[0] * len0[1])) : 0.0;
   const double sig3 = 0.5 * (sigma[0] + sigma[1]);
   switch (n) {
@@ -631,7 +642,7 @@ double FixTriax::compute_vector(int n)
     case 9:
       return eps_r;
     case 10:
-      return ref_set ? -log(vol / vol0) : 0.0;
+      return vol_strain();
     case 11:
       return 2.0 / 3.0 * (eps_a - eps_r);
     case 12:

@@ -129,6 +129,8 @@ class FixTriax : public Fix {
   void strain_increments(double *);
   void apply_box_change(const double *);
   double solid_volume();
+  double axial_strain() const;
+  double vol_strain() const;
   void set_air();
   void sample_creep();
   double creep_rate() const;

@@ -2,6 +2,8 @@
 and the summary of a variant's study.nc."""
 import importlib.util
 
+import numpy as np
+
 import pytest
 
 import synthetic_study as syn
@@ -41,5 +43,12 @@ def test_summary_of_a_study(tmp_path):
     nc = syn.make_study(tmp_path)
     rows = bench_bm.summarise("x", {"bm.S_r": 0.9}, nc)
     assert rows and all(r["run"].startswith("bm") for r in rows)
-    for r in rows:
-        assert r["variant"] == "x" and "vol_strain_cs_mean" in r and "p_cs_ci_low" in r
+    import xarray as xr
+    with xr.open_dataset(nc) as ds:
+        runs = [str(r) for r in ds["run"].values]
+        for r in rows:
+            i = runs.index(r["run"])
+            assert r["variant"] == "x"
+            assert r["p_cs_mean"] == float(ds["p_cs_mean"].values[i])
+            assert r["vol_strain_cs_values"] == [float(v) for v in ds["vol_strain_cs"].values[i]]
+            assert r["exceeds_air"] == int(np.nanmax(ds["bm_beyond_air"].values[i]) == 1)

@@ -153,3 +153,26 @@ def test_paper_scene_bounds():
                            "air_volume_criterion": False},
                           {"density": rho, "poisson_ratio": nu}, 2.9e10, 0.25)
     assert (given["dilatancy"], given["decay"], given["air"]) == (0.1, 1e-3, "off")
+
+
+def test_the_measures_of_a_bm_run_against_its_air():
+    from demtriax.measures import bm_measures
+
+    ev = np.array([0.0, 0.002, -0.01, -0.0163])
+    col = {"vol_strain": ev, "bm_air_volume": np.full(4, 0.0162),
+           "bm_bound_active_share": np.array([0.0, 0.5, 0.9, 0.95]),
+           "bm_air_bound_share": np.array([0.0, 0.0, 0.4, 0.6])}
+    m = bm_measures(col)
+    assert m["vol_strain_max_abs"] == 0.0163 and m["vol_strain_end"] == -0.0163
+    assert m["bm_air_used"] == pytest.approx(0.0163 / 0.0162)
+    assert m["bm_beyond_air"] == 1
+    assert (m["bm_bound_active_fraction"], m["bm_air_bound_fraction"]) == (0.95, 0.6)
+    within = bm_measures({**col, "vol_strain": ev * 0.0162 / 0.0163})
+    assert within["bm_beyond_air"] == 0
+    # no air (S_r = 1, criterion on): the volume's rounding drift is not beyond it
+    held = bm_measures({**col, "vol_strain": np.array([0.0, 4e-10]),
+                        "bm_air_volume": np.zeros(2)})
+    assert held["bm_beyond_air"] == 0 and np.isnan(held["bm_air_used"])
+    # a CV run: no BM columns' values
+    cv = bm_measures({"vol_strain": np.zeros(3), "bm_air_volume": np.full(3, np.nan)})
+    assert np.isnan(cv["bm_beyond_air"]) and np.isnan(cv["bm_air_fraction"])

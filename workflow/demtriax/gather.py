@@ -79,8 +79,8 @@ ENSEMBLE = ("p_cs", "q_cs", "M_cs", "e_cs", "cs_reached", "e0", "Z0", "consolida
             "mech_coordination_cs", "fabric_dev_cs", "fabric_dev_peak", "overlap_mean_cs",
             "overlap_max_peak", "vol_strain_cs", "p_eff_at_15pct", "strain_end",
             "inertial_number_max", "cpu_time_s", "n_steps", "vol_strain_end",
-            "vol_strain_max_abs", "bm_air_fraction", "bm_air_used", "bm_bound_active_fraction",
-            "bm_air_bound_fraction")
+            "vol_strain_max_abs", "bm_air_fraction", "bm_air_used", "bm_beyond_air",
+            "bm_bound_active_fraction", "bm_air_bound_fraction")
 STAT_SUFFIXES = {"mean": "ensemble mean of", "se": "standard error of the mean of",
                  "ci_low": "lower end of the 95 % Student-t interval of the mean of",
                  "ci_high": "upper end of the 95 % Student-t interval of the mean of",

@@ -72,13 +72,13 @@ MEASURES: dict[str, tuple[str, str]] = {
     "vol_strain_max_abs": ("1", "largest |volumetric strain| of the run"),
     # the BM path (NaN on the others)
     "bm_air_fraction": ("1", "air in the pore fluid, (1 - S_r) n0, as a fraction of the volume"),
-    "bm_air_used": ("1", "largest |volumetric strain| over the air volume (above 1: the run "
-                         "left the BM method's criterion)"),
+    "bm_air_used": ("1", "largest |volumetric strain| over the air volume"),
+    "bm_beyond_air": ("1", "the run dilated or contracted beyond its air, outside the BM "
+                           "method's criterion (1) or not (0)"),
     "bm_bound_active_fraction": ("1", "share of the steps with the bound on the volume change "
                                    "active"),
     "bm_air_bound_fraction": ("1", "share of the steps where the air-volume criterion set the "
                                 "bound"),
-    "bm_dilatancy_bound_end": ("1", "bound on |d eps_v / d eps_a| at the last output"),
 }
 
 
@@ -182,7 +182,11 @@ def bm_measures(col: dict) -> dict:
     # no air (S_r = 1): undefined, the run is near-CV
     out["bm_air_used"] = (out["vol_strain_max_abs"] / air if math.isfinite(air) and air > 0
                           else math.nan)
+    # beyond the air by more than the volume's rounding drift over a run (about 1e-9: the
+    # fix never lets |eps_v| pass the air with the criterion on); with S_r = 1 there is no
+    # air, so the water's own compression counts as beyond it
+    out["bm_beyond_air"] = (int(out["vol_strain_max_abs"] > air * (1 + 1e-6) + 1e-8)
+                            if math.isfinite(air) else math.nan)
     out["bm_bound_active_fraction"] = last("bm_bound_active_share")
     out["bm_air_bound_fraction"] = last("bm_air_bound_share")
-    out["bm_dilatancy_bound_end"] = last("bm_dilatancy_bound")
     return out

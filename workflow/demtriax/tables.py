@@ -326,10 +326,10 @@ def bm_table(ds, labels, ref) -> Table:
         cells = {q: _ens(ds, q, i) for q in ("bm_air_fraction", "vol_strain_max_abs",
                                               "vol_strain_cs", "bm_bound_active_fraction",
                                               "bm_air_bound_fraction")}
-        used = np.asarray(ds["bm_air_used"].values[i], dtype=float).ravel()
-        over = [f"r{j}" for j in range(used.size) if used[j] > 1.0 + 1e-6]
+        beyond = _col(ds, "bm_beyond_air", n).reshape(n, -1)[i]
+        over = [f"r{j}" for j in range(beyond.size) if beyond[j] == 1]
         flag = ("EXCEEDS the air in " + ", ".join(over)) if over else (
-            "within" if np.isfinite(used).any() else "n/a (no air)")
+            "within" if np.isfinite(beyond).any() else "n/a")
         crit = _col(ds, "bm_air_criterion", n).reshape(n, -1)[i]
         crit_text = ("on" if np.nanmax(crit) == 1 else "off") if np.isfinite(crit).any() \
             else "n/a"
