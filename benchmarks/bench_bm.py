@@ -24,12 +24,8 @@ default's own interval.  Report: <out>/index.md, variants.csv, bm_sensitivity.pn
 from __future__ import annotations
 
 import argparse
-import copy
-import hashlib
 import json
 import math
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -38,7 +34,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow"))
 
-from demtriax import config, env, stats, study  # noqa: E402
+from demtriax import config, stats, study  # noqa: E402
+from demtriax.bench import variants as variants_mod  # noqa: E402
 
 DEFAULT = "default"
 QUANTITIES = {
@@ -62,52 +59,7 @@ def variants(raw: dict) -> dict[str, dict]:
 
 
 def variant_config(raw: dict, overrides: dict) -> dict:
-    out = copy.deepcopy(raw)
-    out.pop("benchmark", None)
-    for key, value in overrides.items():
-        config.set_dotted(out, key, value, where="benchmark.bm.variants")
-    study.load_config(out)               # a bad override stops here, naming the field
-    return out
-
-
-def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path) -> Path | None:
-    """The variant's study.nc (kept under results/<study>/variants/), or None if it failed."""
-    res = REPO / "results" / raw["study"]
-    kept = res / "variants" / f"{name}.nc"
-    record = kept.with_suffix(".json")
-    what = {"overrides": overrides, "code": code_digest()}
-    if kept.exists() and record.exists() and json.loads(record.read_text()) == what:
-        print(f"[{name}] up to date: {kept.relative_to(REPO)}")
-        return kept
-    cfg_path = work / f"{name}.yaml"
-    cfg_path.write_text(config.canonical(variant_config(raw, overrides)))
-    snakemake = str(Path(sys.executable).parent / "snakemake")
-    print(f"[{name}] {overrides or 'the study as configured'}", flush=True)
-    # the study.nc alone: no report per variant
-    done = subprocess.run([snakemake, f"results/{raw['study']}/study.nc", "--cores",
-                           str(cores), "--keep-going", "--configfile", str(cfg_path),
-                           "--directory", str(REPO), "--snakefile", str(REPO / "Snakefile"),
-                           "--quiet", "rules"], env=env.runtime_env(), cwd=REPO)
-    if done.returncode != 0:
-        print(f"[{name}] failed (exit {done.returncode}): left out of the report")
-        return None
-    kept.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(res / "study.nc", kept)
-    record.write_text(json.dumps(what, sort_keys=True))
-    return kept
-
-
-def code_digest() -> str:
-    """A digest of the code the runs read (the plugin's sources, the LAMMPS scripts, the
-    package): a kept variant is reused only if it was run by the same code."""
-    h = hashlib.sha256()
-    for folder, pattern in (("lammps_styles", "*"), ("workflow/lammps", "*"),
-                            ("workflow/demtriax", "*.py")):
-        for f in sorted((REPO / folder).rglob(pattern)):
-            if f.is_file():
-                h.update(str(f.relative_to(REPO)).encode())
-                h.update(f.read_bytes())
-    return h.hexdigest()[:16]
+    return variants_mod.variant_config(raw, overrides, "benchmark.bm.variants")
 
 
 def summarise(name: str, overrides: dict, nc: Path) -> list[dict]:
@@ -297,7 +249,8 @@ def main(argv=None) -> int:
     work.mkdir(parents=True, exist_ok=True)
     rows, failed = [], []
     for name, overrides in variants(raw).items():
-        nc = run_variant(raw, name, overrides, a.cores, work)
+        nc = variants_mod.run_variant(raw, name, overrides, a.cores, work,
+                                      "benchmark.bm.variants")
         if nc is None:
             failed.append(name)
             continue

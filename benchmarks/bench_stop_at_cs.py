@@ -70,7 +70,7 @@ def replay(runs: dict, cfg: dict, window: float, rate_tol: float, e_tol: float) 
     rows = []
     for (rid, k), (cols, meta) in sorted(runs.items()):
         check_e = registry.path(meta["method"]).volume_changes
-        every = int(round(meta["n_steps_planned"] * sh["checkpoint_strain"] / sh["final_strain"]))
+        every = max(1, round(sh["checkpoint_strain"] / sh["output_strain"]))
         final = critical_state(cols["axial_strain"], cols["p_eff"], cols["q"],
                                cols["void_ratio"], window=window, rate_tol=rate_tol,
                                e_tol=e_tol, check_e=check_e)

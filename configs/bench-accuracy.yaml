@@ -1,4 +1,6 @@
-# Run time against error: how far each setting that makes the smoke study cheap moves its
+# Run time against error at a fixed rate and time step (single realizations; the rate that
+# holds an inertial number and the stiffness time step: configs/bench-pace.yaml, on
+# ensembles): how far each setting that makes the smoke study cheap moves its
 # critical-state results (M_cs, p'_cs, q_peak, e_cs) from a conservative reference, and what
 # it saves.  Every case runs the study's two runs (undrained CV and drained, below) with its
 # overrides on top of the study's own settings, which are the smoke defaults (case

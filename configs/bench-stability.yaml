@@ -48,6 +48,8 @@ benchmark:
     strain_rates: [5, 50, 500, 5000, 50000]
     shear_moduli: [1.0e7, 2.0e7, 3.0e7, 1.0e8, 1.46e9, 1.0e10, 1.0e11]
     confining_stresses: [1.5e5, 1.0e7, 3.0e7, 3.0e8, 1.0e9]
+    timestep_safeties: [0.35, 0.7, 1.0, 1.4, 2.0, 2.8]
+    inertial_numbers: [1.0e-4, 1.0e-3, 1.0e-2, 5.0e-2]
     runs:
       timestep_fractions: [cv-smooth-G2.9e10, cv-smooth-G1.46e9, cv-rough-G2.9e10,
                            cv-rough-G1.46e9, bm-smooth-G1.46e9]
@@ -56,3 +58,5 @@ benchmark:
       strain_rates: [cv-smooth-G1.46e9]
       shear_moduli: [cv-smooth-G1.46e9, cv-rough-G1.46e9]
       confining_stresses: [cv-smooth-G1.46e9, constp-p1.5e5]
+      timestep_safeties: [cv-smooth-G2.9e10, cv-smooth-G1.46e9, cv-rough-G2.9e10, bm-smooth-G2.9e10]
+      inertial_numbers: [cv-smooth-G2.9e10, bm-smooth-G2.9e10]

@@ -5,8 +5,8 @@
 #     samples: what fits in 10 minutes on 2 cores (README "The smoke study");
 #   - sizes 0.3-1.0 mm instead of 0.1-1.0 mm (the fines below 0.3 mm are cut, so
 #     the smallest particle, and with it the time step, is 3x larger);
-#   - strain rate 50 /s instead of 1 /s (inertial number ~5e-3 at 150 kPa, ~5e-4 at 10 MPa,
-#     above the quasi-static limit 7.9e-5 the paper keeps to);
+#   - an inertial number of 9e-4 instead of the paper's ~7e-5 at 150 kPa (the quasi-static
+#     limit it keeps to is 7.9e-5), held while p' changes (README "Rate and time step");
 #   - final axial strain 0.25 as in the paper, every run to the end: at this N the trend
 #     test cannot tell a stationary window from a drifting one before then (README
 #     "Stopping at critical state"), and a 10 % window instead of 5 %.
@@ -34,8 +34,15 @@ preparation:
   max_rate: 500.0
   tolerance: 0.005
 shear:
-  strain_rate: 50.0
+  # the axial rate holds the inertial number at 9e-4 (under the 1e-3 this scale keeps to;
+  # about 11 /s at 150 kPa, 250 /s at 50 MPa), between 5 and 1000 /s
+  inertial_number: 9.0e-4
+  strain_rate: 5.0
+  max_strain_rate: 1000.0
   final_strain: 0.25
+  # the time step from the contact stiffness, never above the Rayleigh step; it starts
+  # from timestep_fraction x dt_Rayleigh
+  timestep: stiffness
   timestep_fraction: 0.2
   output_strain: 0.0025
   # critical state: the means over the last 10 % of axial strain; reached when the 95 %

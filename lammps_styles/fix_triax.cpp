@@ -7,10 +7,14 @@
 #include "compute.h"
 #include "domain.h"
 #include "error.h"
+#include "force.h"
 #include "modify.h"
+#include "output.h"
+#include "pair.h"
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "update.h"
+#include "step_law.h"
 
 #include <cmath>
 #include <cstring>
@@ -19,8 +23,8 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
-static constexpr int NVECTOR = 31;
-static constexpr int NRESTART = 24;
+static constexpr int NVECTOR = 34;
+static constexpr int NRESTART = 26;
 // the creep rate before its window is full: larger than any rate, and a number an input
 // script's if can compare
 static constexpr double NOT_YET = 1.0e300;
@@ -83,6 +87,12 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   ke_limit = 1.0;
   servo_limit = 0.5;
   servo_patience = 5000;
+  inertial = -1.0;
+  i_d50 = i_rho = rate_min = rate_max = rate_change = 0.0;
+  dt_safety = -1.0;
+  dt_max = dt_growth = 0.0;
+  dt_now = 0.0;
+  step_min = NAN;
   // the BM constants have no defaults here: the workflow passes every one (its
   // config schema holds the paper's values)
   bm = TriaxBM::Params{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0};
@@ -134,6 +144,40 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
       if (!(maxrate > 0.0))
         error->all(FLERR, "Fix triax maxrate (servo strain-rate cap) must be > 0, got {}", maxrate);
       iarg += 2;
+    } else if (key == "inertial") {
+      need(6);
+      inertial = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      i_d50 = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      i_rho = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+      rate_min = utils::numeric(FLERR, arg[iarg + 4], false, lmp);
+      rate_max = utils::numeric(FLERR, arg[iarg + 5], false, lmp);
+      rate_change = utils::numeric(FLERR, arg[iarg + 6], false, lmp);
+      if (!(inertial > 0.0 && inertial < 1.0))
+        error->all(FLERR, "Fix triax inertial I (the inertial number to hold) must be in (0, 1), "
+                   "got {}", inertial);
+      if (!(i_d50 > 0.0 && i_rho > 0.0))
+        error->all(FLERR, "Fix triax inertial d50 and density must be > 0, got {} m and {} kg/m3",
+                   i_d50, i_rho);
+      if (!(rate_min > 0.0 && rate_max >= rate_min))
+        error->all(FLERR, "Fix triax inertial rate_min and rate_max must satisfy 0 < rate_min <= "
+                   "rate_max, got {} and {} 1/s", rate_min, rate_max);
+      if (!(rate_change > 0.0 && rate_change < 1.0))
+        error->all(FLERR, "Fix triax inertial change (largest relative change of the rate per "
+                   "update) must be in (0, 1), got {}", rate_change);
+      iarg += 7;
+    } else if (key == "dt_stiffness") {
+      need(3);
+      dt_safety = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      dt_max = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      dt_growth = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+      if (!(dt_safety > 0.0 && dt_safety <= 4.0))
+        error->all(FLERR, "Fix triax dt_stiffness safety must be in (0, 4] (2 is the stability "
+                   "limit of one mass on one spring), got {}", dt_safety);
+      if (!(dt_max > 0.0)) error->all(FLERR, "Fix triax dt_stiffness dt_max must be > 0 s, got {}", dt_max);
+      if (!(dt_growth > 0.0 && dt_growth < 1.0))
+        error->all(FLERR, "Fix triax dt_stiffness growth (largest relative rise of the step per "
+                   "update) must be in (0, 1), got {}", dt_growth);
+      iarg += 4;
     } else if (key == "stiffness") {
       need(2);
       gmod = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
@@ -226,7 +270,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     } else {
       error->all(FLERR,
                  "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
-                 "alpha, maxrate, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, dilatancy, "
+                 "alpha, maxrate, inertial, dt_stiffness, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, dilatancy, "
                  "decay, ctf, air, final",
                  key);
     }
@@ -237,10 +281,14 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   if (gmod < 0.0) error->all(FLERR, "Fix triax needs 'stiffness <G> <nu>'");
   if ((path == ISO || path == DRAINED || path == CONSTP) && target < 0.0)
     error->all(FLERR, "Fix triax path {} needs 'target <Pa>'", path_names[path]);
-  if (path != ISO && erate < 0.0)
-    error->all(FLERR, "Fix triax path {} needs 'erate <1/s>'", path_names[path]);
-  if (path == ISO && erate > 0.0)
-    error->all(FLERR, "Fix triax path iso servoes all three axes: erate is not allowed");
+  if (path != ISO && erate < 0.0 && inertial < 0.0)
+    error->all(FLERR, "Fix triax path {} needs 'erate <1/s>' or 'inertial ...'", path_names[path]);
+  if (erate > 0.0 && inertial > 0.0)
+    error->all(FLERR, "Fix triax: give erate (a fixed rate) or inertial (a rate that holds an "
+               "inertial number), not both");
+  if (path == ISO && (erate > 0.0 || inertial > 0.0))
+    error->all(FLERR, "Fix triax path iso servoes all three axes: erate and inertial are not allowed");
+  if (inertial > 0.0) erate = -1.0;    // set at the first setup
   if ((path == CV || path == BM) && target > 0.0)
     error->all(FLERR, "Fix triax path {} sets the volume: target is not allowed", path_names[path]);
   if (bm_given && path != BM)
@@ -312,6 +360,22 @@ void FixTriax::init()
       error->all(FLERR, "Fix triax cannot be used with fix {} ({}), which also changes the box",
                  ifix->id, ifix->style);
   neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE | NeighConst::REQ_OCCASIONAL);
+
+  // the contact law whose tangents give the particle steps: the pair style's, else Hertz
+  // with this fix's G and nu
+  Pair *pair = force->pair_match("triax/contact", 1);
+  if (pair) {
+    int dim;
+    auto value = [&](const char *name) { return *(double *) pair->extract(name, dim); };
+    const double sq = value("Sq");
+    law = TriaxLaw::make_material(value("G"), value("nu"), value("mu"), sq,
+                                  sq > 0.0 && value("sigma_star") != sq);
+  } else {
+    if (dt_safety > 0.0)
+      error->all(FLERR, "Fix triax dt_stiffness needs pair style triax/contact (its contact "
+                 "law's stiffness)");
+    law = TriaxLaw::make_material(gmod, poisson, 0.0, 0.0, 1);
+  }
 }
 
 void FixTriax::init_list(int, NeighList *ptr)
@@ -335,7 +399,36 @@ void FixTriax::setup(int)
     set_air();
     ref_set = 1;
   }
+  if (dt_safety > 0.0 && dt_now <= 0.0) dt_now = update->dt;    // the step grows from the script's
+  update_pace();
   pressure->addstep(update->ntimestep + 1);
+}
+
+/* the axial rate and the time step after a stiffness estimate (step_law.h) */
+
+void FixTriax::update_pace()
+{
+  if (inertial > 0.0) {
+    const double p = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+    erate = TriaxStep::next_rate(erate, inertial, p, i_rho, i_d50, rate_min, rate_max,
+                                 rate_change);
+  }
+  if (dt_safety > 0.0)
+    set_timestep(TriaxStep::next_step(dt_now, step_min, dt_safety, dt_max, dt_growth));
+}
+
+/* a new time step for every style that depends on it (as fix dt/reset does) */
+
+void FixTriax::set_timestep(double dt)
+{
+  dt_now = dt;
+  if (dt == update->dt) return;
+  update->update_time();
+  update->dt = dt;
+  update->dt_default = 0;
+  if (force->pair) force->pair->reset_dt();
+  for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
+  output->reset_dt();
 }
 
 /* ----------------------------------------------------------------------
@@ -345,7 +438,10 @@ void FixTriax::setup(int)
 void FixTriax::end_of_step()
 {
   measure_stress();
-  if (update->ntimestep - stiff_step >= stiff_every) estimate_stiffness();
+  if (update->ntimestep - stiff_step >= stiff_every) {
+    estimate_stiffness();
+    update_pace();
+  }
   if (creep_window > 0 && update->ntimestep % stiff_every == 0) sample_creep();
   double de[3];
   strain_increments(de);
@@ -396,11 +492,13 @@ void FixTriax::estimate_stiffness()
   double *rmass = atom->rmass;
   double local[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // xx yy zz xy xz yz ke sum d^3
   double ovl_local = 0.0;    // largest overlap / smaller radius
+  double step_local = HUGE_VAL;    // smallest particle step
 
   for (int ii = 0; ii < list->inum; ii++) {
     int i = list->ilist[ii];
     int *jlist = list->firstneigh[i];
     int jnum = list->numneigh[i];
+    TriaxStep::Stiffness si;
     for (int jj = 0; jj < jnum; jj++) {
       int j = jlist[jj] & NEIGHMASK;
       double dx = x[i][0] - x[j][0];
@@ -423,7 +521,12 @@ void FixTriax::estimate_stiffness()
       local[3] += w * xx * yy;
       local[4] += w * xx * zz;
       local[5] += w * yy * zz;
+      double dfn, kt;
+      TriaxLaw::contact_law(law, delta, rstar, dfn, kt);
+      const double n[3] = {dx / r, dy / r, dz / r};
+      TriaxStep::add_contact(si, n, dfn, kt, radius[i] - 0.5 * delta);
     }
+    step_local = fmin(step_local, TriaxStep::particle_step(si, rmass[i], radius[i]));
   }
   for (int i = 0; i < atom->nlocal; i++) {
     local[6] += 0.5 * rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
@@ -432,6 +535,7 @@ void FixTriax::estimate_stiffness()
   double global[8], ovl_max;
   MPI_Allreduce(local, global, 8, MPI_DOUBLE, MPI_SUM, world);
   MPI_Allreduce(&ovl_local, &ovl_max, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&step_local, &step_min, 1, MPI_DOUBLE, MPI_MIN, world);
   if (overlap_limit > 0.0 && ovl_max > overlap_limit)
     error->all(FLERR,
                "Fix triax: an overlap of {:.1f}% of the smaller radius exceeds the limit of {:.0f}% "
@@ -682,6 +786,12 @@ double FixTriax::compute_vector(int n)
       return vol - solid_volume();
     case 26:
       return creep_rate();
+    case 31:
+      return erate;
+    case 32:
+      return update->dt;
+    case 33:
+      return std::isfinite(step_min) ? step_min : std::nan("");
     default:
       return 0.0;
   }
@@ -704,6 +814,8 @@ void FixTriax::write_restart(FILE *fp)
   buf[21] = (double) bm_air_steps;
   buf[22] = (double) bms.air_bound;
   buf[23] = bms.bound;
+  buf[24] = erate;
+  buf[25] = dt_now;
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf, sizeof(double), NRESTART, fp);
@@ -734,6 +846,8 @@ void FixTriax::restart(char *buf)
   bm_air_steps = (bigint) vals[21];
   bms.air_bound = (int) vals[22];
   bms.bound = vals[23];
+  if (inertial > 0.0) erate = vals[24];
+  if (dt_safety > 0.0) dt_now = vals[25];
   bm.p_max = sig3_0 + bm.patm;
   set_air();
 }

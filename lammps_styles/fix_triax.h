@@ -5,7 +5,19 @@
    PATH = iso | drained | cv | constp | bm
    keywords:
      target S      stress target [Pa]: sigma'_0 (iso), sigma'_3 (drained), p' (constp)
-     erate R       prescribed axial (z) compressive strain rate [1/s] (all paths but iso)
+     erate R       prescribed axial (z) compressive strain rate [1/s] (all paths but iso;
+                   or inertial)
+     inertial I d50 rho rmin rmax C
+                   instead of erate: the axial rate holds the inertial number
+                   I = rate d50 sqrt(rho/p') (d50 [m], rho [kg/m3]), updated at every
+                   stiffness estimate within [rmin, rmax] [1/s] and by at most a factor
+                   1 +- C per update (step_law.h); it starts at the target
+     dt_stiffness S DTMAX G
+                   the time step from the contact stiffness (step_law.h): S x the
+                   smallest particle step sqrt(m/K), at every stiffness estimate, at
+                   most DTMAX [s], rising by at most a factor 1 + G per update from the
+                   script's time step; needs pair style triax/contact (its law's
+                   tangents dF_n/d delta and k_t)
      alpha A       fraction of the stress error removed per step, 0 < A <= 1 (default 0.2)
      maxrate R     cap on the servo strain rate of any axis [1/s] (required)
      stiffness G nu  particle shear modulus [Pa] and Poisson ratio, for the affine
@@ -51,6 +63,9 @@
      22 absolute fluid pressure P_a [Pa]   23 pore-fluid bulk modulus K_f [Pa]
      24 stored excess volumetric strain   25 bound active this step (0/1)
      26 pore-fluid volume V - V_s [m3]
+     32 axial compressive strain rate [1/s]   33 time step [s]
+     34 smallest particle step estimate min_i sqrt(m_i/K_i) (step_law.h) [s], at the
+        last stiffness estimate (with any pair style; Hertz if not triax/contact)
      27 |de/dt| [1/s]: least-squares slope of e over the last creep_window steps (1e300 until
         the window is full or with creep_window 0)
      28 share of the bm steps so far with the bound active
@@ -65,6 +80,7 @@
 
 #include "fix.h"
 #include "bm_law.h"
+#include "contact_law.h"
 
 #include <vector>
 
@@ -96,6 +112,11 @@ class FixTriax : public Fix {
   std::vector<double> creep_t, creep_e;      // ring of (time, void ratio) samples
   int creep_n, creep_next;
   double overlap_limit, ke_limit, servo_limit;
+  // rate and time step (step_law.h)
+  double inertial, i_d50, i_rho, rate_min, rate_max, rate_change;
+  double dt_safety, dt_max, dt_growth, dt_now;
+  double step_min;                 // smallest particle step at the last estimate [s]
+  TriaxLaw::Material law;          // the pair style's contact law, for the particle steps
   bigint servo_patience, servo_bad_steps;
 
   char *id_press;
@@ -126,6 +147,8 @@ class FixTriax : public Fix {
   void measure_stress();
   void check_servo();
   void estimate_stiffness();
+  void update_pace();
+  void set_timestep(double);
   void strain_increments(double *);
   void apply_box_change(const double *);
   double solid_volume();

@@ -87,8 +87,11 @@ def test_every_case_is_its_overrides_on_the_studys_settings(shipped_plan):
     same = lambda s, **k: {**s, "n_particles": 0, "replicates": 0, **k}  # noqa: E731
     assert same(base["sample"]) == same(smoke["sample"])
     assert base["sample"]["n_particles"] == 1000
-    # the smoke study's shearing, with the stop at critical state (the default test)
-    cs_keys = ("cs_window", "cs_rate_tol", "cs_e_tol", "stop_at_cs")
+    # the smoke study's shearing at a fixed rate and time step (the rate that holds an
+    # inertial number and the stiffness time step have their own benchmark on ensembles,
+    # benchmarks/bench_pace.py), with the stop at critical state (the default test)
+    cs_keys = ("cs_window", "cs_rate_tol", "cs_e_tol", "stop_at_cs", "strain_rate",
+               "inertial_number", "max_strain_rate", "timestep")
     assert {k: v for k, v in base["shear"].items() if k not in cs_keys} == \
         {k: v for k, v in smoke["shear"].items() if k not in cs_keys}
     assert base["shear"]["stop_at_cs"] is True

@@ -59,20 +59,59 @@ def test_predicted_cpu_for_the_steps_a_run_took():
     from demtriax.timestep import steps_for_strain
 
     cfg = study.load_config(REPO / "configs" / "smoke.yaml")
+    fixed = {**cfg, "shear": {**cfg["shear"], "inertial_number": None, "timestep": "rayleigh",
+                              "strain_rate": 50.0}}
     run = study.run_table(cfg)["cv-smooth-G2.9e10"]
-    pred = cost.predict_run(cfg, run)
-    planned = steps_for_strain(cfg["shear"]["final_strain"], cfg["shear"]["strain_rate"],
-                               pred["timestep_s"])
+    pred = cost.predict_run(fixed, run)
+    planned = steps_for_strain(fixed["shear"]["final_strain"], 50.0, pred["timestep_s"])
     # an undrained run starts from its preparation's stress: no consolidation of its own
     consolidation = cost.consolidation_steps(cfg, run)
     assert consolidation == 0
-    assert pred["steps"] == planned
+    # a fixed rate and time step: final strain / (rate dt), to the step
+    assert abs(pred["steps"] - planned) <= 1
     drained = study.run_table(cfg)["drained-s3_5e5"]
     assert cost.consolidation_steps(cfg, drained) > 0
     # a run to its final strain costs what predict_run says, one rank
     n = cost.particles(cfg)
-    assert cost.run_cpu_seconds(n, planned + consolidation, "smooth") == \
-        pytest.approx(pred["seconds"])
+    assert cost.run_cpu_seconds(n, pred["steps"], "smooth") == pytest.approx(pred["seconds"])
     # on two ranks: the same work at the parallel efficiency
     assert cost.run_cpu_seconds(n, 100, "smooth", ranks=2) == pytest.approx(
         cost.run_cpu_seconds(n, 100, "smooth") / cost.PARALLEL_EFFICIENCY)
+
+
+def test_inertial_number_and_stiffness_step_cut_the_steps_as_the_path_needs(paper):
+    cfg, runs = paper
+    new = {**cfg, "shear": {**cfg["shear"], "inertial_number": 1e-4, "strain_rate": 0.5,
+                            "max_strain_rate": 100.0, "timestep": "stiffness",
+                            "timestep_safety": 0.7}}
+    old = {**cfg, "shear": {**cfg["shear"], "inertial_number": None, "timestep": "rayleigh"}}
+    cut = {r: cost.predict_run(old, runs[r])["steps"] / cost.predict_run(new, runs[r])["steps"]
+           for r in ("cv-smooth-G2.9e10", "drained-s3_1.5e5", "constp-p4e7")}
+    # the rate rises with p' on the undrained and the constant-p' paths: an order of
+    # magnitude fewer steps; drained runs stay near 150 kPa and gain from the step alone
+    assert cut["cv-smooth-G2.9e10"] > 10 and cut["constp-p4e7"] > 10
+    assert 2 < cut["drained-s3_1.5e5"] < 10
+    p = cost.predict_run(new, runs["cv-smooth-G2.9e10"])
+    # I = 1e-4 near 150 kPa (the first strain interval, where p' has begun to rise)
+    assert 1.0 <= p["rate_start"] / (1e-4 * (1.5e5 / 2675) ** 0.5 / 5.16e-4) < 1.4
+    assert p["rate_end"] > 10 * p["rate_start"]
+
+
+def test_the_model_against_measured_runs():
+    """The expected p'(eps) and the particle step, against runs of the smoke scene measured
+    on the 2-core reference machine (steps to 25 %: CV 29 GPa 63,625; CV 1.46 GPa 51,431;
+    BM 29 GPa 69,129; drained 150 kPa 310,242 at I = 9e-4, safety 0.7)."""
+    from demtriax import registry
+    from demtriax.study import run_timestep
+
+    cfg = study.load_config(REPO / "configs" / "smoke.yaml")
+    cfg["shear"]["timestep_safety"] = 0.7
+    runs = study.run_table(cfg)
+    d_min, d50 = 3.0e-4, 7.1e-4     # the smoke sample r0 (the PSD cut at 0.3 mm)
+    for rid, measured in (("cv-smooth-G2.9e10", 63625), ("cv-smooth-G1.46e9", 51431),
+                          ("bm-smooth-G2.9e10", 69129), ("drained-s3_1.5e5", 310242)):
+        run = runs[rid]
+        dt_r = run_timestep(cfg, d_min, run["shear_modulus"], fraction=1.0)
+        steps = cost.shear_steps(cfg["shear"], 2675.0, run, dt_r, d50, run["shear_modulus"])[0]
+        assert 0.7 < steps / measured < 1.4, (rid, steps, measured)
+    assert registry.rate_limits(cfg) == (5.0, 1000.0)

@@ -137,16 +137,16 @@ def test_the_replayed_stop_is_the_first_passing_check_from_the_minimum_strain():
     step = np.arange(ea.size) * 100                    # 0.0005 of strain per 100 steps
     p = 2e5 * np.exp(4.0 * np.minimum(ea, 0.18))
     q, e = 1.2 * p, np.full(ea.size, 0.6)
-    every = 2000                                        # 1 % of strain
+    every = 20                                          # outputs: 1 % of strain
     stop = first_stop(step, ea, p, q, e, every, 0.10, **TOL)
     # the 5 % window must lie beyond 18 %: the first check that passes is at 23 % or later
-    assert stop is not None and stop["step"] % every == 0
+    assert stop is not None and stop["step"] % (every * 100) == 0
     assert 0.23 - 1e-9 <= stop["strain_end"] <= 0.25
     assert stop["strain_end"] == pytest.approx(ea[step == stop["step"]][0])
     # it is the same as the test on the series cut there, and the check before it fails
     cut = step <= stop["step"]
     assert critical_state(ea[cut], p[cut], q[cut], e[cut], **TOL)["cs_reached"] is True
-    before = step <= stop["step"] - every
+    before = step <= stop["step"] - every * 100
     assert critical_state(ea[before], p[before], q[before], e[before], **TOL)["cs_reached"] is False
     # nothing before the minimum strain, and None if no check passes
     flat = np.full(ea.size, 2e5)

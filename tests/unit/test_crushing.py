@@ -23,8 +23,9 @@ def test_defaults_are_the_papers():
 
 
 def test_lammps_values():
-    v = crushing.lammps_values(crushing_section(insert_strain=0.01, seed=5), rate=50.0, dt=1e-8)
-    assert v["crush_insert_every"] == 20000 and v["crush_seed"] == 5
+    v = crushing.lammps_values(crushing_section(insert_strain=0.01, seed=5))
+    # fines inserted every 1 % of axial strain, at whatever rate and time step the run has
+    assert v["crush_insert_strain"] == 0.01 and v["crush_seed"] == 5
     assert v["crush_every"] == 100 and v["crush_rlim"] == 5.0e-5
 
 

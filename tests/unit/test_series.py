@@ -10,21 +10,26 @@ from demtriax.paths import LMPDIR, STYLES_SOURCE
 from run_files import frame, write_series
 
 
-def lammps_print(script: str, fix: str):
-    """(variable name -> expression, the fix print's variables in order, its title names)."""
+def lammps_print(script: str, row: str, marker: str):
+    """(variable name -> expression, the row's variables in order, its title names): the
+    title is the `print '# ...'` of `script`, the row the `print` of `row` whose text
+    starts with the variable `marker`."""
     text = (LMPDIR / script).read_text().replace("&\n", " ")
     exprs = dict(re.findall(r"^variable (\w+) equal (\S+)", text, re.M))
-    m = re.search(rf'^fix {fix} all print \S+ "([^"]*)".*title "# ([^"]*)"', text, re.M)
-    assert m, f"no fix {fix} print in {script}"
+    t = re.search(r"print '# ([^']*)' file", text)
+    assert t, f"no title print in {script}"
+    rows = (LMPDIR / row).read_text()
+    m = re.search(r"print [\"']?(\$\{%s\}[^\"']*)[\"']? append" % marker, rows)
+    assert m, f"no row print in {row}"
     used = re.findall(r"\$\{(\w+)\}", m.group(1))
-    return exprs, used, m.group(2).split()
+    return exprs, used, t.group(1).split()
 
 
-@pytest.mark.parametrize("script, fix, columns", [
-    ("shear_stage.lmp", "series", series.COLUMNS),
-    ("crush_stage.lmp", "crush_series", series.CRUSH_COLUMNS)])
-def test_the_lammps_scripts_write_the_contract(script, fix, columns):
-    exprs, used, title = lammps_print(script, fix)
+@pytest.mark.parametrize("script, marker, columns", [
+    ("shear_stage.lmp", "s_step", series.COLUMNS),
+    ("crush_stage.lmp", "c_step", series.CRUSH_COLUMNS)])
+def test_the_lammps_scripts_write_the_contract(script, marker, columns):
+    exprs, used, title = lammps_print(script, "shear_row.lmp", marker)
     assert title == list(columns)
     assert [exprs[v] for v in used] == [c[0] for c in columns.values()]
 
@@ -47,7 +52,9 @@ def test_fix_triax_indices_are_the_fixs_own():
               "bm_bound_active_share": "share of the bm steps", "bm_air_volume": "air volume",
               "bm_dilatancy_bound": "the bound of this step",
               "bm_air_bound_share": "air criterion set the bound",
-              "pore_volume": "pore-fluid volume", "sxx": "sigma xx"}
+              "pore_volume": "pore-fluid volume", "sxx": "sigma xx",
+              "strain_rate": "axial compressive strain rate", "timestep_s": "time step",
+              "particle_step_min_s": "smallest particle step"}
     for name, word in expect.items():
         n = int(re.fullmatch(r"f_triax\[(\d+)\]", series.COLUMNS[name][0]).group(1))
         assert word in listed.get(n, ""), (name, n, listed.get(n))

@@ -11,7 +11,6 @@ import xarray as xr
 import tiny_study as tiny
 from demtriax import series
 from demtriax.critical_state import InsufficientDataError, critical_state
-from demtriax.timestep import steps_for_strain
 
 RUN = "cv-smooth-G1e8"
 # 180 particles are noisy: a 5 % window and 15 % per 1 % of strain, so that the run stops
@@ -60,12 +59,11 @@ def test_run_stops_at_the_first_check_that_passes(study):
     # where it stopped, the whole 95 % interval of each trend is within the tolerance
     for key in ("p", "q"):
         assert abs(cs[f"{key}_trend"]) <= cs[f"{key}_trend_bound"] <= SHEAR["cs_rate_tol"]
-    # ... and at the segment end before the stop (beyond the minimum strain) it was not
-    # a segment is a whole number of outputs (demtriax.runner.shear_variables)
-    out_every = steps_for_strain(SHEAR["output_strain"], SHEAR["strain_rate"], meta["timestep_s"])
-    seg = out_every * round(SHEAR["checkpoint_strain"] / SHEAR["output_strain"])
-    assert meta["n_steps"] % seg == 0
-    earlier = df[df["step"] <= meta["n_steps"] - seg]
+    # ... and at the checkpoint before the stop (beyond the minimum strain) it was not:
+    # a checkpoint every whole number of outputs (demtriax.runner.shear_variables)
+    per_checkpoint = round(SHEAR["checkpoint_strain"] / SHEAR["output_strain"])
+    assert (len(df) - 1) % per_checkpoint == 0
+    earlier = df.iloc[:len(df) - per_checkpoint]
     assert earlier["axial_strain"].iloc[-1] >= SHEAR["cs_min_strain"] * (1 - 1e-6)
     assert _reached(earlier) is False
 

@@ -1,23 +1,37 @@
 """The cost model: steps, wall time and core-hours of every run, before it runs.
 
-    steps   = shear steps (final strain / (rate dt)) [+ consolidation to its own stress]
-    seconds = N x steps x c_law / (ranks x efficiency)
+    shear steps = integral over axial strain of d eps / (rate(eps) dt(eps))
+                  [+ consolidation to its own stress]
+    seconds     = N x steps x c_law / (ranks x efficiency)
 
 every run and preparation once per replicate (sample.replicates).
 
-dt is the run's f dt_Rayleigh for the PSD's smallest particle (or a crushing run's
-fines) and the run's G (demtriax.timestep), N the configured particle count (a
-crushing run's growth in N is not predicted).  c_law is the measured cost of one
-particle-step of a contact law on one rank of this project's 2-core reference
-machine (demtriax.registry, ContactLaw.cost_per_particle_step); efficiency is the
-parallel efficiency on more ranks.  `run_cpu_seconds` gives the prediction for the
-steps a finished run took, which the runner records beside the run's measured
-CPU time.
+rate and dt follow the run's modes (physics.md section 7):
+- a fixed rate is shear.strain_rate; with shear.inertial_number I the rate is
+  I sqrt(p'/rho)/d50 within its limits (demtriax.registry.rate_limits);
+- a Rayleigh step is f dt_R for the PSD's smallest particle (a crushing run's fines)
+  and the run's G; a stiffness step is safety x the smallest particle step
+  sqrt(m/K), which for Hertz contacts scales as dt_R (p'/G)^(-1/6):
+  PARTICLE_STEP_FACTOR dt_R (p'/G)^(-1/6), at most timestep_max_fraction x dt_R.
+Both need p'(eps), the path's expected mean stress (`expected_p`): it rises linearly
+from the consolidation stress to its end value over RISE_STRAIN; that value is
+KAPPA[path] x G on the undrained paths (their stresses scale with the particle
+stiffness), sigma'_3 / (1 - M/3) drained and the target at constant p'.  The constants
+come from measured runs (README "Cost model").
+
+N is the configured particle count (a crushing run's growth in N is not predicted).
+c_law is the measured cost of one particle-step of a contact law on one rank of this
+project's 2-core reference machine (demtriax.registry, ContactLaw.cost_per_particle_step);
+efficiency is the parallel efficiency on more ranks.  `run_cpu_seconds` gives the
+prediction for the steps a finished run took, which the runner records beside the run's
+measured CPU time.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from . import registry
 from .study import run_timestep, sample_psd
@@ -30,6 +44,16 @@ CONSOLIDATION_CHECKS = 10
 # a preparation's way from compressed to stationary, in stationarity checks
 PREPARATION_SETTLE_CHECKS = 40
 DENSE_SOLID_FRACTION = 0.63
+
+# expected p'(eps) of a shear run: a linear rise over RISE_STRAIN to its end value
+# (README "Cost model": measured on the smoke scene and the paper's values)
+KAPPA = {"CV": 3.0e-3, "BM": 1.5e-3}      # p' at the end / G on the undrained paths
+RISE_STRAIN = 0.25
+M_CS = 0.78                               # q/p' at critical state (drained runs' p'_cs)
+# the smallest particle step sqrt(m/K) over dt_R at p'/G = 1: Hertz contacts give
+# x (p'/G)^(-1/6); measured 0.086-0.104 over p'/G from 5e-6 to 3e-3 (smoke scene)
+PARTICLE_STEP_FACTOR = 0.095
+STRAIN_POINTS = 400
 
 
 def particles(cfg: dict) -> int:
@@ -63,15 +87,54 @@ def _wall_seconds(cfg: dict, n: int, steps: int, law: str) -> float:
     return run_cpu_seconds(n, steps, law, ranks) / ranks
 
 
+def expected_p(run: dict, strain: np.ndarray) -> np.ndarray:
+    """The mean effective stress [Pa] the model expects of a run at these axial strains."""
+    p0 = float(run["consolidation_stress"])
+    method = run["method"]
+    if method in KAPPA:
+        p_end = max(p0, KAPPA[method] * float(run["shear_modulus"]))
+    elif run.get("target") is not None and registry.path(method).target_key == "p":
+        p_end = p0
+    else:   # drained: sigma'_3 held, p' = sigma'_3 / (1 - M/3) at critical state
+        p_end = p0 / (1.0 - M_CS / 3.0)
+    return p0 + (p_end - p0) * np.minimum(1.0, np.asarray(strain) / RISE_STRAIN)
+
+
+def shear_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: float,
+                shear_modulus: float) -> tuple[int, np.ndarray, np.ndarray]:
+    """(steps, rate [1/s], dt [s]) of a shear stage to final_strain: the rate and time
+    step on STRAIN_POINTS strains of the expected p'(eps)."""
+    eps = np.linspace(0.0, sh["final_strain"], STRAIN_POINTS + 1)
+    mid = 0.5 * (eps[1:] + eps[:-1])
+    p = expected_p(run, mid)
+    lo, hi = registry.rate_limits({"shear": sh})
+    if sh["inertial_number"] is None:
+        rate = np.full_like(mid, lo)
+    else:
+        rate = np.clip(sh["inertial_number"] * np.sqrt(p / density) / d50, lo, hi)
+    if sh["timestep"] == "stiffness":
+        dt = np.minimum(sh["timestep_max_fraction"] * dt_rayleigh,
+                        sh["timestep_safety"] * PARTICLE_STEP_FACTOR * dt_rayleigh
+                        * (p / shear_modulus) ** (-1.0 / 6.0))
+    else:
+        dt = np.full_like(mid, sh["timestep_fraction"] * dt_rayleigh)
+    steps = int(math.ceil(float(np.sum(np.diff(eps) / (rate * dt)))))
+    return steps, rate, dt
+
+
 def predict_run(cfg: dict, run: dict) -> dict:
     """Predicted steps, wall time [s] and core-hours of one shear run."""
     sh = cfg["shear"]
-    dt = run_timestep(cfg, sample_psd(cfg).d_min, run["shear_modulus"], bool(run["crushing"]))
-    steps = (steps_for_strain(sh["final_strain"], sh["strain_rate"], dt)
-             + consolidation_steps(cfg, run))
+    psd = sample_psd(cfg)
+    g = float(run["shear_modulus"])
+    dt_r = run_timestep(cfg, psd.d_min, g, bool(run["crushing"]), fraction=1.0)
+    shear, rate, dt = shear_steps(sh, cfg["material"]["density"], run, dt_r, psd.d50, g)
+    steps = shear + consolidation_steps(cfg, run)
     n = particles(cfg)
     sec = _wall_seconds(cfg, n, steps, run["contact"])
-    return {"run": run["run_id"], "particles": n, "timestep_s": dt, "steps": steps,
+    return {"run": run["run_id"], "particles": n, "timestep_s": float(dt[0]),
+            "timestep_end_s": float(dt[-1]), "rate_start": float(rate[0]),
+            "rate_end": float(rate[-1]), "shear_steps": shear, "steps": steps,
             "seconds": sec, "core_hours": sec * int(cfg["lammps"]["ranks"]) / 3600.0}
 
 

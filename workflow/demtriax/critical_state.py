@@ -183,11 +183,12 @@ def secant_shear_modulus(q, shear_strain) -> np.ndarray:
         return np.where(de != 0, dq / np.where(de != 0, de, 1.0) / 3.0, np.nan)
 
 
-def first_stop(step, axial_strain, p_eff, q, void_ratio, check_every: int, min_strain: float,
+def first_stop(step, axial_strain, p_eff, q, void_ratio, check_outputs: int, min_strain: float,
                window: float, rate_tol: float, e_tol: float, check_e: bool = True):
     """Where a run that stops at critical state would have stopped: a replay of the stop
-    check (shear_stage.lmp: at every `check_every` steps from `min_strain` of axial strain
-    on, the test on the outputs so far) on a series run to its end.
+    check (shear_stage.lmp: at every checkpoint, each `check_outputs` outputs, from
+    `min_strain` of axial strain on, the test on the outputs so far) on a series run to
+    its end (its first row is the start, every later row one output).
 
     A run that stops is the same run up to its stop (the same steps on the same state), so
     the replay gives the stopped run's values exactly.  Returns the critical_state()
@@ -196,19 +197,20 @@ def first_stop(step, axial_strain, p_eff, q, void_ratio, check_every: int, min_s
     step = np.asarray(step)
     ea = _as_1d("axial_strain", axial_strain)
     cols = [_as_1d(n, v) for n, v in (("p_eff", p_eff), ("q", q), ("void_ratio", void_ratio))]
-    if int(check_every) < 1:
-        raise ValueError(f"check_every must be >= 1, got {check_every!r}")
-    for s in range(int(check_every), int(step[-1]) + 1, int(check_every)):
-        upto = step <= s
-        if not upto.any() or ea[upto][-1] < min_strain * (1.0 - 1e-9):
+    if int(check_outputs) < 1:
+        raise ValueError(f"check_outputs must be >= 1, got {check_outputs!r}")
+    last = ea.size - 1
+    checks = [*range(int(check_outputs), last, int(check_outputs)), last]
+    for k in checks:
+        if ea[k] < min_strain * (1.0 - 1e-9):
             continue
         try:
-            cs = critical_state(ea[upto], *(c[upto] for c in cols), window=window,
+            cs = critical_state(ea[:k + 1], *(c[:k + 1] for c in cols), window=window,
                                 rate_tol=rate_tol, e_tol=e_tol, check_e=check_e)
         except InsufficientDataError:
             continue
         if cs["cs_reached"]:
-            return {**cs, "step": s}
+            return {**cs, "step": int(step[k])}
     return None
 
 

@@ -57,16 +57,15 @@ def strength(d, seed, tag, m, sigma0, d0, s0, k=0, sigma_old=0.0):
                                        int(k), float(sigma_old))
 
 
-def lammps_values(c: dict, rate: float, dt: float) -> dict:
-    """The variables of workflow/lammps/crush_stage.lmp for a complete `crushing` section."""
-    from .timestep import steps_for_strain  # noqa: PLC0415
-
+def lammps_values(c: dict) -> dict:
+    """The variables of workflow/lammps/crush_stage.lmp and crush_segment.lmp for a
+    complete `crushing` section."""
     return {
         "crush_m": float(c["weibull_modulus"]), "crush_sigma0": float(c["sigma0_Pa"]),
         "crush_d0": float(c["d0_m"]), "crush_s0": float(c["survival_at_sigma0"]),
         "crush_rlim": float(c["comminution_radius_m"]), "crush_every": int(c["check_every"]),
         "crush_eps": float(c["overlap_factor"]), "crush_seed": int(c["seed"]),
-        "crush_insert_every": steps_for_strain(c["insert_strain"], rate, dt),
+        "crush_insert_strain": float(c["insert_strain"]),
     }
 
 

@@ -56,6 +56,13 @@ MEASURES: dict[str, tuple[str, str]] = {
                             "the start of shearing"),
     "G_sec_initial_strain": ("1", "triaxial shear strain of G_sec_initial"),
     "inertial_number_max": ("1", "largest inertial number during shearing"),
+    "strain_rate_min": ("s-1", "smallest axial strain rate of the outputs"),
+    "strain_rate_max": ("s-1", "largest axial strain rate of the outputs"),
+    "timestep_s_min": ("s", "smallest time step of the outputs"),
+    "timestep_s_max": ("s", "largest time step of the outputs"),
+    "timestep_stiffness_ratio_max": ("1", "largest ratio of the time step to the smallest "
+                                     "particle step sqrt(m/K) (the stability margin; a "
+                                     "mass on a spring is stable below 2)"),
     "inertial_number_min": ("1", "smallest inertial number during shearing"),
     "inertial_number_cs": ("1", "inertial number, mean over the critical-state window"),
     "inertial_fraction_above_limit": ("1", "fraction of outputs with I above 1e-4"),
@@ -141,7 +148,9 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
     out["G_sec_initial"] = float(g[ok[0]]) if ok.size else math.nan
     out["G_sec_initial_strain"] = float(eq[ok[0]] - eq[0]) if ok.size else math.nan
 
-    i_num = np.asarray(inertial_number(strain_rate, d50, density, p), dtype=float)
+    # the applied rate of every output (it follows p' with shear.inertial_number)
+    rate = col["strain_rate"] if "strain_rate" in col else strain_rate
+    i_num = np.asarray(inertial_number(rate, d50, density, p), dtype=float)
     sheared = np.isfinite(i_num) & (ea > 0)
     over = sheared & (i_num > I_QUASI_STATIC)
     above = np.flatnonzero(over)
@@ -163,6 +172,14 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
     out["p_min"] = _stat(np.nanmin, p)
     out["overlap_mean_max"] = _stat(np.nanmax, col["overlap_mean"])
     out["servo_error_max"] = _stat(np.nanmax, np.abs(col["servo_error"]))
+    for name in ("strain_rate", "timestep_s"):
+        v = np.asarray(col.get(name, [math.nan]), dtype=float)
+        out[f"{name}_min"], out[f"{name}_max"] = _stat(np.nanmin, v), _stat(np.nanmax, v)
+    # the time step against the smallest particle step sqrt(m/K) (stable below about 2)
+    ratio = (np.asarray(col["timestep_s"], dtype=float)
+             / np.asarray(col["particle_step_min_s"], dtype=float)
+             if "particle_step_min_s" in col else np.array([math.nan]))
+    out["timestep_stiffness_ratio_max"] = _stat(np.nanmax, ratio)
     out.update(bm_measures(col))
     return out
 

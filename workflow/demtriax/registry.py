@@ -134,12 +134,49 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
     p = path(run["method"])
     sh = cfg["shear"]
     rate = scene["strain_rate"]
-    words = ["path", p.fix_path, *_words(
-        ("erate", float(rate)), ("alpha", float(sh["gain"])),
-        ("maxrate", float(sh["max_rate"] or 10.0 * rate)))]
+    top = rate_limits(cfg)[1]
+    words = ["path", p.fix_path]
+    if sh["inertial_number"] is None:
+        words += _words(("erate", float(rate)))
+    else:
+        lo, hi = rate_limits(cfg)
+        words += ["inertial", *(repr(float(v)) for v in (
+            sh["inertial_number"], scene["d50"], cfg["material"]["density"], lo, hi,
+            sh["rate_change"]))]
+    words += _words(("alpha", float(sh["gain"])), ("maxrate", float(sh["max_rate"] or 10.0 * top)))
+    if sh["timestep"] == "stiffness":
+        words += ["dt_stiffness", *(repr(float(v)) for v in (
+            sh["timestep_safety"], scene["timestep_max"], sh["timestep_growth"]))]
     words += ["stiffness", repr(float(run["shear_modulus"])),
               repr(float(cfg["material"]["poisson_ratio"]))]
     return words + (p.keywords(cfg, run, scene) if p.keywords else [])
+
+
+def start_rate(cfg: dict, d50: float, p_eff: float) -> float:
+    """The axial rate a shear run starts at [1/s], from a state at p' [Pa]: strain_rate,
+    or with inertial_number the rate that holds it there (within the rate limits)."""
+    from .timestep import rate_for_inertial_number  # noqa: PLC0415
+
+    lo, hi = rate_limits(cfg)
+    i_num = cfg["shear"]["inertial_number"]
+    if i_num is None:
+        return lo
+    rate = rate_for_inertial_number(i_num, d50, cfg["material"]["density"], p_eff)
+    return min(max(rate, lo), hi)
+
+
+def rate_limits(cfg: dict) -> tuple[float, float]:
+    """The lowest and highest axial rate of a shear run [1/s]: strain_rate alone for a
+    fixed rate; strain_rate and max_strain_rate (null: 100 x) with inertial_number."""
+    sh = cfg["shear"]
+    lo = float(sh["strain_rate"])
+    if sh["inertial_number"] is None:
+        return lo, lo
+    hi = float(sh["max_strain_rate"] or 100.0 * lo)
+    if hi < lo:
+        raise ValueError(f"shear.max_strain_rate ({hi:g} 1/s) must be >= shear.strain_rate "
+                         f"({lo:g} 1/s)")
+    return lo, hi
 
 
 def pair_words(law: str, cfg: dict) -> list[str]:

@@ -34,7 +34,8 @@ METADATA_FIELDS = {
     "seed": numbers.Integral, "settings_digest": str, "lammps_version": str,
     "package_version": str, "git_commit": str, "study": str, "final_strain": numbers.Real,
 }
-INERTIAL_NUMBER = ("1", "inertial number I = strain_rate * d50 * sqrt(density / p')")
+INERTIAL_NUMBER = ("1", "inertial number I = strain_rate * d50 * sqrt(density / p'), at the "
+                   "applied axial rate")
 # the particle-size distributions of a crushing run (dimensions psd_stage, psd_point)
 PSD_VARIABLES = {
     "psd_diameter": ("m", "particle diameter of the PSD points"),
@@ -152,7 +153,7 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
     data_vars = {name: ("step", values) for name, values in cols.items()
                  if name not in ("step", "axial_strain")}
     data_vars["inertial_number"] = (
-        "step", np.asarray(inertial_number(meta["strain_rate"], meta["d50"], meta["density"], p),
+        "step", np.asarray(inertial_number(cols["strain_rate"], meta["d50"], meta["density"], p),
                            dtype=float))
     if crushing:
         data_vars.update(_crush_variables(Path(crushing["workdir"]), Path(crushing["series"]),

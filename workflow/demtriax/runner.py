@@ -160,13 +160,15 @@ def stationary_vars(s: dict, sample: dict, sigma: float) -> dict:
     target, the kinetic energy and the creep of e small against the shear's scales)."""
     st, sh = s["preparation"], s["shear"]
     mass = s["material"]["density"] * sample["solid_volume"]
+    # the shear's rate where it starts, at this stress
+    rate = registry.start_rate(s, sample["d50"], sigma)
     return {
         "sigma_iso": sigma,
         "tol": st["tolerance"],
         # the kinetic energy of the shear's affine velocity between neighbours
-        "ke_max": st["ke_tolerance"] * 0.5 * mass * (sh["strain_rate"] * sample["d50"]) ** 2,
+        "ke_max": st["ke_tolerance"] * 0.5 * mass * (rate * sample["d50"]) ** 2,
         "creep_tol": st["creep_tolerance"],
-        "shear_time": sh["final_strain"] / sh["strain_rate"],
+        "shear_time": sh["final_strain"] / rate,
         "creep_window": st["creep_checks"] * st["check_every"],
         "check_every": st["check_every"],
         "max_checks": max(1, st["max_steps"] // st["check_every"]),
@@ -281,8 +283,10 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
     dt = run_timestep(s, prep["d_min"], g, crushing=crush)
     rate = sh["strain_rate"]
     workdir = Path(workdir)
-    scene = {"strain_rate": rate, "timestep": dt, "r_min": prep["d_min"] / 2.0}
-    out_every = steps_for_strain(sh["output_strain"], rate, dt)
+    scene = {"strain_rate": rate, "timestep": dt, "r_min": prep["d_min"] / 2.0,
+             "d50": prep["d50"],
+             "timestep_max": run_timestep(s, prep["d_min"], g, crushing=crush,
+                                          fraction=sh["timestep_max_fraction"])}
     consolidate = needs_consolidation(run, prep)
     variables = {
         **_common_vars(s, prep_restart, plugin, prep, g, run["contact"], dt),
@@ -293,18 +297,20 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
                                        fraction=s["preparation"]["timestep_fraction"]),
         "triax_words": registry.triax_words(run, s, scene),
         "mu_shear": s["material"]["friction_shear"],
-        # a whole number of outputs: the last output is the run's end, at final_strain or
-        # less than one output interval beyond it
-        "nsteps": out_every * math.ceil(steps_for_strain(sh["final_strain"], rate, dt)
-                                        / out_every),
-        "out_every": out_every,
-        "thermo_every": steps_for_strain(sh["thermo_strain"], rate, dt),
-        # a whole number of outputs: a segment ends, and a run stops, on an output
-        "ckpt_every": out_every * max(1, round(sh["checkpoint_strain"] / sh["output_strain"])),
+        # strain drives the stage (shear_stage.lmp): outputs every output_strain, the
+        # last at final_strain, a checkpoint every checkpoint_strain (a whole number of
+        # outputs: a run stops, and resumes, on an output)
+        "out_strain": sh["output_strain"],
+        "final_strain": sh["final_strain"],
+        "ckpt_outputs": max(1, round(sh["checkpoint_strain"] / sh["output_strain"])),
+        # log lines: every thermo_strain at the starting rate and time step
+        "thermo_every": steps_for_strain(
+            sh["thermo_strain"], registry.start_rate(s, prep["d50"], run["consolidation_stress"]),
+            dt),
         "series": str(workdir / "series.txt"),
         "workdir": str(workdir),
-        # stopping at critical state: the check at each segment end (cs_check.lmp), from
-        # cs_min_strain on (a segment's axial strain is its steps times the rate and dt)
+        # stopping at critical state: the check at each checkpoint (cs_check.lmp), from
+        # cs_min_strain on
         "stop_at_cs": int(bool(sh["stop_at_cs"])),
         "cs_min_strain": sh["cs_min_strain"] * (1.0 - 1e-9),
         "cs_window": sh["cs_window"],
@@ -315,7 +321,7 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
         "crushing": int(crush),
     }
     if crush:
-        variables.update(crushing.lammps_values(s["crushing"], rate, dt))
+        variables.update(crushing.lammps_values(s["crushing"]))
         variables["crush_series"] = str(workdir / "crush.txt")
     return variables
 
@@ -339,7 +345,7 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
     workdir = Path(out_nc).with_suffix(".work")
     series_path = workdir / "series.txt"
     variables = shear_variables(s, prep, prep_restart, plugin, workdir)
-    dt, rate, nsteps = variables["dt"], sh["strain_rate"], variables["nsteps"]
+    dt, rate = variables["dt"], sh["strain_rate"]
     ranks = int(ranks or s["lammps"]["ranks"])
 
     # the same run (settings, rank count and inputs) may continue from a checkpoint
@@ -391,11 +397,19 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
                                "confining_stress", "crushing", "preparation")},
         "replicate": s["replicate"],
         "fix_triax_path": registry.path(run["method"]).fix_path,
-        "strain_rate": rate, "d50": prep["d50"],
+        # the fixed rate, or with inertial_number the lowest rate (the series has the rate)
+        "strain_rate": rate, "inertial_number_target": sh["inertial_number"] or math.nan,
+        "timestep_mode": sh["timestep"], "d50": prep["d50"],
         "density": s["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
-        "n_steps_planned": nsteps, "stop_at_cs": int(bool(sh["stop_at_cs"])),
+        # the cost model's steps for the whole shear stage (README "Cost model")
+        "n_steps_planned": cost.shear_steps(
+            sh, s["material"]["density"], run,
+            run_timestep(s, prep["d_min"], run["shear_modulus"], crush, fraction=1.0),
+            prep["d50"], run["shear_modulus"])[0],
+        "stop_at_cs": int(bool(sh["stop_at_cs"])),
         # stopped: ended at critical state before its final strain
-        "stopped_at_cs": int(done["stopped_at_cs"] and done["steps"] < nsteps),
+        "stopped_at_cs": int(done["stopped_at_cs"]
+                             and done["eps_a"] < sh["final_strain"] * (1.0 - 1e-6)),
         "strain_end": done["eps_a"],
         "e0": float(start["e"]), "Z0": float(start["z"]),
         "consolidation_steps": int(prep["preparation_steps"]) + int(start["steps"]),

@@ -34,14 +34,15 @@ STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
     "timestep_fraction", "max_rate", "gain", "tolerance", "ke_tolerance", "creep_tolerance",
     "creep_checks", "check_every", "max_steps"))
 # the stationarity criteria are scaled by the shear (its rate and duration)
-PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, "shear.strain_rate", "shear.final_strain",
-                  *LAMMPS_FIELDS)
+# (its rate where it starts, and its duration)
+PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, "shear.strain_rate", "shear.inertial_number",
+                  "shear.max_strain_rate", "shear.final_strain", *LAMMPS_FIELDS)
 SHEAR_FIELDS = ("study", "material", "shear", *STATIONARY_FIELDS, *LAMMPS_FIELDS)
 PLUGIN_FIELDS = ("lammps.prefix", "lammps.executable")
 # not part of any stage's results
 WHERE_ONLY = ("slurm",)
 # the form of the run files a shear run writes (a new form reruns the runs)
-RUN_FILE_FORMAT = 4
+RUN_FILE_FORMAT = 5
 
 
 def restrict(cfg: dict, fields) -> dict:

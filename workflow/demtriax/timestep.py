@@ -96,6 +96,19 @@ def inertial_number(strain_rate, d50, density, p_eff):
     return float(out) if out.ndim == 0 else out
 
 
+def rate_for_inertial_number(inertial, d50, density, p_eff):
+    """The axial rate [1/s] at which a shear at p' [Pa] has inertial number I: the inverse
+    of `inertial_number`, I sqrt(p'/rho) / d50.  The shear stage's own update of the rate
+    is fix triax's (lammps_styles/step_law.h, inertial_rate); a test checks that both
+    agree.  This one serves the config's start rate and the cost model, which must work
+    before the plugin is built."""
+    i = _positive("inertial_number", inertial)
+    d = _positive("d50", d50)
+    rho = _positive("density", density)
+    p = _positive("p_eff", p_eff)
+    return i * math.sqrt(p / rho) / d
+
+
 def steps_for_strain(strain: float, strain_rate: float, dt: float) -> int:
     """Number of time steps to reach ``strain`` [-] at ``strain_rate`` [1/s] with step ``dt`` [s].
 

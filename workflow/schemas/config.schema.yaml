@@ -102,11 +102,18 @@ properties:
     additionalProperties: false
     required: [strain_rate, final_strain]
     properties:
-      strain_rate: {type: number, exclusiveMinimum: 0, description: "axial compressive strain rate [1/s]"}
+      strain_rate: {type: number, exclusiveMinimum: 0, description: "axial compressive strain rate [1/s]; with inertial_number, the lowest rate the run may take"}
+      inertial_number: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "null: the fixed rate strain_rate; a number I: the axial rate holds I = rate d50 sqrt(rho/p') (physics.md section 7), updated every stiffness estimate of fix triax, between strain_rate and max_strain_rate"}
+      max_strain_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "with inertial_number: the highest axial rate [1/s]; null = 100 x strain_rate"}
+      rate_change: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.02, description: "with inertial_number: the largest relative change of the rate per update (every 20 steps), so that it follows p' smoothly"}
+      timestep: {enum: [rayleigh, stiffness], default: rayleigh, description: "rayleigh: dt = timestep_fraction x dt_Rayleigh of the smallest particle, fixed; stiffness: dt = timestep_safety x min over particles of sqrt(m/K) from the current contact stiffness (physics.md section 7, step_law.h), every 20 steps, never above timestep_max_fraction x dt_Rayleigh"}
+      timestep_safety: {type: number, exclusiveMinimum: 0, maximum: 2, default: 0.7, description: "timestep stiffness: the safety factor on min sqrt(m/K) (2 is the stability limit of one mass on one spring)"}
+      timestep_max_fraction: {type: number, exclusiveMinimum: 0, maximum: 2, default: 1.0, description: "timestep stiffness: the step never exceeds this x dt_Rayleigh of the smallest particle"}
+      timestep_growth: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: "timestep stiffness: the largest relative rise of the step per update (a smaller step applies at once); it starts from timestep_fraction x dt_Rayleigh"}
       final_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
       timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "f in dt = f dt_Rayleigh"}
       gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "lateral servo gain alpha"}
-      max_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "cap on the lateral servo's strain rate [1/s]; null = 10 x strain_rate"}
+      max_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "cap on the lateral servo's strain rate [1/s]; null = 10 x the highest axial rate (strain_rate, or max_strain_rate with inertial_number)"}
       output_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between outputs"}
       thermo_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between log lines"}
       cs_window: {type: number, exclusiveMinimum: 0, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when it shows no trend)"}
@@ -265,6 +272,18 @@ properties:
             uniqueItems: true
             items: {type: number, exclusiveMinimum: 0, maximum: 1.0e6}
             description: "the axial strain rate shear.strain_rate [1/s] to sweep (quasi-static to far too fast)"
+          timestep_safeties:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 4}
+            description: "the safety factor shear.timestep_safety of the stiffness time step to sweep (shear.timestep: stiffness for these cases)"
+          inertial_numbers:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1}
+            description: "the inertial number shear.inertial_number the rate holds, to sweep (rates between 1 and 1e5 /s for these cases)"
           shear_moduli:
             type: array
             minItems: 1
@@ -288,6 +307,8 @@ properties:
               strain_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              timestep_safeties: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              inertial_numbers: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
       accuracy:
         type: object
         additionalProperties: false
@@ -335,6 +356,28 @@ properties:
             propertyNames:
               pattern: "^[A-Za-z0-9_.-]+$"
               not: {const: default}
+            additionalProperties:
+              type: object
+              minProperties: 1
+              propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"}
+      pace:
+        type: object
+        additionalProperties: false
+        required: [variants]
+        description: >
+          Rate and time step against accuracy on ensembles (configs/bench-pace.yaml,
+          benchmarks/bench_pace.py): the study itself is the quasi-static reference (variant
+          'reference'); each variant runs it with its overrides on the same replicates, and its
+          errors are paired differences from the reference.
+        properties:
+          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: "a variant is harmless on a quantity when the 95 % interval of its paired relative error contains zero and its half-width is at most this"}
+          variants:
+            type: object
+            minProperties: 1
+            description: variant name -> overrides
+            propertyNames:
+              pattern: "^[A-Za-z0-9_.-]+$"
+              not: {const: reference}
             additionalProperties:
               type: object
               minProperties: 1

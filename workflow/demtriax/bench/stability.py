@@ -73,11 +73,12 @@ class Knob:
     reference: str | None = None   # "smallest": the tested value taken as the accurate limit
     bm_only: bool = False
     numerical: bool = True   # a setting of the method (q should not depend on it) or physics
+    fixed: tuple = ()        # (dotted key, value) it sets besides: the mode it acts in
 
     def overrides(self, settings: dict, value: float) -> dict:
         """The dotted-key overrides of a run's shear settings that set this knob to `value`."""
         keys = [*self.keys, *(k for k in self.where_set if get_dotted(settings, k) is not None)]
-        return {k: float(value) for k in keys}
+        return {**dict(self.fixed), **{k: float(value) for k in keys}}
 
     def default(self, settings: dict) -> float:
         """The knob's value in a run's shear settings (the BM bound as the run applies it,
@@ -87,7 +88,8 @@ class Knob:
             m = settings["material"]
             return bm_mod.paper_scene_bounds(settings["bm"], m["density"], m["poisson_ratio"],
                                              settings["run"]["shear_modulus"])[0]
-        return float(value)
+        # a mode the run does not use (a fixed rate: no inertial number)
+        return math.nan if value is None else float(value)
 
 
 KNOBS: dict[str, Knob] = {k.name: k for k in [
@@ -100,6 +102,19 @@ KNOBS: dict[str, Knob] = {k.name: k for k in [
          "bm.max_dilatancy_rate", "larger", ("bm.max_dilatancy_rate",), bm_only=True),
     Knob("strain_rate", "strain_rates", "rate", "Strain rate (inertial number)",
          "axial strain rate [1/s]", "larger", ("shear.strain_rate",), reference="smallest"),
+    # the time step from the contact stiffness (step_law.h): its safety factor on sqrt(m/K),
+    # with the cap at 2 dt_R (the schema's largest) so that the factor, not the cap, acts
+    Knob("timestep_safety", "timestep_safeties", "s", "Stiffness time step: safety factor",
+         "safety factor on min sqrt(m/K) (shear.timestep stiffness)", "larger",
+         ("shear.timestep_safety",),
+         fixed=(("shear.timestep", "stiffness"), ("shear.timestep_max_fraction", 2.0)),
+         reference="smallest"),
+    # the rate that holds an inertial number, from 1 /s up to 1e5 /s
+    Knob("inertial_number", "inertial_numbers", "I", "Inertial number held",
+         "inertial number I held by the axial rate (shear.inertial_number)", "larger",
+         ("shear.inertial_number",),
+         fixed=(("shear.strain_rate", 1.0), ("shear.max_strain_rate", 1.0e5)),
+         reference="smallest"),
     Knob("shear_modulus", "shear_moduli", "G", "Particle shear modulus G (default f)",
          "particle shear modulus G [Pa]", "smaller", ("run.shear_modulus",), numerical=False),
     # drained sigma_3, constant p': the target moves with the stress
@@ -266,7 +281,7 @@ def run_stability_case(settings: dict, knob: str | None, value: float | None,
             "timestep_fraction": float(sh["timestep_fraction"]),
             "gain": float(sh["gain"]), "strain_rate": rate, "shear_modulus": g,
             "confining_stress": float(run["consolidation_stress"]),
-            "timestep_s": dt, "n_steps": lmp_vars["nsteps"],
+            "timestep_s": dt, "n_steps": None,
             "d50": float(sample["d50"]), "density": density, "n_particles": int(sample["n"]),
             "inertial_number": inertial_number(rate, sample["d50"], density,
                                                run["consolidation_stress"]),
@@ -291,12 +306,13 @@ def run_stability_case(settings: dict, knob: str | None, value: float | None,
                           fail_step=step, message=str(exc).split(" | log:")[0][:500],
                           wall_time_s=getattr(exc, "wall_time_s", math.nan),
                           cpu_time_s=getattr(exc, "cpu_time_s", math.nan))
-            if stage == "shear" and step is not None:
-                result["fail_axial_strain"] = step * rate * dt
             try:   # the series as far as it got
                 cols = series.read(work / "run.work" / "series.txt")
             except (OSError, ValueError):
                 cols = None
+            if stage == "shear" and step is not None and cols is not None:
+                # the last output before the failure
+                result["fail_axial_strain"] = float(cols["axial_strain"][-1])
         if cols is not None:
             m = run_measures(cols, sh["cs_window"], sh["cs_rate_tol"], sh["cs_e_tol"], rate,
                              sample["d50"], density)

@@ -1,0 +1,74 @@
+"""Benchmarks on replicate ensembles: a study run again under its own name with one set
+of overrides per variant (benchmarks/bench_bm.py, benchmarks/bench_pace.py).
+
+A variant reruns only what its overrides touch (the workflow's stages), and its study.nc
+is kept as results/<study>/variants/<variant>.nc beside a record of its overrides and of
+the code that ran it: a kept variant with the same overrides and code is not run again,
+so an interrupted benchmark goes on from the next variant.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from .. import config, env, study
+from ..paths import REPO
+
+
+def variant_config(raw: dict, overrides: dict, where: str) -> dict:
+    """The study config `raw` without its benchmark section, with the overrides; a bad
+    override stops here, naming `where` and the field."""
+    out = copy.deepcopy(raw)
+    out.pop("benchmark", None)
+    for key, value in overrides.items():
+        config.set_dotted(out, key, value, where=where)
+    study.load_config(out)
+    return out
+
+
+def code_digest() -> str:
+    """A digest of the code the runs read (the plugin's sources, the LAMMPS scripts, the
+    package): a kept variant is reused only if it was run by the same code."""
+    h = hashlib.sha256()
+    for folder, pattern in (("lammps_styles", "*"), ("workflow/lammps", "*"),
+                            ("workflow/demtriax", "*.py")):
+        for f in sorted((REPO / folder).rglob(pattern)):
+            if f.is_file():
+                h.update(str(f.relative_to(REPO)).encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path,
+                where: str) -> Path | None:
+    """The variant's study.nc (kept under results/<study>/variants/), or None if it failed."""
+    res = REPO / "results" / raw["study"]
+    kept = res / "variants" / f"{name}.nc"
+    record = kept.with_suffix(".json")
+    what = {"overrides": overrides, "code": code_digest()}
+    if kept.exists() and record.exists() and json.loads(record.read_text()) == what:
+        print(f"[{name}] up to date: {kept.relative_to(REPO)}")
+        return kept
+    work.mkdir(parents=True, exist_ok=True)
+    cfg_path = work / f"{name}.yaml"
+    cfg_path.write_text(config.canonical(variant_config(raw, overrides, where)))
+    snakemake = str(Path(sys.executable).parent / "snakemake")
+    print(f"[{name}] {overrides or 'the study as configured'}", flush=True)
+    # the study.nc alone: no report per variant
+    done = subprocess.run([snakemake, f"results/{raw['study']}/study.nc", "--cores",
+                           str(cores), "--keep-going", "--configfile", str(cfg_path),
+                           "--directory", str(REPO), "--snakefile", str(REPO / "Snakefile"),
+                           "--quiet", "rules"], env=env.runtime_env(), cwd=REPO)
+    if done.returncode != 0:
+        print(f"[{name}] failed (exit {done.returncode}): left out of the report")
+        return None
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(res / "study.nc", kept)
+    record.write_text(json.dumps(what, sort_keys=True))
+    return kept
