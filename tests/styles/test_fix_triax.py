@@ -159,7 +159,20 @@ def test_constp_holds_mean_stress(triax_plugin, dense):
     ("path cv erate 1 maxrate 1", "needs 'stiffness"),
     ("path cv erate 1 maxrate 1 stiffness 1e9 0.7", "stiffness nu must be in (-1, 0.5)"),
     ("path drained erate 1 maxrate 1 stiffness 1e9 0.2", "path drained needs 'target"),
-    ("path iso target 1e5 erate 1 maxrate 1 stiffness 1e9 0.2", "erate is not allowed"),
+    ("path iso target 1e5 erate 1 maxrate 1 stiffness 1e9 0.2", "erate and inertial are not allowed"),
+    ("path cv maxrate 1 stiffness 1e9 0.2", "needs 'erate <1/s>' or 'inertial"),
+    ("path cv erate 1 inertial 1e-3 5e-4 2675 1 100 0.02 maxrate 1 stiffness 1e9 0.2",
+     "give erate (a fixed rate) or inertial"),
+    ("path cv inertial 2 5e-4 2675 1 100 0.02 maxrate 1 stiffness 1e9 0.2",
+     "inertial I (the inertial number to hold) must be in (0, 1)"),
+    ("path cv inertial 1e-3 5e-4 2675 10 1 0.02 maxrate 1 stiffness 1e9 0.2",
+     "rate_min and rate_max must satisfy"),
+    ("path cv inertial 1e-3 5e-4 2675 1 100 1.5 maxrate 1 stiffness 1e9 0.2",
+     "inertial change (largest relative change"),
+    ("path cv erate 1 dt_stiffness 5 1e-6 0.01 maxrate 1 stiffness 1e9 0.2",
+     "dt_stiffness safety must be in (0, 4]"),
+    ("path cv erate 1 dt_stiffness 0.5 1e-6 2 maxrate 1 stiffness 1e9 0.2",
+     "dt_stiffness growth"),
     ("path cv erate 1 maxrate 1 stiffness 1e9 0.2 bogus 3", "keyword 'bogus' is unknown"),
 ])
 def test_bad_arguments_name_the_argument(triax_plugin, loose_data, args, message):
@@ -169,6 +182,56 @@ def test_bad_arguments_name_the_argument(triax_plugin, loose_data, args, message
         lmp.command(f"fix tx all triax {args}")
     lmp.close()
     assert message in str(err.value)
+
+
+def test_dt_stiffness_needs_our_pair_style(triax_plugin, loose_data):
+    lmp = new_lammps()
+    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    lmp.command(f"fix tx all triax path cv erate 1 dt_stiffness 0.7 1e-5 0.01 {SERVO}")
+    with pytest.raises(Exception) as err:
+        lmp.command("run 0")
+    lmp.close()
+    assert "dt_stiffness needs pair style triax/contact" in str(err.value)
+
+
+RATE, DT_STEP, STEP_MIN = 31, 32, 33       # rate, time step, smallest particle step
+
+
+def test_rate_holds_the_inertial_number_and_the_step_follows_the_stiffness(triax_plugin,
+                                                                           dense):
+    """CV shear with our pair style: the axial rate holds I as p' rises, within its limits,
+    and the time step is the safety factor times the smallest particle step sqrt(m/K),
+    recomputed as the contacts stiffen, never above its bound."""
+    data, _ = dense
+    d50, inertial, safety, growth = 0.6e-3, 2e-3, 0.7, 0.05
+    dt_max = 3.0 * DT
+    lmp = new_lammps()
+    cmds = setup_commands(triax_plugin, data, 0.25)
+    i = next(k for k, c in enumerate(cmds) if c.startswith("pair_style"))
+    cmds[i:i + 2] = [f"pair_style triax/contact {G} {NU} 0.25 0", "pair_coeff * *"]
+    lmp.commands_list(cmds)
+    lmp.command(f"fix tx all triax path cv inertial {inertial} {d50} {RHO} 1 1000 0.02 "
+                f"dt_stiffness {safety} {dt_max} {growth} {SERVO}")
+    rows = []
+    lmp.command("run 0")
+    rows.append(vector(lmp, "tx", 34))
+    for _ in range(30):
+        lmp.command("run 200 post no")
+        rows.append(vector(lmp, "tx", 34))
+    lmp.close()
+    rows = np.array(rows)
+    i_num = rows[:, RATE] * d50 * np.sqrt(RHO / rows[:, P])
+    # the rate rose with p' and held I (within the bounded change of the last update)
+    assert rows[-1, P] > 2 * rows[0, P]
+    assert rows[-1, RATE] > 1.3 * rows[0, RATE]
+    np.testing.assert_allclose(i_num[1:], inertial, rtol=0.03)
+    # the step: safety x smallest particle step (of the last estimate, up to 20 steps old),
+    # after its rise from the script's step; never above dt_max
+    assert np.all(rows[:, DT_STEP] <= dt_max * (1 + 1e-12))
+    late = rows[5:]
+    np.testing.assert_allclose(late[:, DT_STEP], safety * late[:, STEP_MIN], rtol=0.05)
+    # the smallest particle step falls as the contacts stiffen under the rising p'
+    assert rows[-1, STEP_MIN] < rows[1, STEP_MIN]
 
 
 def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):

@@ -77,11 +77,16 @@ def sheared(request, cfg, preparations, tmp_path_factory):
     work = tmp_path_factory.mktemp(request.param)
     settings = stages.shear_settings(cfg, run, 0)
     variables = runner.shear_variables(settings, record, prep_restart, PLUGIN, work)
-    variables.update(nsteps=SHEAR_STEPS, ckpt_every=SHEAR_STEPS, stop_at_cs=0)
+    # shear (at the config's fixed rate and time step) to the strain of SHEAR_STEPS steps,
+    # with one checkpoint at its end
+    strain = SHEAR_STEPS * settings["shear"]["strain_rate"] * variables["dt"]
+    variables.update(final_strain=strain * (1 - 1e-9), out_strain=strain, ckpt_outputs=1,
+                     stop_at_cs=0)
     runner.run_lammps(LMPDIR / "shear.lmp", variables, work / "shear.log", settings["lammps"],
                       ranks=1)
-    restart = work / f"ckpt.{SHEAR_STEPS}.restart"
-    assert restart.exists(), (work / "shear.log").read_text()[-2000:]
+    found = sorted(work.glob("ckpt.*.restart"))
+    assert len(found) == 1, (work / "shear.log").read_text()[-2000:]
+    restart = found[0]
     return request.param, variables, restart, settings
 
 
