@@ -50,6 +50,9 @@ benchmark:
     confining_stresses: [1.5e5, 1.0e7, 3.0e7, 3.0e8, 1.0e9]
     timestep_safeties: [0.35, 0.7, 1.0, 1.4, 2.0, 2.8]
     inertial_numbers: [1.0e-4, 1.0e-3, 1.0e-2, 5.0e-2]
+    # the study shears at a fixed rate: the inertial number's margin is that of the smoke
+    # study's 9e-4 (configs/smoke.yaml)
+    defaults: {inertial_numbers: 9.0e-4}
     runs:
       timestep_fractions: [cv-smooth-G2.9e10, cv-smooth-G1.46e9, cv-rough-G2.9e10,
                            cv-rough-G1.46e9, bm-smooth-G1.46e9]

@@ -25,8 +25,16 @@ preparation:
   confining_stress: 1.5e5
   shear_modulus: 2.9e10
 shear:
-  strain_rate: 1.0
+  # [choice] the axial rate holds I = 1e-4, the quasi-static limit (the paper's 1 /s is
+  # I = 6.9e-5 at 150 kPa and less as p' rises); it is the reference of the rate and time
+  # step benchmark (reports/bench-pace/).  0.5-100 /s.
+  inertial_number: 1.0e-4
+  strain_rate: 0.5
+  max_strain_rate: 100.0
   final_strain: 0.25
+  # the time step from the contact stiffness (0.7 x min sqrt(m/K), at most dt_Rayleigh); it
+  # starts from timestep_fraction x dt_Rayleigh
+  timestep: stiffness
   timestep_fraction: 0.2
   output_strain: 0.001
   cs_window: 0.05

@@ -94,8 +94,8 @@ def _series(method, contact, g, sigma0, p_cs, n=251, offset_e=0.0):
     for name in ("bm_bound_active_share", "bm_air_volume", "bm_dilatancy_bound",
                  "bm_air_bound_share"):
         df[name] = np.nan
-    df["strain_rate"] = 50.0
-    df["timestep_s"] = 3e-8
+    df["axial_strain_rate"] = 50.0
+    df["dt_s"] = 3e-8
     df["particle_step_min_s"] = 9e-8
     if method == "BM":
         u = -(p - p0)

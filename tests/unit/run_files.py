@@ -31,7 +31,7 @@ def frame(final=0.3, n=301, p0=300e3, bm=False) -> dict:
         "pore_volume": np.full(n, 3.75e-7),
         "bm_bound_active_share": np.full(n, np.nan), "bm_air_volume": np.full(n, np.nan),
         "bm_dilatancy_bound": np.full(n, np.nan), "bm_air_bound_share": np.full(n, np.nan),
-        "strain_rate": np.full(n, 0.1), "timestep_s": np.full(n, 2e-8),
+        "axial_strain_rate": np.full(n, 0.1), "dt_s": np.full(n, 2e-8),
         "particle_step_min_s": np.full(n, 5e-8),
     }
     if bm:

@@ -13,9 +13,15 @@ def paper():
     return cfg, study.run_table(cfg)
 
 
+def fixed(cfg, rate=1.0):
+    """The config at a fixed rate and the fixed fraction of the Rayleigh step."""
+    return {**cfg, "shear": {**cfg["shear"], "inertial_number": None, "timestep": "rayleigh",
+                             "strain_rate": rate}}
+
+
 def test_full_scale_steps_as_in_the_physics_notes(paper):
     cfg, runs = paper
-    p = cost.predict_run(cfg, runs["cv-smooth-G2.9e10"])
+    p = cost.predict_run(fixed(cfg), runs["cv-smooth-G2.9e10"])
     # 25 % at 1 /s with f = 0.2 of the Rayleigh step of a 0.05 mm radius at 29 GPa
     assert p["timestep_s"] == pytest.approx(0.2 * 5.24703e-8, rel=1e-5)
     assert p["steps"] == pytest.approx(2.38e7, rel=0.01)
@@ -24,8 +30,8 @@ def test_full_scale_steps_as_in_the_physics_notes(paper):
 
 def test_reduced_g_takes_sqrt20_fewer_steps(paper):
     cfg, runs = paper
-    g29 = cost.predict_run(cfg, runs["cv-smooth-G2.9e10"])
-    g146 = cost.predict_run(cfg, runs["cv-smooth-G1.46e9"])
+    g29 = cost.predict_run(fixed(cfg), runs["cv-smooth-G2.9e10"])
+    g146 = cost.predict_run(fixed(cfg), runs["cv-smooth-G1.46e9"])
     assert g146["timestep_s"] / g29["timestep_s"] == pytest.approx(math.sqrt(2.9e10 / 1.46e9))
 
 
@@ -59,11 +65,9 @@ def test_predicted_cpu_for_the_steps_a_run_took():
     from demtriax.timestep import steps_for_strain
 
     cfg = study.load_config(REPO / "configs" / "smoke.yaml")
-    fixed = {**cfg, "shear": {**cfg["shear"], "inertial_number": None, "timestep": "rayleigh",
-                              "strain_rate": 50.0}}
     run = study.run_table(cfg)["cv-smooth-G2.9e10"]
-    pred = cost.predict_run(fixed, run)
-    planned = steps_for_strain(fixed["shear"]["final_strain"], 50.0, pred["timestep_s"])
+    pred = cost.predict_run(fixed(cfg, 50.0), run)
+    planned = steps_for_strain(cfg["shear"]["final_strain"], 50.0, pred["timestep_s"])
     # an undrained run starts from its preparation's stress: no consolidation of its own
     consolidation = cost.consolidation_steps(cfg, run)
     assert consolidation == 0
@@ -84,7 +88,7 @@ def test_inertial_number_and_stiffness_step_cut_the_steps_as_the_path_needs(pape
     new = {**cfg, "shear": {**cfg["shear"], "inertial_number": 1e-4, "strain_rate": 0.5,
                             "max_strain_rate": 100.0, "timestep": "stiffness",
                             "timestep_safety": 0.7}}
-    old = {**cfg, "shear": {**cfg["shear"], "inertial_number": None, "timestep": "rayleigh"}}
+    old = fixed(cfg)
     cut = {r: cost.predict_run(old, runs[r])["steps"] / cost.predict_run(new, runs[r])["steps"]
            for r in ("cv-smooth-G2.9e10", "drained-s3_1.5e5", "constp-p4e7")}
     # the rate rises with p' on the undrained and the constant-p' paths: an order of

@@ -53,7 +53,7 @@ def test_fix_triax_indices_are_the_fixs_own():
               "bm_dilatancy_bound": "the bound of this step",
               "bm_air_bound_share": "air criterion set the bound",
               "pore_volume": "pore-fluid volume", "sxx": "sigma xx",
-              "strain_rate": "axial compressive strain rate", "timestep_s": "time step",
+              "axial_strain_rate": "axial compressive strain rate", "dt_s": "time step",
               "particle_step_min_s": "smallest particle step"}
     for name, word in expect.items():
         n = int(re.fullmatch(r"f_triax\[(\d+)\]", series.COLUMNS[name][0]).group(1))

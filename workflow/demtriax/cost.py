@@ -166,13 +166,20 @@ def table(cfg: dict, runs: dict) -> str:
     rows += [predict_run(cfg, runs[r]) for r in sorted(runs)]
     lines = [f"Predicted cost of study '{cfg['study']}' ({cfg['lammps']['ranks']} rank(s) per "
              f"run; every line once per replicate, {k} replicate(s)):",
-             f"  {'job':<32} {'N':>7} {'dt [s]':>10} {'steps':>11} {'wall':>10} {'core-h':>9}"]
+             f"  {'job':<32} {'N':>7} {'dt [s] start-end':>19} {'rate [1/s] start-end':>21} "
+             f"{'steps':>11} {'wall':>10} {'core-h':>9}"]
     for r in rows:
-        lines.append(f"  {r['run']:<32} {r['particles']:>7d} {r['timestep_s']:>10.3g} "
+        dt = f"{r['timestep_s']:.3g}-{r.get('timestep_end_s', r['timestep_s']):.3g}"
+        rate = (f"{r['rate_start']:.3g}-{r['rate_end']:.3g}" if "rate_start" in r else "-")
+        lines.append(f"  {r['run']:<32} {r['particles']:>7d} {dt:>19} {rate:>21} "
                      f"{r['steps']:>11d} {_hms(r['seconds']):>10} {r['core_hours']:>9.3g}")
     total = k * sum(r["core_hours"] for r in rows)
-    lines.append(f"  {'total (all replicates)':<32} {'':>7} {'':>10} {'':>11} {'':>10} "
+    lines.append(f"  {'total (all replicates)':<32} {'':>7} {'':>19} {'':>21} {'':>11} {'':>10} "
                  f"{total:>9.3g}")
+    sh = cfg["shear"]
+    lines.append(f"  (rate: {'inertial number %g' % sh['inertial_number'] if sh['inertial_number'] else 'fixed'}"
+                 f"; time step: {sh['timestep']}; a shear line's steps follow the path's "
+                 "expected p'(eps), demtriax.cost)")
     if cfg["shear"]["stop_at_cs"]:
         lines.append("  (runs to final_strain; with shear.stop_at_cs a run ends earlier once it "
                      "reaches critical state)")

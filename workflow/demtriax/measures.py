@@ -149,7 +149,7 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
     out["G_sec_initial_strain"] = float(eq[ok[0]] - eq[0]) if ok.size else math.nan
 
     # the applied rate of every output (it follows p' with shear.inertial_number)
-    rate = col["strain_rate"] if "strain_rate" in col else strain_rate
+    rate = col["axial_strain_rate"] if "axial_strain_rate" in col else strain_rate
     i_num = np.asarray(inertial_number(rate, d50, density, p), dtype=float)
     sheared = np.isfinite(i_num) & (ea > 0)
     over = sheared & (i_num > I_QUASI_STATIC)
@@ -172,11 +172,11 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
     out["p_min"] = _stat(np.nanmin, p)
     out["overlap_mean_max"] = _stat(np.nanmax, col["overlap_mean"])
     out["servo_error_max"] = _stat(np.nanmax, np.abs(col["servo_error"]))
-    for name in ("strain_rate", "timestep_s"):
-        v = np.asarray(col.get(name, [math.nan]), dtype=float)
+    for name, column in (("strain_rate", "axial_strain_rate"), ("timestep_s", "dt_s")):
+        v = np.asarray(col.get(column, [math.nan]), dtype=float)
         out[f"{name}_min"], out[f"{name}_max"] = _stat(np.nanmin, v), _stat(np.nanmax, v)
     # the time step against the smallest particle step sqrt(m/K) (stable below about 2)
-    ratio = (np.asarray(col["timestep_s"], dtype=float)
+    ratio = (np.asarray(col["dt_s"], dtype=float)
              / np.asarray(col["particle_step_min_s"], dtype=float)
              if "particle_step_min_s" in col else np.array([math.nan]))
     out["timestep_stiffness_ratio_max"] = _stat(np.nanmax, ratio)

@@ -153,7 +153,7 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
     data_vars = {name: ("step", values) for name, values in cols.items()
                  if name not in ("step", "axial_strain")}
     data_vars["inertial_number"] = (
-        "step", np.asarray(inertial_number(cols["strain_rate"], meta["d50"], meta["density"], p),
+        "step", np.asarray(inertial_number(cols["axial_strain_rate"], meta["d50"], meta["density"], p),
                            dtype=float))
     if crushing:
         data_vars.update(_crush_variables(Path(crushing["workdir"]), Path(crushing["series"]),

@@ -68,8 +68,9 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "bm_air_bound_share": ("f_triax[31]", "1",
                            "share of the steps so far where the air-volume criterion set the "
                            "bound (BM method)"),
-    "strain_rate": ("f_triax[32]", "s-1", "axial compressive strain rate"),
-    "timestep_s": ("f_triax[33]", "s", "time step"),
+    # (names of their own: a run's scalars strain_rate and timestep_s are its settings)
+    "axial_strain_rate": ("f_triax[32]", "s-1", "applied axial compressive strain rate"),
+    "dt_s": ("f_triax[33]", "s", "time step"),
     "particle_step_min_s": ("f_triax[34]", "s",
                             "smallest particle step sqrt(m/K) from the contact stiffness"),
 }

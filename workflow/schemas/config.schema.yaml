@@ -309,6 +309,12 @@ properties:
               confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               timestep_safeties: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               inertial_numbers: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+          defaults:
+            type: object
+            additionalProperties: false
+            description: "per sweep of a mode the study itself does not use (a fixed rate: no inertial number), the value its margin is measured from"
+            properties:
+              inertial_numbers: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1}
       accuracy:
         type: object
         additionalProperties: false

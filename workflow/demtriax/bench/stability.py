@@ -193,8 +193,10 @@ def stability_cases(cfg: dict, runs: dict) -> dict[str, dict]:
             for s, v in spelled.items():
                 cid = f"{rid}-{knob.tag}{s}"
                 same = case_settings(cfg, runs[rid], knob.name, v) == base
-                cases[cid] = {"run": rid, "knob": knob.name, "value": v,
-                              "default": knob.default(base),
+                default = knob.default(base)
+                if math.isnan(default):   # a mode the study does not use: the stated default
+                    default = float(spec.get("defaults", {}).get(key, math.nan))
+                cases[cid] = {"run": rid, "knob": knob.name, "value": v, "default": default,
                               "job": default_job(rid) if same else cid}
     return cases
 
