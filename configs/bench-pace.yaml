@@ -28,6 +28,9 @@ preparation:
   shear_modulus: 2.9e10
   max_rate: 500.0
   tolerance: 0.005
+  # every variant shears from the same prepared states: stationary as the smoke study's
+  # (the rate that holds I = 9e-4 at 150 kPa in these samples, 9.5 /s)
+  stationary_rate: 9.5
 shear:
   inertial_number: 1.0e-4
   strain_rate: 0.5

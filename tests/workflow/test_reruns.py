@@ -116,7 +116,8 @@ def other_value(key: str, value, node: dict):
     if value is None:
         return {"lammps.executable": ["lmp"], "lammps.prefix": ["/opt/lammps"],
                 "shear.max_rate": [500.0], "shear.inertial_number": [1e-3],
-                "shear.max_strain_rate": [500.0], "slurm.partition": ["debug"],
+                "shear.max_strain_rate": [500.0], "preparation.stationary_rate": [10.0],
+                "slurm.partition": ["debug"],
                 "slurm.account": ["demtriax"],
                 "sample.size_range_mm": [[0.45, 0.6]], "sample.cell_size": []}.get(key, [])
     if isinstance(value, str):

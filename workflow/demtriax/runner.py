@@ -160,8 +160,8 @@ def stationary_vars(s: dict, sample: dict, sigma: float) -> dict:
     target, the kinetic energy and the creep of e small against the shear's scales)."""
     st, sh = s["preparation"], s["shear"]
     mass = s["material"]["density"] * sample["solid_volume"]
-    # the shear's rate where it starts, at this stress
-    rate = registry.start_rate(s, sample["d50"], sigma)
+    # the shear's rate where it starts, at this stress (or the stated one)
+    rate = st["stationary_rate"] or registry.start_rate(s, sample["d50"], sigma)
     return {
         "sigma_iso": sigma,
         "tol": st["tolerance"],

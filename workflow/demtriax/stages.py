@@ -31,12 +31,13 @@ SAMPLE_FIELDS = ("sample.psd_mm", "sample.size_range_mm", "sample.n_particles",
 # compressing to a stationary state (the stress of a preparation is preparation's own
 # confining_stress; a drained or constant-p' run consolidates to its stress with the same)
 STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
-    "timestep_fraction", "max_rate", "gain", "tolerance", "ke_tolerance", "creep_tolerance",
-    "creep_checks", "check_every", "max_steps"))
-# the stationarity criteria are scaled by the shear (its rate and duration)
-# (its rate where it starts, and its duration)
-PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, "shear.strain_rate", "shear.inertial_number",
-                  "shear.max_strain_rate", "shear.final_strain", *LAMMPS_FIELDS)
+    "timestep_fraction", "max_rate", "gain", "tolerance", "stationary_rate", "ke_tolerance",
+    "creep_tolerance", "creep_checks", "check_every", "max_steps"))
+# the stationarity criteria are scaled by the shear (its rate where it starts, unless
+# preparation.stationary_rate is given, and its duration)
+SHEAR_RATE_FIELDS = ("shear.strain_rate", "shear.inertial_number", "shear.max_strain_rate")
+PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, *SHEAR_RATE_FIELDS, "shear.final_strain",
+                  *LAMMPS_FIELDS)
 SHEAR_FIELDS = ("study", "material", "shear", *STATIONARY_FIELDS, *LAMMPS_FIELDS)
 PLUGIN_FIELDS = ("lammps.prefix", "lammps.executable")
 # not part of any stage's results
@@ -69,7 +70,10 @@ def prepare_settings(cfg: dict, prep_id: str) -> dict:
     from .study import preparations  # noqa: PLC0415
 
     prep = preparations(cfg)[prep_id]
-    out = restrict(cfg, [*PREPARE_FIELDS, *registry.contact(prep["contact"]).reads])
+    fields = [*PREPARE_FIELDS, *registry.contact(prep["contact"]).reads]
+    if cfg["preparation"]["stationary_rate"] is not None:
+        fields = [f for f in fields if f not in SHEAR_RATE_FIELDS]
+    out = restrict(cfg, fields)
     out["preparation_of"] = {"id": prep_id, **prep}
     return out
 

@@ -92,6 +92,7 @@ properties:
       max_rate: {type: number, exclusiveMinimum: 0, default: 500.0, description: "servo strain-rate cap [1/s]"}
       gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "servo gain alpha: fraction of the stress error removed per step"}
       tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.2, default: 0.005, description: "relative stress error to accept"}
+      stationary_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "the axial rate [1/s] the stationarity criteria are scaled by (the kinetic energy of its affine velocity between neighbours, the creep over final_strain at it); null: the shear's rate where it starts (strain_rate, or the rate that holds shear.inertial_number there). A number makes the preparations independent of the shear's rate settings (benchmarks that pair runs at several rates on the same start states)"}
       ke_tolerance: {type: number, exclusiveMinimum: 0, default: 0.01, description: "stationary: kinetic energy below this times (1/2) M (strain_rate d50)^2, the kinetic energy of the shear's affine velocity between neighbours"}
       creep_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: "stationary: the creep of the void ratio, |de/dt| over the creep window, would move e by less than this over the whole shear (final_strain / strain_rate)"}
       creep_checks: {type: integer, minimum: 1, default: 5, description: "the creep window, in checks (check_every steps each)"}
