@@ -23,7 +23,6 @@ default's own interval.  Report: <out>/index.md, variants.csv, bm_sensitivity.pn
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -34,7 +33,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow"))
 
-from demtriax import config, stats, study  # noqa: E402
+from demtriax import stats, study  # noqa: E402
 from demtriax.bench import variants as variants_mod  # noqa: E402
 
 DEFAULT = "default"
@@ -235,15 +234,7 @@ def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: lis
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--config", type=Path, default=REPO / "configs" / "bench-bm.yaml")
-    ap.add_argument("--cores", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=REPO / "reports" / "bench-bm")
-    a = ap.parse_args(argv)
-    raw = config.read_yaml(a.config)
-    if not (raw.get("benchmark") or {}).get("bm"):
-        raise SystemExit(f"{a.config}: no benchmark.bm section (variant name -> overrides)")
+    a, raw = variants_mod.command_line(__doc__, "bm", argv)
     study.load_config(raw)
     work = REPO / "build" / "bench" / "bm"
     work.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,6 @@ Report: <out>/index.md, variants.csv.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -32,7 +31,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "workflow"))
 
-from demtriax import config, stats, study  # noqa: E402
+from demtriax import stats, study  # noqa: E402
 from demtriax.bench import variants as variants_mod  # noqa: E402
 
 REFERENCE = "reference"
@@ -145,15 +144,7 @@ def write_report(results: dict, raw: dict, out: Path, failed: list[str], ref: di
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--config", type=Path, default=REPO / "configs" / "bench-pace.yaml")
-    ap.add_argument("--cores", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=REPO / "reports" / "bench-pace")
-    a = ap.parse_args(argv)
-    raw = config.read_yaml(a.config)
-    if not (raw.get("benchmark") or {}).get("pace"):
-        raise SystemExit(f"{a.config}: no benchmark.pace section (variant name -> overrides)")
+    a, raw = variants_mod.command_line(__doc__, "pace", argv)
     cfg = study.load_config(raw)
     tol = cfg["benchmark"]["pace"]["tolerance"]
     work = REPO / "build" / "bench" / "pace"

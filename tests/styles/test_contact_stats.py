@@ -7,7 +7,6 @@ fabric against stock `compute fabric ... radius contact`, a hand-made scene
 against values worked out by hand, and a 2-rank run against a 1-rank run.
 """
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest

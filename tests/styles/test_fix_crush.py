@@ -6,7 +6,6 @@ compressed by the iso servo with a strength low enough that it crushes,
 with fines inserted between run segments.
 """
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,5 +1,4 @@
 """Config loading, validation and the run table (demtriax.study)."""
-import copy
 
 import pytest
 import yaml

@@ -1,12 +1,11 @@
 """Unit tests for demtriax.sample (SI units: metres, kg/m^3)."""
 
-import math
 import os
 
 import numpy as np
 import pytest
 
-from demtriax.psd import PSD, paper_psd, sphere_volume
+from demtriax.psd import paper_psd, sphere_volume
 from demtriax.sample import (
     LooseSample,
     loose_cell_size,

@@ -3,7 +3,6 @@ test of demtriax.critical_state (no resolved trend of p' and q in the final wind
 and not before; and where it stopped, p' and q no longer move by more than the tolerance."""
 import json
 
-import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr

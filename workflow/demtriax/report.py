@@ -38,7 +38,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import __version__
-from . import csl as csl_mod
 from . import registry
 from . import figures as figs
 from .files import atomic_output

@@ -542,7 +542,7 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
           "savings*). The grey band on every figure is the noise floor: the largest difference "
           "between a seed replicate of the baseline and the baseline itself, i.e. what another "
           "sample of the same scene changes.", ""]
-    L += [f"Reference settings: the study's, with "
+    L += ["Reference settings: the study's, with "
           + ", ".join(f"`{k}: {_value_label(v)}`" for k, v in ref_over.items()) + ".", ""]
 
     # inertial number of the reference

@@ -72,3 +72,19 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path,
     shutil.copyfile(res / "study.nc", kept)
     record.write_text(json.dumps(what, sort_keys=True))
     return kept
+
+
+def command_line(doc: str, section: str, argv=None):
+    """The arguments of a variant benchmark (--config, --cores, --out) and its raw config,
+    which must have a benchmark.<section> (stops naming the file if not)."""
+    import argparse  # noqa: PLC0415
+
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--config", type=Path, default=REPO / "configs" / f"bench-{section}.yaml")
+    ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=REPO / "reports" / f"bench-{section}")
+    a = ap.parse_args(argv)
+    raw = config.read_yaml(a.config)
+    if not (raw.get("benchmark") or {}).get(section):
+        raise SystemExit(f"{a.config}: no benchmark.{section} section (variant name -> overrides)")
+    return a, raw
