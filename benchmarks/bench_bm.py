@@ -9,9 +9,9 @@ The config is a study (its runs: CV and BM, on K replicates) with `benchmark.bm.
 variant name -> overrides.  Every variant, the study itself first (`default`), is run
 through the workflow under the study's name, so a variant that changes only bm.* reruns
 only the BM runs (the samples, preparations and CV runs are reused).  After each variant
-its study.nc is kept as results/<study>/variants/<variant>.nc with its overrides; a kept
-file whose overrides are unchanged is not run again, so an interrupted benchmark goes on
-from the next variant.
+its study.nc is kept as results/<study>/variants/<variant>.nc with a record of its config
+and code; a kept file whose config and code are unchanged is not run again, so an
+interrupted benchmark goes on from the next variant (demtriax.bench.variants).
 
 Per variant and BM run it reports, as ensemble means with 95 % Student-t intervals:
 eps_v at critical state, the largest |eps_v| against the air (1 - S_r) n0, p'_cs, the

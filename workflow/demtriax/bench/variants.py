@@ -2,9 +2,9 @@
 of overrides per variant (benchmarks/bench_bm.py, benchmarks/bench_pace.py).
 
 A variant reruns only what its overrides touch (the workflow's stages), and its study.nc
-is kept as results/<study>/variants/<variant>.nc beside a record of its overrides and of
-the code that ran it: a kept variant with the same overrides and code is not run again,
-so an interrupted benchmark goes on from the next variant.
+is kept as results/<study>/variants/<variant>.nc beside a record of its config and of the
+code that ran it: a kept variant with the same config and code is not run again, so an
+interrupted benchmark goes on from the next variant.
 """
 
 from __future__ import annotations
@@ -51,13 +51,17 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path,
     res = REPO / "results" / raw["study"]
     kept = res / "variants" / f"{name}.nc"
     record = kept.with_suffix(".json")
-    what = {"overrides": overrides, "code": code_digest()}
+    text = config.canonical(variant_config(raw, overrides, where))
+    # the whole variant's config (the study's settings, its replicates included), not its
+    # overrides alone, and the code
+    what = {"overrides": overrides, "config": hashlib.sha256(text.encode()).hexdigest()[:16],
+            "code": code_digest()}
     if kept.exists() and record.exists() and json.loads(record.read_text()) == what:
         print(f"[{name}] up to date: {kept.relative_to(REPO)}")
         return kept
     work.mkdir(parents=True, exist_ok=True)
     cfg_path = work / f"{name}.yaml"
-    cfg_path.write_text(config.canonical(variant_config(raw, overrides, where)))
+    cfg_path.write_text(text)
     snakemake = str(Path(sys.executable).parent / "snakemake")
     print(f"[{name}] {overrides or 'the study as configured'}", flush=True)
     # the study.nc alone: no report per variant
