@@ -32,7 +32,7 @@ shear:
   strain_rate: 0.5
   max_strain_rate: 100.0
   final_strain: 0.25
-  # the time step from the contact stiffness (0.7 x min sqrt(m/K), at most dt_Rayleigh); it
+  # the time step from the contact stiffness (1.0 x min sqrt(m/K), at most dt_Rayleigh); it
   # starts from timestep_fraction x dt_Rayleigh
   timestep: stiffness
   timestep_fraction: 0.2

@@ -40,8 +40,8 @@ shear:
   strain_rate: 5.0
   max_strain_rate: 1000.0
   final_strain: 0.25
-  # the time step from the contact stiffness, never above the Rayleigh step; it starts
-  # from timestep_fraction x dt_Rayleigh
+  # the time step from the contact stiffness (1.0 x min sqrt(m/K)), never above the
+  # Rayleigh step; it starts from timestep_fraction x dt_Rayleigh
   timestep: stiffness
   timestep_fraction: 0.2
   output_strain: 0.0025

@@ -108,7 +108,7 @@ properties:
       max_strain_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "with inertial_number: the highest axial rate [1/s]; null = 100 x strain_rate"}
       rate_change: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.02, description: "with inertial_number: the largest relative change of the rate per update (every 20 steps), so that it follows p' smoothly"}
       timestep: {enum: [rayleigh, stiffness], default: rayleigh, description: "rayleigh: dt = timestep_fraction x dt_Rayleigh of the smallest particle, fixed; stiffness: dt = timestep_safety x min over particles of sqrt(m/K) from the current contact stiffness (physics.md section 7, step_law.h), every 20 steps, never above timestep_max_fraction x dt_Rayleigh"}
-      timestep_safety: {type: number, exclusiveMinimum: 0, maximum: 2, default: 0.7, description: "timestep stiffness: the safety factor on min sqrt(m/K) (2 is the stability limit of one mass on one spring)"}
+      timestep_safety: {type: number, exclusiveMinimum: 0, maximum: 2, default: 1.0, description: "timestep stiffness: the safety factor on min sqrt(m/K) (2 is the stability limit of one mass on one spring)"}
       timestep_max_fraction: {type: number, exclusiveMinimum: 0, maximum: 2, default: 1.0, description: "timestep stiffness: the step never exceeds this x dt_Rayleigh of the smallest particle"}
       timestep_growth: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: "timestep stiffness: the largest relative rise of the step per update (a smaller step applies at once); it starts from timestep_fraction x dt_Rayleigh"}
       final_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
