@@ -81,6 +81,12 @@ def broken(path, value):
     (["preparation", "confining_stress"], 5.0e9, "preparation.confining_stress: 5000000000.0 is greater than the maximum"),
     (["preparation", "confining_stress"], 0.0, "preparation.confining_stress: 0.0 is less than or equal to the minimum"),
     (["study"], "my study!", "study: 'my study!' does not match"),
+    (["shear", "inertial_number"], 0.5, "shear.inertial_number: 0.5 is greater than or equal to"),
+    (["shear", "max_strain_rate"], 1.0, "shear.max_strain_rate: 1.0 1/s is below shear.strain_rate"),
+    (["shear", "timestep"], "courant", "shear.timestep: 'courant' is not one of"),
+    (["shear", "timestep_safety"], 3.0, "shear.timestep_safety: 3.0 is greater than the maximum of 2"),
+    (["shear", "rate_change"], 1.0, "shear.rate_change: 1.0 is greater than or equal to"),
+    (["preparation", "stationary_rate"], 0.0, "preparation.stationary_rate: 0.0 is less than or equal"),
 ])
 def test_bad_values_name_the_field(path, value, message):
     with pytest.raises(ConfigError) as err:

@@ -81,6 +81,11 @@ def _check_semantics(cfg: dict) -> None:
                 f"particles (about {math.ceil(smp['n_particles'] * (4 * psd.d_max / side) ** 3)}) "
                 "or a narrower size range")
     sh = cfg["shear"]
+    if (sh["inertial_number"] is not None and sh["max_strain_rate"] is not None
+            and sh["max_strain_rate"] < sh["strain_rate"]):
+        raise ConfigError(f"shear.max_strain_rate: {sh['max_strain_rate']} 1/s is below "
+                          f"shear.strain_rate ({sh['strain_rate']} 1/s), the lowest rate the "
+                          "inertial number may set; give max_strain_rate >= strain_rate")
     if sh["stop_at_cs"] and sh["cs_min_strain"] > sh["final_strain"]:
         raise ConfigError(f"shear.cs_min_strain: {sh['cs_min_strain']} is beyond shear.final_strain "
                           f"{sh['final_strain']}, so stop_at_cs could never stop a run; give a "
