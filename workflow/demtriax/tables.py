@@ -440,7 +440,12 @@ def scale_table(ds, ref) -> Table:
     size = (f"{fmt(dmin, 1e-3, 3)}–{fmt(dmax, 1e-3, 3)}"
             if math.isfinite(dmin) and math.isfinite(dmax) else "n/a (not in the study file)")
     d50_txt, *_ = _span(col("sample_d50"), 1e-3, 3)
-    rate_txt, *_ = _span(col("strain_rate"), digits=3)
+    # the rates applied (with an inertial number they follow p'; fixed: one value)
+    _, rate_lo, _ = _span(col("strain_rate_min"), digits=3)
+    _, _, rate_hi = _span(col("strain_rate_max"), digits=3)
+    rate_txt = (_span(np.array([rate_lo, rate_hi]), digits=3)[0]
+                if math.isfinite(rate_lo) and math.isfinite(rate_hi)
+                else _span(col("strain_rate"), digits=3)[0])
     i_max = col("inertial_number_max")[sheared] if n else np.zeros(0)
     i_txt, *_ = _span(i_max, digits=2)
     paper = lambda key, scale=1.0, digits=4: (fmt(smp[key], scale, digits)  # noqa: E731
@@ -450,7 +455,8 @@ def scale_table(ds, ref) -> Table:
         ["size range [mm]", size, (f"{fmt(smp['d_min_m'], 1e-3, 3)}–{fmt(smp['d_max_m'], 1e-3, 3)}"
                                    if "d_min_m" in smp and "d_max_m" in smp else NOT_GIVEN)],
         ["D50 [mm]", d50_txt, paper("d50_m", 1e-3, 3)],
-        ["axial strain rate [1/s]", rate_txt, paper("strain_rate_per_s", digits=3)],
+        ["axial strain rate applied [1/s] (range over runs and outputs)", rate_txt,
+         paper("strain_rate_per_s", digits=3)],
         ["largest inertial number I (per run, range over runs)", i_txt,
          f"< {paper('max_inertial_number', digits=2)}"],
         ["final axial strain", fmt(ds.attrs.get("final_strain")), "0.25"],
@@ -464,7 +470,8 @@ def scale_table(ds, ref) -> Table:
         {"quantity": "d_max_m", "study": dmax, "paper": smp.get("d_max_m", math.nan)},
         {"quantity": "d50_m", "study": _span(col("sample_d50"))[1],
          "paper": smp.get("d50_m", math.nan)},
-        {"quantity": "strain_rate_per_s", "study": _span(col("strain_rate"))[2],
+        {"quantity": "strain_rate_per_s", "study": (rate_hi if math.isfinite(rate_hi)
+                                                    else _span(col("strain_rate"))[2]),
          "paper": smp.get("strain_rate_per_s", math.nan)},
         {"quantity": "max_inertial_number", "study": _span(i_max)[2],
          "paper": smp.get("max_inertial_number", math.nan)},
