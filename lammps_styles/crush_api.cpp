@@ -32,13 +32,21 @@ double triax_crush_sigma0_d(const double *law, double d)
 }
 
 /* the strength fix crush gives atom `tag` of diameter d at its draw number k
-   (k = 0: the first), conditioned on sigma_f > sigma_old */
+   (k = 0: the first), conditioned on a crushing force sigma_f d^2 above f_old [N] */
 double triax_crush_strength(const double *law, double d, unsigned long long seed, long long tag,
-                            long long k, double sigma_old)
+                            long long k, double f_old)
 {
   TriaxCrush::Law l = law_of(law);
   TriaxCrush::fit_line(l);
   const double u = TriaxCrush::uniform(seed, TriaxCrush::STRENGTH, (uint64_t) tag, (uint64_t) k);
-  return TriaxCrush::strength(l, d, u, sigma_old);
+  return TriaxCrush::strength(l, d, u, f_old);
+}
+
+/* whether the force f_old [N] is beyond the strongest particle of diameter d */
+int triax_crush_force_capped(const double *law, double d, double f_old)
+{
+  TriaxCrush::Law l = law_of(law);
+  TriaxCrush::fit_line(l);
+  return TriaxCrush::force_capped(l, d, f_old) ? 1 : 0;
 }
 }

@@ -21,14 +21,16 @@
        x in [(b - 1)/(-a), b/(-a)]   (clipped below at X_FLOOR > 0).
    Draw U ~ U(0,1), solve P_s = U:  x = (U - b)/a;  F_f = sigma_f d^2.
 
-   Redraw after a failure [choice]: "until it exceeds the old one" is read
-   as the strength sigma_f (a stress): the new sigma_f is drawn from the
-   new diameter's distribution conditioned on sigma_f > sigma_f,old.  For
-   the uniform distribution this is exactly the outcome of rejection
-   sampling, done in one draw: uniform on [max(lo, sigma_old), hi].  It is
-   always possible: a smaller d has a larger sigma_0,d, so hi grows.  (The
-   crushing force F_f = sigma_f d^2 of the smaller particle can still be
-   lower than before.)
+   Redraw after a failure (physics.md section 5; the paper: "its crushing
+   force is increased"): the new sigma_f is drawn from the new diameter's
+   distribution conditioned on its crushing force exceeding the old one,
+   sigma_f d_new^2 > F_old, that is sigma_f > F_old / d_new^2.  For the
+   uniform distribution this is exactly the outcome of rejection sampling,
+   done in one draw: uniform on [max(lo, F_old / d_new^2), hi].
+   [choice] Where even the strongest particle of the new size, hi d_new^2,
+   cannot exceed F_old (hi d^2 falls as d^(2 - 3/m) when d shrinks), the
+   rejection sampling would never end: the particle gets sigma_f = hi, the
+   largest force its size allows (`force_capped`).
 
    Random numbers: counter-based (splitmix64 of seed, atom tag, draw
    number), so a particle's strengths do not depend on the rank count, the
@@ -95,14 +97,22 @@ inline double survival(const Law &law, double sigma, double d)
   return p < 0.0 ? 0.0 : (p > 1.0 ? 1.0 : p);
 }
 
-/* strength sigma_f [Pa] for diameter d from U in (0,1), conditioned on
-   sigma_f > sigma_old (sigma_old <= 0: unconditioned) */
-inline double strength(const Law &law, double d, double u, double sigma_old = 0.0)
+/* whether the crushing force F_old [N] is beyond the strongest particle of diameter d */
+inline bool force_capped(const Law &law, double d, double f_old)
+{
+  return f_old >= xmax(law) * sigma0_d(law, d) * d * d;
+}
+
+/* strength sigma_f [Pa] for diameter d from U in (0,1), conditioned on the crushing
+   force sigma_f d^2 exceeding f_old [N] (f_old <= 0: unconditioned; beyond the
+   strongest particle of this size: that particle's strength) */
+inline double strength(const Law &law, double d, double u, double f_old = 0.0)
 {
   const double s0d = sigma0_d(law, d);
   double lo = xmin(law) * s0d;
   const double hi = xmax(law) * s0d;
-  if (sigma_old > lo) lo = sigma_old < hi ? sigma_old : hi;
+  const double s_min = f_old / (d * d);
+  if (s_min > lo) lo = s_min < hi ? s_min : hi;
   return lo + u * (hi - lo);
 }
 

@@ -31,8 +31,8 @@ using namespace FixConst;
 namespace {
 constexpr double PI = 3.14159265358979323846;
 constexpr double FOUR_THIRDS_PI = 4.0 * PI / 3.0;
-constexpr int NVEC = 10;
-constexpr int NGLOBAL = 8;    // restart: pool events inserted checks insert_calls density seed_hi seed_lo
+constexpr int NVEC = 11;
+constexpr int NGLOBAL = 9;    // restart: pool events inserted checks insert_calls density seed_hi seed_lo capped
 
 double positive(Error *error, const char *key, const char *val, bool allow_zero = false)
 {
@@ -54,7 +54,7 @@ double positive(Error *error, const char *key, const char *val, bool allow_zero 
 FixCrush::FixCrush(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), rlim(5.0e-5), eps(0.01), density(0.0), fine_type(1), density_auto(1),
     seed(0), strength(nullptr), fmax(nullptr), dmax(nullptr), nmax_comm(0), pool(0.0),
-    events(0.0), inserted(0.0), last_events(0.0), checks(0.0), insert_calls(0.0)
+    events(0.0), inserted(0.0), last_events(0.0), checks(0.0), insert_calls(0.0), capped(0.0)
 {
   if (!atom->radius_flag || !atom->rmass_flag)
     error->all(FLERR, "Fix crush needs atom style sphere (per-atom radius and mass)");
@@ -175,13 +175,11 @@ void FixCrush::setup(int)
 
 /* ---------------------------------------------------------------------- */
 
-void FixCrush::assign_strength(int i)
+void FixCrush::assign_strength(int i, double f_old)
 {
-  const double sigma_old = strength[i][0];
   const auto k = (uint64_t) strength[i][1];
   const double u = TriaxCrush::uniform(seed, TriaxCrush::STRENGTH, (uint64_t) atom->tag[i], k);
-  strength[i][0] =
-      TriaxCrush::strength(law, 2.0 * atom->radius[i], u, sigma_old > 0.0 ? sigma_old : 0.0);
+  strength[i][0] = TriaxCrush::strength(law, 2.0 * atom->radius[i], u, f_old);
   strength[i][1] = (double) (k + 1);
 }
 
@@ -234,13 +232,14 @@ void FixCrush::crush_check()
   }
   comm->reverse_comm(this);
 
-  double lost = 0.0, nev = 0.0;
+  double lost = 0.0, nev = 0.0, ncap = 0.0;
   const double rcut = rlim * (1.0 + 1.0e-12);
   for (int i = 0; i < nlocal; i++) {
     if (!(atom->mask[i] & groupbit) || radius[i] <= rcut || fmax[i] <= 0.0) continue;
     if (strength[i][0] < 0.0) assign_strength(i);
     const double d = 2.0 * radius[i];
-    if (fmax[i] < strength[i][0] * d * d) continue;
+    const double f_old = strength[i][0] * d * d;    // its crushing force
+    if (fmax[i] < f_old) continue;
     const double r = radius[i];
     double rnew = r - (1.0 + eps) * dmax[i];
     if (rnew < rlim) rnew = rlim;
@@ -248,13 +247,16 @@ void FixCrush::crush_check()
     lost += FOUR_THIRDS_PI * (r * r * r - rnew * rnew * rnew);
     radius[i] = rnew;
     rmass[i] *= s * s * s;
-    assign_strength(i);
+    // a new strength whose crushing force exceeds the old one (crush_law.h)
+    if (TriaxCrush::force_capped(law, 2.0 * rnew, f_old)) ncap += 1.0;
+    assign_strength(i, f_old);
     nev += 1.0;
   }
-  double loc[2] = {lost, nev}, tot[2];
-  MPI_Allreduce(loc, tot, 2, MPI_DOUBLE, MPI_SUM, world);
+  double loc[3] = {lost, nev, ncap}, tot[3];
+  MPI_Allreduce(loc, tot, 3, MPI_DOUBLE, MPI_SUM, world);
   pool += tot[0];
   events += tot[1];
+  capped += tot[2];
   last_events = tot[1];
   checks += 1.0;
   if (tot[1] > 0.0) {
@@ -302,6 +304,7 @@ double FixCrush::compute_vector(int n)
     }
     case 8: return last_events;
     case 9: return checks;
+    case 10: return capped;
     default: return 0.0;
   }
 }
@@ -371,7 +374,7 @@ int FixCrush::maxsize_restart()
 void FixCrush::write_restart(FILE *fp)
 {
   double list[NGLOBAL] = {pool, events, inserted, checks, insert_calls, density,
-                          (double) (seed >> 32), (double) (seed & 0xffffffffULL)};
+                          (double) (seed >> 32), (double) (seed & 0xffffffffULL), capped};
   if (comm->me == 0) {
     int size = NGLOBAL * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
@@ -388,6 +391,7 @@ void FixCrush::restart(char *buf)
   checks = list[3];
   insert_calls = list[4];
   density = list[5];
+  capped = list[8];
   const uint64_t s = ((uint64_t) list[6] << 32) | (uint64_t) list[7];
   if (s != seed && comm->me == 0)
     error->warning(FLERR, "Fix crush: seed {} differs from the restart's {}; the stored "

@@ -51,10 +51,12 @@
      all-gather of the particles.
    - Both do not affect conservation: V_s + pool is exact at every step.
 
-   Global vector (10): 1 particle count, 2 crushing events (cumulative),
+   Global vector (11): 1 particle count, 2 crushing events (cumulative),
    3 fines inserted (cumulative), 4 pool volume [m^3], 5 solid volume V_s
    [m^3], 6 V_s + pool, 7 void ratio (V - V_s)/V_s, 8 particles at the limit
-   (r <= rlim), 9 events in the last check, 10 checks done.
+   (r <= rlim), 9 events in the last check, 10 checks done, 11 events whose
+   new strength could not raise the crushing force (the new size's strongest
+   particle is weaker than the old force: crush_law.h, cumulative).
    Per-atom array (2): sigma_f [Pa] and the number of strength draws.
    Restart: the strengths (per atom) and the pool, counters and density.
 ------------------------------------------------------------------------- */
@@ -111,9 +113,10 @@ class FixCrush : public Fix {
   int nmax_comm;
 
   double pool;          // solid volume waiting to be inserted [m^3]
-  double events, inserted, last_events, checks, insert_calls;
+  double events, inserted, last_events, checks, insert_calls, capped;
 
-  void assign_strength(int i);
+  // a new strength (f_old > 0: its crushing force above f_old [N], crush_law.h)
+  void assign_strength(int i, double f_old = 0.0);
   void crush_check();
   void notify_volume_change();
   double solid_volume();

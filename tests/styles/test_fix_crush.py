@@ -86,11 +86,37 @@ def test_survival_line_is_the_constrained_least_squares_fit():
     assert crushing.sigma0_d(2 * 1.29e-3, *SIZE) == pytest.approx(7.6e8 * 2 ** (-3 / 4.2))
 
 
-def test_redraw_exceeds_the_old_strength():
-    s_old = 0.9 * 1.2848 * crushing.sigma0_d(1e-3, *SIZE)     # a strong particle
-    for k in range(1, 50):
-        s_new = crushing.strength(0.98e-3, 5, 3, *LAW, k=k, sigma_old=s_old)
-        assert s_new > s_old
+def test_redraw_raises_the_crushing_force():
+    """After a failure the new strength's crushing force sigma_f d^2 exceeds the old one
+    (physics.md section 5), although d shrank: a condition on the strength alone would
+    let the force fall."""
+    d_old, d_new = 1e-3, 0.9e-3
+    s_old = 0.7 * 1.2848 * crushing.sigma0_d(d_old, *SIZE)     # a strong particle
+    f_old = s_old * d_old**2
+    fell = 0
+    for k in range(1, 200):
+        s_new = crushing.strength(d_new, 5, 3, *LAW, k=k, f_old=f_old)
+        assert s_new * d_new**2 > f_old
+        # conditioned on the strength alone (sigma_f > s_old, the earlier reading): the
+        # force of the smaller particle falls
+        s_cond = crushing.strength(d_new, 5, 3, *LAW, k=k, f_old=s_old * d_new**2)
+        fell += s_cond * d_new**2 < f_old
+    assert not crushing.force_capped(d_new, f_old, *LAW)
+    assert fell > 40          # about 43 % of the draws here
+    # a weak particle's redraw is the unconditioned draw
+    assert crushing.strength(d_new, 5, 3, *LAW, k=7, f_old=1e-9) == \
+        crushing.strength(d_new, 5, 3, *LAW, k=7)
+
+
+def test_redraw_beyond_the_strongest_of_the_new_size_takes_the_strongest():
+    # a particle that shrank to a third: no strength of its new size reaches its old force
+    d_old, d_new = 1.2e-3, 0.4e-3
+    f_old = 1.2 * crushing.sigma0_d(d_old, *SIZE) * d_old**2
+    assert crushing.force_capped(d_new, f_old, *LAW)
+    strongest = 1.28484 * crushing.sigma0_d(d_new, *SIZE)
+    for k in (1, 2, 3):
+        assert crushing.strength(d_new, 5, 3, *LAW, k=k, f_old=f_old) == \
+            pytest.approx(strongest, rel=1e-4)
 
 
 @pytest.fixture(scope="module")

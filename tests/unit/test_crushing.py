@@ -42,8 +42,8 @@ def test_psd_by_number():
 def test_crush_series_keeps_the_last_of_repeated_steps(tmp_path):
     f = tmp_path / "crush.txt"
     f.write_text("# step axial_strain n_particles crush_events fines_inserted pool_volume "
-                 "solid_volume void_ratio n_at_limit\n"
-                 "0 0 10 0 0 0 1 0.5 0\n100 0.1 10 2 0 1e-3 0.999 0.6 0\n"
-                 "100 0.1 12 2 2 0 1 0.5 2\n")
+                 "solid_volume void_ratio n_at_limit force_capped\n"
+                 "0 0 10 0 0 0 1 0.5 0 0\n100 0.1 10 2 0 1e-3 0.999 0.6 0 0\n"
+                 "100 0.1 12 2 2 0 1 0.5 2 1\n")
     cs = series.read(f, required=tuple(series.CRUSH_COLUMNS))
     assert list(cs["step"]) == [0, 100] and list(cs["n_particles"]) == [10, 12]

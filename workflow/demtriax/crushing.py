@@ -32,6 +32,8 @@ def _lib():
     lib.triax_crush_strength.restype = ctypes.c_double
     lib.triax_crush_strength.argtypes = [_D, ctypes.c_double, ctypes.c_ulonglong,
                                          ctypes.c_longlong, ctypes.c_longlong, ctypes.c_double]
+    lib.triax_crush_force_capped.restype = ctypes.c_int
+    lib.triax_crush_force_capped.argtypes = [_D, ctypes.c_double, ctypes.c_double]
     return lib
 
 
@@ -51,10 +53,18 @@ def sigma0_d(d, m, sigma0, d0):
     return _lib().triax_crush_sigma0_d(_law(m, sigma0, d0, 0.37), float(d))
 
 
-def strength(d, seed, tag, m, sigma0, d0, s0, k=0, sigma_old=0.0):
-    """The sigma_f [Pa] fix crush draws for atom `tag` of diameter d at its k-th draw."""
+def strength(d, seed, tag, m, sigma0, d0, s0, k=0, f_old=0.0):
+    """The sigma_f [Pa] fix crush draws for atom `tag` of diameter d at its k-th draw;
+    after a failure (f_old > 0, the old crushing force [N]) its force sigma_f d^2 exceeds
+    f_old, unless even the strongest particle of this size cannot (`force_capped`)."""
     return _lib().triax_crush_strength(_law(m, sigma0, d0, s0), float(d), int(seed), int(tag),
-                                       int(k), float(sigma_old))
+                                       int(k), float(f_old))
+
+
+def force_capped(d, f_old, m, sigma0, d0, s0) -> bool:
+    """Whether no strength of diameter d [m] gives a crushing force above f_old [N]."""
+    return bool(_lib().triax_crush_force_capped(_law(m, sigma0, d0, s0), float(d),
+                                                float(f_old)))
 
 
 def lammps_values(c: dict) -> dict:

@@ -85,11 +85,13 @@ CRUSH_COLUMNS: dict[str, tuple[str, str, str]] = {
     "solid_volume": ("f_crush[5]", "m3", "solid volume of the particles"),
     "void_ratio": ("f_crush[7]", "1", "void ratio e (pool counted as solid)"),
     "n_at_limit": ("f_crush[8]", "1", "particles at the comminution limit"),
+    "force_capped": ("f_crush[11]", "1", "crushing events so far whose new strength could not "
+                     "raise the crushing force (the new size's strongest particle is weaker)"),
 }
 
 # counts: stored as integers when every value is one
 INTEGER_COLUMNS = ("step", "n_contacts", "n_particles", "crush_events", "fines_inserted",
-                   "n_at_limit")
+                   "n_at_limit", "force_capped")
 
 
 def units(name: str) -> str:
