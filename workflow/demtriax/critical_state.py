@@ -25,7 +25,7 @@ window too noisy to tell.
 Stopping at critical state
 --------------------------
 ``python -m demtriax.critical_state check SERIES OUT ...`` (numpy and scipy.special
-alone: LAMMPS calls it through its ``shell`` command between segments of a run)
+alone: LAMMPS calls it through its ``shell`` command at the checkpoints of a run)
 applies the same test to the series written so far (read by demtriax.series) and
 writes ``variable cs_stop equal 1`` (reached) or ``0`` to OUT, a LAMMPS include
 file: the run stops at the first check that passes (from ``shear.cs_min_strain``

@@ -27,7 +27,7 @@ def runtime_env(base: dict | None = None) -> dict:
         parts.insert(0, lib)
     env["LD_LIBRARY_PATH"] = os.pathsep.join(parts)
     env.setdefault("OMP_NUM_THREADS", "1")
-    # LAMMPS calls the package between segments (the critical-state check)
+    # LAMMPS calls the package at checkpoints (the critical-state check)
     pkg = str(Path(__file__).resolve().parents[1])
     paths = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     if pkg not in paths:
