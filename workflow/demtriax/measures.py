@@ -176,9 +176,10 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
         v = np.asarray(col.get(column, [math.nan]), dtype=float)
         out[f"{name}_min"], out[f"{name}_max"] = _stat(np.nanmin, v), _stat(np.nanmax, v)
     # the time step against the smallest particle step sqrt(m/K) (stable below about 2)
-    ratio = (np.asarray(col["dt_s"], dtype=float)
-             / np.asarray(col["particle_step_min_s"], dtype=float)
-             if "particle_step_min_s" in col else np.array([math.nan]))
+    with np.errstate(invalid="ignore", divide="ignore"):    # NaN where no contact was seen
+        ratio = (np.asarray(col["dt_s"], dtype=float)
+                 / np.asarray(col["particle_step_min_s"], dtype=float)
+                 if "particle_step_min_s" in col else np.array([math.nan]))
     out["timestep_stiffness_ratio_max"] = _stat(np.nanmax, ratio)
     out.update(bm_measures(col))
     return out
