@@ -134,16 +134,15 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
     p = path(run["method"])
     sh = cfg["shear"]
     rate = scene["strain_rate"]
-    top = rate_limits(cfg)[1]
+    lo, hi = rate_limits(cfg)
     words = ["path", p.fix_path]
     if sh["inertial_number"] is None:
         words += _words(("erate", float(rate)))
     else:
-        lo, hi = rate_limits(cfg)
         words += ["inertial", *(repr(float(v)) for v in (
             sh["inertial_number"], scene["d50"], cfg["material"]["density"], lo, hi,
             sh["rate_change"]))]
-    words += _words(("alpha", float(sh["gain"])), ("maxrate", float(sh["max_rate"] or 10.0 * top)))
+    words += _words(("alpha", float(sh["gain"])), ("maxrate", float(sh["max_rate"] or 10.0 * hi)))
     if sh["timestep"] == "stiffness":
         words += ["dt_stiffness", *(repr(float(v)) for v in (
             sh["timestep_safety"], scene["timestep_max"], sh["timestep_growth"]))]
@@ -167,16 +166,13 @@ def start_rate(cfg: dict, d50: float, p_eff: float) -> float:
 
 def rate_limits(cfg: dict) -> tuple[float, float]:
     """The lowest and highest axial rate of a shear run [1/s]: strain_rate alone for a
-    fixed rate; strain_rate and max_strain_rate (null: 100 x) with inertial_number."""
+    fixed rate; strain_rate and max_strain_rate (null: 100 x) with inertial_number (their
+    order is checked once, when the config loads: demtriax.study)."""
     sh = cfg["shear"]
     lo = float(sh["strain_rate"])
     if sh["inertial_number"] is None:
         return lo, lo
-    hi = float(sh["max_strain_rate"] or 100.0 * lo)
-    if hi < lo:
-        raise ValueError(f"shear.max_strain_rate ({hi:g} 1/s) must be >= shear.strain_rate "
-                         f"({lo:g} 1/s)")
-    return lo, hi
+    return lo, float(sh["max_strain_rate"] or 100.0 * lo)
 
 
 def pair_words(law: str, cfg: dict) -> list[str]:
