@@ -70,9 +70,13 @@ def metadata(run_id="r1", final=0.3, **over) -> dict:
     return meta
 
 
-def make_run(tmp_path, run_id="r1", final=0.3, run_final=None, bm=False, **meta_over):
-    """A run file (through runfile.write_run) of a synthetic series; (path, columns)."""
+def make_run(tmp_path, run_id="r1", final=0.3, run_final=None, bm=False, columns=None,
+             **meta_over):
+    """A run file (through runfile.write_run) of a synthetic series; (path, columns).
+    `columns`: a function that changes the series' columns (a dict) in place."""
     cols = frame(final=final if run_final is None else run_final, bm=bm)
+    if columns is not None:
+        columns(cols)
     s, m, out = tmp_path / f"{run_id}.txt", tmp_path / f"{run_id}.json", tmp_path / f"{run_id}.nc"
     write_series(s, cols)
     m.write_text(json.dumps(metadata(run_id, final, **meta_over)))

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from demtriax import __version__, gather, stats
+from demtriax import __version__, gather, open_study, stats
 from run_files import make_run
 
 BM_COLUMNS = {"fluid_pressure_abs": "Pa", "fluid_bulk_modulus": "Pa", "bm_stored_strain": "1",
@@ -66,6 +66,42 @@ def test_gather(tmp_path):
     assert list(csv["replicate"]) == [0, 0, 0]
     assert (csv["window"] == 0.05).all()
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+
+
+def test_study_file_follows_cf_and_keeps_counts_whole(tmp_path):
+    """CF-1.10 global attributes, UDUNITS units on every variable, flags with their
+    meanings, and integer counts: a crushing run's particle count steps, never fractions."""
+    import cf_units
+    import netCDF4
+
+    def crushes(cols):     # 1000 particles, one more every 7 outputs
+        cols["n_particles"] = 1000 + np.arange(cols["step"].size, dtype=np.int64) // 7
+
+    a, cols = make_run(tmp_path, "crush", crushing=1, columns=crushes)
+    b, _ = make_run(tmp_path, "short", run_final=0.1)
+    gather.gather([a, b], tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=97)
+    with xr.open_dataset(tmp_path / "s.nc") as ds:
+        ds = ds.load()
+    assert ds.attrs["Conventions"] == "CF-1.10"
+    assert "demtriax.gather" in ds.attrs["history"] and "Keishing" in ds.attrs["references"]
+    for name in ds.variables:
+        units = ds[name].attrs.get("units")
+        assert units is not None, name
+        cf_units.Unit(units)                     # raises on a unit UDUNITS does not know
+    for name in ("crushing", "cs_reached", "stopped_at_cs"):
+        if name in ds.variables:
+            assert list(ds[name].attrs["flag_values"]) == [0, 1], name
+            assert len(ds[name].attrs["flag_meanings"].split()) == 2, name
+    n = ds["n_particles"].sel(run="crush", replicate=0).values
+    assert np.all(n == np.round(n)) and n[0] == 1000 and n[-1] == cols["n_particles"][-1]
+    # the last output at or before each grid strain
+    at = np.searchsorted(cols["axial_strain"], ds["axial_strain"].values, side="right") - 1
+    np.testing.assert_array_equal(n, cols["n_particles"][at])
+    short = ds["n_particles"].sel(run="short", replicate=0).values
+    assert np.isnan(short[ds["axial_strain"].values > 0.1 + 1e-12]).all()
+    with netCDF4.Dataset(tmp_path / "s.nc") as raw:
+        for name in ("n_particles", "n_steps"):
+            assert raw[name].dtype == np.int32 and raw[name].getncattr("_FillValue") == -1
 
 
 def test_no_extrapolation_below_the_first_strain(tmp_path):
@@ -223,13 +259,23 @@ def test_a_missing_replicate_is_named_and_left_out_of_the_statistics(tmp_path):
     assert int(out["ratio_p_cs_n"].sel(pair="bm/cv")) == 2
 
 
-def test_select_runs_by_their_coordinates(tmp_path):
+def test_open_study_selects_runs_by_path_contact_and_g(tmp_path):
     paths = [make_run(tmp_path, rid, method=m, contact=c, shear_modulus=g)[0]
              for rid, m, c, g in (("a", "CV", "smooth", 2.9e10), ("b", "CV", "rough", 2.9e10),
                                   ("c", "BM", "rough", 1.46e9))]
-    ds = gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=11)
-    assert list(gather.select(ds, method="CV")["run"].values) == ["a", "b"]
-    assert list(gather.select(ds, contact="rough", shear_modulus=1.46e9)["run"].values) == ["c"]
-    assert gather.select(ds, method="drained").sizes["run"] == 0
-    with pytest.raises(KeyError, match="'G' is not a run coordinate"):
-        gather.select(ds, G=1.0)
+    gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=11)
+    ds = open_study(tmp_path / "s.nc")
+    assert list(ds.sel(stress_path="CV")["run_id"].values) == ["a", "b"]
+    rough_soft = ds.sel(contact="rough", shear_modulus=1.46e9)
+    assert list(rough_soft["run_id"].values) == ["c"]
+    assert float(rough_soft["p_cs"].squeeze()) == float(ds["p_cs"].values[2, 0])
+    assert list(ds.sel(stress_path="CV", contact="rough")["run_id"].values) == ["b"]
+    assert ds["p_cs_mean"].sel(stress_path="CV").sizes["run"] == 2
+    assert ds["shear_modulus"].attrs["units"] == "Pa"
+    with pytest.raises(KeyError):
+        ds.sel(stress_path="drained")
+    with pytest.raises(FileNotFoundError, match="no study file"):
+        open_study(tmp_path / "none.nc")
+    xr.Dataset({"x": ("t", [1.0])}).to_netcdf(tmp_path / "other.nc")
+    with pytest.raises(ValueError, match="not a study file"):
+        open_study(tmp_path / "other.nc")

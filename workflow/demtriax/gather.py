@@ -72,7 +72,7 @@ RUN_RECORD = {
 }
 AT_COMPARE = ("p_eff_at_15pct", "Pa", "p' at 15 % axial strain (NaN if the run ends before)")
 RUN_PROVENANCE = ("settings_digest", "lammps_version", "package_version", "git_commit",
-                  "ranks", "cpu_model")
+                  "ranks", "threads", "cpu_model")
 # the scalars whose ensemble statistics study.nc carries
 ENSEMBLE = ("p_cs", "q_cs", "M_cs", "e_cs", "cs_reached", "e0", "Z0", "consolidation_steps",
             "G_sec_initial", "q_peak", "stress_ratio_peak", "coordination_cs",
@@ -93,23 +93,21 @@ CS_SUMMARY_COLUMNS = ("run replicate seed method contact shear_modulus confining
                       "consolidation_steps p_cs q_cs M_cs e_cs cs_reached window strain_end "
                       "stopped_at_cs").split()
 DEFAULT_GRID_POINTS = 1001
-
-
-def select(ds: xr.Dataset, **where) -> xr.Dataset:
-    """The runs of a study (study.nc) whose run coordinates match, e.g.
-    ``select(ds, method="CV", contact="rough")`` or ``select(ds, shear_modulus=1.46e9)``
-    (numbers compared to 1e-9 relative).  Raises KeyError naming an unknown coordinate."""
-    keep = np.ones(ds.sizes["run"], dtype=bool)
-    for name, value in where.items():
-        if name not in RUN_COORDS:
-            raise KeyError(f"select: {name!r} is not a run coordinate; they are "
-                           f"{', '.join(RUN_COORDS)}")
-        have = ds[name].values
-        if isinstance(value, str):
-            keep &= have.astype(str) == value
-        else:
-            keep &= np.isclose(have.astype(float), float(value), rtol=1e-9, atol=0.0)
-    return ds.isel(run=np.flatnonzero(keep))
+# counts: on the grid the value of the last output at or before the strain (a count is
+# not interpolated into fractions), stored as integers with FILL_COUNT where absent
+COUNT_SERIES = ("n_particles",)
+COUNT_SCALARS = ("sample_n_particles", "n_steps", "consolidation_steps")
+FILL_COUNT = -1
+# 0/1 variables (CF flags): name -> meanings of 0 and 1
+FLAGS = {
+    "crushing": "no_crushing crushing",
+    "cs_reached": "critical_state_not_reached critical_state_reached",
+    "stopped_at_cs": "ran_to_final_strain stopped_at_critical_state",
+    "bm_air_criterion": "air_criterion_off air_criterion_on",
+}
+CONVENTIONS = "CF-1.10"
+REFERENCES = ("Keishing, J. and Hanley, K. J. (2020). Improving constant-volume simulations "
+              "of undrained behaviour in DEM. Acta Geotechnica 15, 2545-2558.")
 
 
 def _units(name: str) -> tuple[str, str]:
@@ -119,8 +117,9 @@ def _units(name: str) -> tuple[str, str]:
 
 
 def interpolate(ds: xr.Dataset, grid: np.ndarray) -> dict:
-    """Each study series of a run on `grid`, linear in axial strain; NaN outside the run's
-    strain range (no extrapolation); of repeated strains the last output counts."""
+    """Each study series of a run on `grid`, linear in axial strain (a count of
+    COUNT_SERIES: the last output's value); NaN outside the run's strain range (no
+    extrapolation); of repeated strains the last output counts."""
     x = ds["axial_strain"].to_numpy().astype(float)
     keep = np.ones(x.size, dtype=bool)
     keep[:-1] = np.diff(x) > 0
@@ -131,8 +130,13 @@ def interpolate(ds: xr.Dataset, grid: np.ndarray) -> dict:
             out[name] = np.full(grid.size, np.nan)
             continue
         y = ds[name].to_numpy().astype(float)[keep]
-        out[name] = (np.where(grid == xk[0], y[0], np.nan) if xk.size == 1
-                     else np.interp(grid, xk, y, left=np.nan, right=np.nan))
+        if name in COUNT_SERIES:         # the last output at or before each grid strain
+            at = np.searchsorted(xk, grid, side="right") - 1
+            inside = (at >= 0) & (grid <= xk[-1])
+            out[name] = np.where(inside, y[np.clip(at, 0, None)], np.nan)
+        else:
+            out[name] = (np.where(grid == xk[0], y[0], np.nan) if xk.size == 1
+                         else np.interp(grid, xk, y, left=np.nan, right=np.nan))
     return out
 
 
@@ -365,12 +369,23 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     for name in RUN_PROVENANCE:
         if name in out:
             out[name].attrs.update(units="1", long_name=f"{name} of the run")
+    for name, meanings in FLAGS.items():
+        if name in out:
+            out[name].attrs.update(flag_values=np.array([0, 1], dtype=out[name].dtype),
+                                   flag_meanings=meanings)
 
     def prov(key):
         return _unique(ds.attrs.get(key, "unknown") for _, ds in files.values())
 
     attrs = {
         "title": "DEM undrained triaxial parameter study",
+        "Conventions": CONVENTIONS,
+        "history": f"{now()} demtriax.gather {__version__}: {len(files)} run file(s) of "
+                   f"{n} run(s) x {nk} replicate(s) on a {int(axial_grid_points)}-point "
+                   "axial-strain grid",
+        "source": f"LAMMPS {prov('lammps_version')} with the demtriax styles (DEM, periodic "
+                  "cell of spheres)",
+        "references": REFERENCES,
         "study": prov("study"),
         "package_version": __version__,
         "runs_package_version": prov("package_version"),
@@ -417,8 +432,11 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         **{f"{q}_{s}": out[f"{q}_{s}"].values for q in ("p_cs", "q_cs", "M_cs", "e_cs", "e0",
                                                          "Z0", "G_sec_initial")
            for s in STAT_SUFFIXES}})
+    # counts as integers (FILL_COUNT where absent); the returned dataset keeps NaN there
+    encoding = {name: {"dtype": "int32", "_FillValue": FILL_COUNT}
+                for name in (*COUNT_SERIES, *COUNT_SCALARS) if name in out}
     with atomic_output(out_nc) as tmp_nc:
-        out.to_netcdf(tmp_nc, engine="netcdf4", format="NETCDF4")
+        out.to_netcdf(tmp_nc, engine="netcdf4", format="NETCDF4", encoding=encoding)
         with atomic_output(out_csv) as tmp_csv:
             summary.to_csv(tmp_csv, index=False)
             if out_ensemble_csv is not None:

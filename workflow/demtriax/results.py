@@ -1,0 +1,48 @@
+"""Reading a study's results: `open_study(path)`, the dataset of `study.nc` ready to query.
+
+    from demtriax import open_study
+    ds = open_study("results/smoke/study.nc")
+    cv = ds.sel(stress_path="CV", contact="smooth")            # both G, every replicate
+    ds.p_cs.sel(shear_modulus=2.9e10).mean("replicate")        # p'_cs per run at 29 GPa
+    ds.p_cs_mean.sel(stress_path="BM")                         # ensemble means of the BM runs
+    ds.q.sel(run_id="cv-smooth-G2.9e10").plot.line(x="axial_strain")
+
+In the file the runs are a dimension `run` with the run id as its coordinate and the run's
+path, contact law, G, confining stress and crushing flag as further coordinates on it.
+`open_study` makes them one multi-index on `run` with the levels RUN_LEVELS, so that
+`sel` takes any of them, alone or together.  The path is the level `stress_path`, not
+`method` as in the file: `method` is a keyword of xarray's `sel` (for inexact matches), and
+`ds.sel(method="CV")` would select nothing and return every run.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import xarray as xr
+
+# the levels of the run index: (name in the file, name in open_study's dataset)
+RUN_LEVELS = (("run", "run_id"), ("method", "stress_path"), ("contact", "contact"),
+              ("shear_modulus", "shear_modulus"), ("confining_stress", "confining_stress"),
+              ("crushing", "crushing"))
+
+
+def open_study(path) -> xr.Dataset:
+    """The study file at `path` (results/<study>/study.nc), loaded into memory, with the run
+    index of RUN_LEVELS.  Raises FileNotFoundError or ValueError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"open_study: no study file at {path} (a study writes "
+                                "results/<study>/study.nc; `make smoke` writes results/smoke)")
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    missing = [name for name, _ in RUN_LEVELS if name not in ds.coords]
+    if "run" not in ds.dims or missing:
+        raise ValueError(f"open_study: {path} is not a study file: it lacks the run "
+                         f"dimension or its coordinates {', '.join(missing) or 'run'}")
+    attrs = {new: dict(ds[old].attrs) for old, new in RUN_LEVELS}
+    ds = ds.rename_vars({old: new for old, new in RUN_LEVELS if old != new})
+    ds = ds.set_index(run=[new for _, new in RUN_LEVELS])
+    for name, a in attrs.items():
+        ds[name].attrs.update(a)
+    return ds
