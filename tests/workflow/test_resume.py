@@ -50,6 +50,23 @@ def test_same_seed_same_sample_and_result(unbroken, tmp_path):
         assert a == b, name
 
 
+def test_the_run_log_reports_progress_to_the_final_strain(unbroken):
+    """After every output interval: the strain reached, the steps per second and the time
+    left for the whole run, in plain words; the thermo columns have plain names."""
+    log = (unbroken / "results" / "resume" / "logs" / "r0" / f"{RUN}.log").read_text()
+    rows = [line.split() for line in log.splitlines() if line.startswith("PROGRESS ")]
+    assert len(rows) >= 50                  # 0.03 / 0.0005 output intervals
+    strain = np.array([float(r[2]) for r in rows])
+    assert all(r[1] == "axial_strain" and r[3] == "of" and r[5] == "steps_per_s"
+               and r[7] == "time_left_s" for r in rows)
+    assert np.all(np.diff(strain) > 0) and strain[-1] == pytest.approx(0.03, rel=1e-3)
+    assert min(float(r[6]) for r in rows) > 0
+    assert int(rows[-1][8]) == 0 and int(rows[0][8]) > 0
+    headers = [line.split() for line in log.splitlines() if line.split()[:1] == ["Step"]]
+    assert headers and all("axial_strain" in h and "p_eff_Pa" in h and "axial_rate_per_s" in h
+                           and not any(w.startswith("f_") for w in h) for h in headers)
+
+
 def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
     work = new_study(tmp_path / "killed")
     snakemake(work, "results/resume/samples/r0/smooth-G1e8.json")
