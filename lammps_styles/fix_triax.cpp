@@ -8,6 +8,7 @@
 #include "domain.h"
 #include "error.h"
 #include "force.h"
+#include "memory.h"
 #include "modify.h"
 #include "output.h"
 #include "pair.h"
@@ -69,8 +70,10 @@ static double clip(double v, double cap)
 /* ---------------------------------------------------------------------- */
 
 FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), id_press(nullptr), pressure(nullptr), list(nullptr)
+    Fix(lmp, narg, arg), id_press(nullptr), pressure(nullptr), list(nullptr), ours(nullptr),
+    kpart(nullptr), kpart_max(0)
 {
+  comm_reverse = 6;    // the stiffness sums of ghost atoms, to their owners
   if (narg < 5) utils::missing_cmd_args(FLERR, "fix triax", error);
   if (igroup != 0) error->all(FLERR, "Fix triax must be applied to group all");
 
@@ -338,6 +341,7 @@ FixTriax::~FixTriax()
 {
   if (modify->get_compute_by_id(id_press)) modify->delete_compute(id_press);
   delete[] id_press;
+  memory->destroy(kpart);
 }
 
 int FixTriax::setmask()
@@ -359,11 +363,15 @@ void FixTriax::init()
     if (ifix != this && ifix->box_change)
       error->all(FLERR, "Fix triax cannot be used with fix {} ({}), which also changes the box",
                  ifix->id, ifix->style);
-  neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE | NeighConst::REQ_OCCASIONAL);
-
   // the contact law whose tangents give the particle steps: the pair style's, else Hertz
-  // with this fix's G and nu
+  // with this fix's G and nu.  With pair triax/contact the stiffness pass walks the pair
+  // style's half list (current at every step: newton on, and no list of its own to
+  // build); with another pair style it builds an occasional full list
   Pair *pair = force->pair_match("triax/contact", 1);
+  ours = pair;
+  if (!pair)
+    neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE |
+                          NeighConst::REQ_OCCASIONAL);
   if (pair) {
     int dim;
     auto value = [&](const char *name) { return *(double *) pair->extract(name, dim); };
@@ -485,49 +493,13 @@ void FixTriax::check_servo()
 
 void FixTriax::estimate_stiffness()
 {
-  neighbor->build_one(list);
-  double **x = atom->x;
   double **v = atom->v;
   double *radius = atom->radius;
   double *rmass = atom->rmass;
   double local[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // xx yy zz xy xz yz ke sum d^3
   double ovl_local = 0.0;    // largest overlap / smaller radius
   double step_local = HUGE_VAL;    // smallest particle step
-
-  for (int ii = 0; ii < list->inum; ii++) {
-    int i = list->ilist[ii];
-    int *jlist = list->firstneigh[i];
-    int jnum = list->numneigh[i];
-    TriaxStep::Stiffness si;
-    for (int jj = 0; jj < jnum; jj++) {
-      int j = jlist[jj] & NEIGHMASK;
-      double dx = x[i][0] - x[j][0];
-      double dy = x[i][1] - x[j][1];
-      double dz = x[i][2] - x[j][2];
-      double rsq = dx * dx + dy * dy + dz * dz;
-      double rsum = radius[i] + radius[j];
-      if (rsq >= rsum * rsum) continue;
-      double r = sqrt(rsq);
-      double delta = rsum - r;
-      double rsmall = (radius[i] < radius[j]) ? radius[i] : radius[j];
-      if (delta > ovl_local * rsmall) ovl_local = delta / rsmall;
-      double rstar = radius[i] * radius[j] / rsum;
-      double kn = 2.0 * estar * sqrt(rstar * delta);
-      double w = 0.5 * kn / rsq;    // full list: each pair twice; |l|^2 n_a^2 n_b^2 = l_a^2 l_b^2/|l|^2
-      double xx = dx * dx, yy = dy * dy, zz = dz * dz;
-      local[0] += w * xx * xx;
-      local[1] += w * yy * yy;
-      local[2] += w * zz * zz;
-      local[3] += w * xx * yy;
-      local[4] += w * xx * zz;
-      local[5] += w * yy * zz;
-      double dfn, kt;
-      TriaxLaw::contact_law(law, delta, rstar, dfn, kt);
-      const double n[3] = {dx / r, dy / r, dz / r};
-      TriaxStep::add_contact(si, n, dfn, kt, radius[i] - 0.5 * delta);
-    }
-    step_local = fmin(step_local, TriaxStep::particle_step(si, rmass[i], radius[i]));
-  }
+  contact_sums(local, ovl_local, step_local);
   for (int i = 0; i < atom->nlocal; i++) {
     local[6] += 0.5 * rmass[i] * (v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
     local[7] += 8.0 * radius[i] * radius[i] * radius[i];
@@ -556,6 +528,114 @@ void FixTriax::estimate_stiffness()
   stiff[0][2] = stiff[2][0] = global[4];
   stiff[1][2] = stiff[2][1] = global[5];
   stiff_step = update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   the contact sums of a stiffness estimate: the affine stiffness tensor (local[0..5],
+   Hertz's k_n), the largest overlap and the smallest particle step (the law's tangents,
+   step_law.h).  With pair triax/contact, over its half list: each contact once, its
+   particle sums added to both atoms, a ghost's sent to its owner; else over a full
+   occasional list, each contact seen from both atoms.
+------------------------------------------------------------------------- */
+
+void FixTriax::contact_sums(double *local, double &ovl_local, double &step_local)
+{
+  const int half = ours != nullptr;
+  NeighList *const nl = half ? ours->list : list;
+  if (!half) neighbor->build_one(list);
+  if (!nl) error->all(FLERR, "Fix triax: no neighbour list for the stiffness estimate");
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall == 0) return;
+  const double *const x = atom->x[0];
+  const double *const radius = atom->radius;
+  const double *const rmass = atom->rmass;
+  if (half) {
+    if (atom->nmax > kpart_max) {
+      kpart_max = atom->nmax;
+      memory->destroy(kpart);
+      memory->create(kpart, 6 * kpart_max, "triax:kpart");
+    }
+    for (int q = 0; q < 6 * nall; q++) kpart[q] = 0.0;
+  }
+  const double pairw = half ? 1.0 : 0.5;    // a full list has every contact twice
+
+  for (int ii = 0; ii < nl->inum; ii++) {
+    const int i = nl->ilist[ii];
+    const int *jlist = nl->firstneigh[i];
+    const int jnum = nl->numneigh[i];
+    TriaxStep::Stiffness si;
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double dx = x[3 * i] - x[3 * j];
+      const double dy = x[3 * i + 1] - x[3 * j + 1];
+      const double dz = x[3 * i + 2] - x[3 * j + 2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      const double rsum = radius[i] + radius[j];
+      if (rsq >= rsum * rsum) continue;
+      const double r = sqrt(rsq);
+      const double delta = rsum - r;
+      const double rsmall = (radius[i] < radius[j]) ? radius[i] : radius[j];
+      if (delta > ovl_local * rsmall) ovl_local = delta / rsmall;
+      const double rstar = radius[i] * radius[j] / rsum;
+      const double kn = 2.0 * estar * sqrt(rstar * delta);
+      const double w = pairw * kn / rsq;    // |l|^2 n_a^2 n_b^2 = l_a^2 l_b^2/|l|^2
+      const double xx = dx * dx, yy = dy * dy, zz = dz * dz;
+      local[0] += w * xx * xx;
+      local[1] += w * yy * yy;
+      local[2] += w * zz * zz;
+      local[3] += w * xx * yy;
+      local[4] += w * xx * zz;
+      local[5] += w * yy * zz;
+      double dfn, kt;
+      TriaxLaw::contact_law(law, delta, rstar, dfn, kt);
+      const double n[3] = {dx / r, dy / r, dz / r};
+      TriaxStep::add_contact(si, n, dfn, kt, radius[i] - 0.5 * delta);
+      if (half) {
+        TriaxStep::Stiffness sj;
+        TriaxStep::add_contact(sj, n, dfn, kt, radius[j] - 0.5 * delta);
+        double *kj = kpart + 6 * j;
+        for (int a = 0; a < 3; a++) {
+          kj[a] += sj.k[a];
+          kj[3 + a] += sj.kr[a];
+        }
+      }
+    }
+    if (half) {
+      double *ki = kpart + 6 * i;
+      for (int a = 0; a < 3; a++) {
+        ki[a] += si.k[a];
+        ki[3 + a] += si.kr[a];
+      }
+    } else {
+      step_local = fmin(step_local, TriaxStep::particle_step(si, rmass[i], radius[i]));
+    }
+  }
+  if (half) {
+    comm->reverse_comm(this);
+    for (int i = 0; i < atom->nlocal; i++) {
+      TriaxStep::Stiffness si;
+      for (int a = 0; a < 3; a++) {
+        si.k[a] = kpart[6 * i + a];
+        si.kr[a] = kpart[6 * i + 3 + a];
+      }
+      step_local = fmin(step_local, TriaxStep::particle_step(si, rmass[i], radius[i]));
+    }
+  }
+}
+
+int FixTriax::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < 6; k++) buf[m++] = kpart[6 * i + k];
+  return m;
+}
+
+void FixTriax::unpack_reverse_comm(int n, int *list_, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < 6; k++) kpart[6 * list_[i] + k] += buf[m++];
 }
 
 // a stress that makes a stiffness floor: with no contacts the servo then

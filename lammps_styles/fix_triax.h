@@ -100,6 +100,8 @@ class FixTriax : public Fix {
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
   // radii changed or atoms were added (fix crush, crush/insert): drop the cached V_s
   void solid_volume_changed() { vsolid_step = -1; }
 
@@ -121,7 +123,10 @@ class FixTriax : public Fix {
 
   char *id_press;
   class Compute *pressure;
-  class NeighList *list;
+  class NeighList *list;     // with another pair style: an occasional full list
+  class Pair *ours;          // pair triax/contact: its own half list is used
+  double *kpart;             // per atom (ghosts too): stiffness sums k[3], kr[3]
+  int kpart_max;
 
   // reference state (start of this fix's first run)
   int ref_set;
@@ -147,6 +152,7 @@ class FixTriax : public Fix {
   void measure_stress();
   void check_servo();
   void estimate_stiffness();
+  void contact_sums(double *, double &, double &);
   void update_pace();
   void set_timestep(double);
   void strain_increments(double *);

@@ -234,6 +234,80 @@ def test_rate_holds_the_inertial_number_and_the_step_follows_the_stiffness(triax
     assert rows[-1, STEP_MIN] < rows[1, STEP_MIN]
 
 
+STIFF = 20     # mean affine stiffness estimate
+
+
+def stiffness_pass(plugin, data, ours_pair):
+    """The fix's stiffness estimate at the start of a CV run: (vector, by-id state)."""
+    lmp = new_lammps()
+    cmds = setup_commands(plugin, data, 0.25)
+    if ours_pair:
+        i = next(k for k, c in enumerate(cmds) if c.startswith("pair_style"))
+        cmds[i:i + 2] = [f"pair_style triax/contact {G} {NU} 0.25 0", "pair_coeff * *"]
+    lmp.commands_list(cmds + [f"fix tx all triax path cv erate 1 {SERVO}", "run 0"])
+    vec = vector(lmp, "tx", 34)
+    nlocal = lmp.extract_global("nlocal")
+    order = np.argsort(np.array(lmp.numpy.extract_atom("id")[:nlocal]))
+    state = {k: np.array(lmp.numpy.extract_atom(k)[:nlocal])[order]
+             for k in ("x", "radius", "rmass")}
+    state["box"] = np.array(lmp.extract_box()[1]) - np.array(lmp.extract_box()[0])
+    lmp.close()
+    return vec, state
+
+
+def test_stiffness_pass_on_the_pair_list_equals_the_full_list_and_numpy(triax_plugin, dense):
+    """With pair triax/contact the stiffness pass walks the pair style's half list (each
+    contact once, ghost sums sent to their owners); with another pair style a full list of
+    its own.  Both give the same affine stiffness and smallest particle step, which equals
+    a numpy sum over the packing's contacts (minimum image) with the contact law's tangents."""
+    from demtriax import contact_law
+
+    ours, state = stiffness_pass(triax_plugin, dense[0], True)
+    stock, _ = stiffness_pass(triax_plugin, dense[0], False)
+    for k in (STIFF, STEP_MIN):
+        assert ours[k] > 0 and ours[k] == pytest.approx(stock[k], rel=1e-12), k
+    x, rad, mass, box = state["x"], state["radius"], state["rmass"], state["box"]
+    d = x[:, None, :] - x[None, :, :]
+    d -= box * np.round(d / box)
+    r = np.linalg.norm(d, axis=2)
+    rsum = rad[:, None] + rad[None, :]
+    i, j = np.nonzero(np.triu((r < rsum) & (r > 0), 1))
+    assert i.size > 400                                   # a dense packing's contacts
+    delta = rsum[i, j] - r[i, j]
+    rstar = rad[i] * rad[j] / rsum[i, j]
+    kn = contact_law.normal_stiffness(delta, rstar, G, NU)
+    kt = contact_law.tangential_stiffness(delta, rstar, G, NU)
+    n2 = (d[i, j] / r[i, j][:, None]) ** 2
+    k_tr = np.zeros((rad.size, 3))
+    k_rot = np.zeros((rad.size, 3))
+    for a, lever in ((i, rad[i] - 0.5 * delta), (j, rad[j] - 0.5 * delta)):
+        np.add.at(k_tr, a, kn[:, None] * n2 + kt[:, None] * (1 - n2))
+        np.add.at(k_rot, a, (kt * lever ** 2)[:, None] * (1 - n2))
+    inertia = 0.4 * mass * rad ** 2
+    with np.errstate(divide="ignore"):
+        steps = np.minimum(np.sqrt(mass[:, None] / k_tr), np.sqrt(inertia[:, None] / k_rot))
+    assert ours[STEP_MIN] == pytest.approx(steps.min(), rel=1e-10)
+
+
+def test_stiffness_pass_on_two_ranks_equals_one(triax_plugin, dense, tmp_path):
+    """The ghost atoms' stiffness sums reach their owners on another rank."""
+    from lammps_run import run_lmp
+
+    out = {}
+    for n in (1, 2):
+        cmds = setup_commands(triax_plugin, dense[0], 0.25)
+        i = next(k for k, c in enumerate(cmds) if c.startswith("pair_style"))
+        cmds[i:i + 2] = [f"pair_style triax/contact {G} {NU} 0.25 0", "pair_coeff * *"]
+        script = tmp_path / f"in.{n}"
+        script.write_text("\n".join([f"processors {n} 1 1", *cmds,
+                                     f"fix tx all triax path cv erate 1 {SERVO}", "run 0",
+                                     'print "STIFF $(f_tx[21]:%.17g) $(f_tx[34]:%.17g)"']) + "\n")
+        line = [ln for ln in run_lmp(script, n, tmp_path).splitlines()
+                if ln.startswith("STIFF ")][-1]
+        out[n] = np.array([float(v) for v in line.split()[1:]])
+    np.testing.assert_allclose(out[2], out[1], rtol=1e-12)
+
+
 def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):
     restart = tmp_path / "cv.restart"
     lmp = new_lammps()
