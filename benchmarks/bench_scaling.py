@@ -1,21 +1,23 @@
 #!/usr/bin/env python
-"""Parallel speed-up of a shear run on the full-scale scene: 1 against 2 MPI ranks.
+"""Parallel speed-up of a shear run on the full-scale scene: ranks x threads layouts.
 
-    .venv/bin/python benchmarks/bench_scaling.py [--steps 3000] [--repeats 2] [--neighbor bin|multi]
+    .venv/bin/python benchmarks/bench_scaling.py [--steps 3000] [--repeats 2]
+        [--neighbor bin|multi] [--layouts 1x1,2x1,1x2]
 
 The scene is the paper's: 28,309 spheres on the project's grading curve (0.1-1.0 mm),
 G = 29 GPa, isotropically compressed to 150 kPa with mu = 0 by the workflow's own
-stages (demtriax.runner.make_sample and prepare, on 2 ranks, to a stationary state; cached
-in build/bench/scaling/, delete it to rebuild).  The timed part is a CV shear at 1 /s with mu = 0.25 and
-pair triax/contact (the production law), the same number of steps on 1 and on 2
-ranks, in one run of this script on one machine.  It prints the wall time of the
-LAMMPS loop ("Loop time") for each rank count, the speed-up t1/t2 and the
-per-particle-step cost, and the speed-up of each section of LAMMPS's timing breakdown.
-The target is a speed-up of at least 1.7 on 2 ranks for the pair style (the Pair
-section); the whole loop also holds the ghost-atom communication, which on 2 ranks of
+stages (demtriax.runner.make_sample and prepare, on 2 ranks; its creep only brought
+below 6 /s, see scene_config; cached in build/bench/scaling/, delete it to rebuild).  The timed part is a CV shear at 1 /s with
+mu = 0.25 and pair triax/contact (the production law), the same number of steps for every
+layout, in one run of this script on one machine.  A layout RxT is R MPI ranks of T
+OpenMP threads each (lammps.threads: the pair style's force loop runs on T threads;
+the rest of the step on one thread per rank).  It prints, for each layout, the wall time
+of the LAMMPS loop ("Loop time"), the speed-up against 1x1 and the per-particle-step
+cost, and the speed-up of each section of LAMMPS's timing breakdown.
+With ranks, the whole loop also holds the ghost-atom communication, which on 2 ranks of
 a periodic cell falls only to about 2/3 per rank (each rank's ghost shell is 2/3 of the
-one rank's), and fix triax, damping and the integrator.
-Run it on an otherwise idle machine: the 2-rank run needs both cores.
+one rank's); threads share one rank's atoms and need no ghost exchange between them.
+Run it on an otherwise idle machine: a 2-core layout needs both cores.
 """
 
 from __future__ import annotations
@@ -62,8 +64,16 @@ def scene_config() -> dict:
     cfg = config.read_yaml(REPO / "configs" / "paper.yaml")
     cfg = copy.deepcopy(cfg)
     cfg["study"] = "bench-scaling"
-    cfg["lammps"] = {"ranks": 2, "neighbor": "bin"}
+    cfg["lammps"] = {"ranks": 2, "neighbor": "multi"}
     cfg["preparation"]["max_rate"] = 2000.0
+    # a dense packing on its stress target is all the timing needs: the creep of e is let
+    # fall only below 6 /s (creep_tolerance 3 over the 0.5 s of the paper's shear), not to
+    # the paper study's 2e-4 /s, which 28k spheres at mu = 0 do not reach in 130k steps
+    # (still 2.1 /s there, falling about as 1/steps); the kinetic energy only below 1e7 x
+    # the paper study's limit (ke_tolerance 1e5 instead of 0.01: 6.5e-6 J instead of
+    # 6.5e-13 J at its 0.5 /s; the packing still had 1.5e-6 J after 86k steps)
+    cfg["preparation"]["creep_tolerance"] = 3.0
+    cfg["preparation"]["ke_tolerance"] = 1.0e5
     cfg["runs"] = {"undrained": {"methods": ["CV"], "contacts": ["smooth"],
                                  "shear_moduli": [2.9e10]}}
     return study.load_config(cfg)
@@ -85,23 +95,36 @@ def prepared_scene(cfg: dict) -> tuple[Path, dict]:
     return dense, json.loads(dense_info.read_text())
 
 
-def loop_time(ranks: int, variables: dict) -> dict:
-    """The timed run's loop time and its LAMMPS timing breakdown (section -> avg seconds)."""
+def loop_time(ranks: int, threads: int, variables: dict) -> dict:
+    """The timed run's loop time and its LAMMPS timing breakdown (section -> avg seconds)
+    on `ranks` ranks of `threads` threads, started as the workflow's runner starts them."""
     script = WORK / "shear_bench.lmp"
     script.write_text(SCRIPT)
-    log = WORK / f"bench_{ranks}.log"
+    log = WORK / f"bench_{ranks}x{threads}.log"
     cmd = [env.lmp_executable(), "-in", str(script), "-log", str(log), "-screen", "none",
            *runner.lammps_vars(variables)]
-    cmd = [*env.mpi_launcher(ranks), *cmd]
-    subprocess.run(cmd, check=True, env=env.runtime_env())
+    cmd = [*env.mpi_launcher(ranks, threads=threads), *cmd]
+    subprocess.run(cmd, check=True, env={**env.runtime_env(), "OMP_NUM_THREADS": str(threads)})
     text = log.read_text()
     times = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps", text)
     t, procs, steps = times[-1]
     assert int(procs) == ranks and int(steps) == variables["steps"], times
+    assert f"MPI tasks x {threads} OpenMP threads" in text, f"not {ranks}x{threads}"
     last = text[text.rindex("MPI task timing breakdown"):]
     sections = {m.group(1): float(m.group(2))
                 for m in re.finditer(r"^(\w+)\s+\|\s+\S+\s+\|\s+(\S+)\s+\|", last, re.M)}
     return {"loop": float(t), **sections}
+
+
+def layouts(text: str) -> list[tuple[int, int]]:
+    """'1x1,2x1,1x2' -> [(1, 1), (2, 1), (1, 2)] (ranks, threads); 1x1 first (the baseline)."""
+    out = []
+    for word in text.split(","):
+        m = re.fullmatch(r"\s*(\d+)x(\d+)\s*", word)
+        if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+            raise SystemExit(f"--layouts: '{word}' is not RxT (ranks x threads, e.g. 2x1)")
+        out.append((int(m.group(1)), int(m.group(2))))
+    return [(1, 1)] + [x for x in out if x != (1, 1)]
 
 
 def main(argv=None) -> int:
@@ -109,7 +132,9 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--neighbor", choices=["bin", "multi"], default="bin")
+    ap.add_argument("--layouts", default="1x1,2x1,1x2", help="ranks x threads, comma-separated")
     a = ap.parse_args(argv)
+    todo = layouts(a.layouts)
     cfg = scene_config()
     dense, info = prepared_scene(cfg)
     dt = study.run_timestep(cfg, info["d_min"], 2.9e10)
@@ -118,30 +143,34 @@ def main(argv=None) -> int:
                  "G": 2.9e10, "nu": 0.2, "steps": a.steps,
                  "pair_words": registry.pair_words("smooth", cfg),
                  **runner.multi_collections(info["d_min"], info["d_max"])}
-    t = {1: [], 2: []}
-    for _ in range(a.repeats):
-        for ranks in (1, 2):
-            t[ranks].append(loop_time(ranks, variables))
+    t = {lay: [] for lay in todo}
+    for _ in range(a.repeats):          # interleaved: drifts of the machine hit every layout
+        for lay in todo:
+            t[lay].append(loop_time(*lay, variables))
 
-    def med(ranks, key):
-        return statistics.median(r[key] for r in t[ranks])
+    def med(lay, key):
+        return statistics.median(r.get(key, float("nan")) for r in t[lay])
 
-    t1, t2 = med(1, "loop"), med(2, "loop")
     n = info["n"]
+    base = (1, 1)
     print(f"scene: {n} spheres, d {info['d_min']*1e3:.3f}-{info['d_max']*1e3:.3f} mm, "
           f"dt {dt:.3g} s, {a.steps} steps, neighbor {a.neighbor}, {a.repeats} repeats "
           "(medians)")
-    print(f"  1 rank : {t1:8.2f} s   {t1 / (n * a.steps) * 1e9:6.1f} ns per particle-step")
-    print(f"  2 ranks: {t2:8.2f} s   {t2 / (n * a.steps) * 1e9:6.1f} ns per particle-step (wall)")
-    print(f"  {'section':8s} {'1 rank [s]':>10s} {'2 ranks [s]':>11s} {'speed-up':>8s}")
-    for key in ("Pair", "Neigh", "Comm", "Modify", "Output", "Other"):
-        if key in t[1][0] and key in t[2][0]:
-            s1, s2 = med(1, key), med(2, key)
-            print(f"  {key:8s} {s1:10.2f} {s2:11.2f} {s1 / s2 if s2 > 0 else float('nan'):8.2f}")
-    print(f"  pair style (Pair section) speed-up = {med(1, 'Pair') / med(2, 'Pair'):.3f}  "
-          "(target >= 1.7)")
-    print(f"  whole loop speed-up t1/t2 = {t1 / t2:.3f}   all loop times: "
-          f"{ {k: [round(r['loop'], 2) for r in v] for k, v in t.items()} }")
+    print(f"  {'layout':8s} {'loop [s]':>9s} {'speed-up':>8s} {'ns/particle-step':>17s}   "
+          + "  ".join(f"{k:>6s}" for k in ("Pair", "Neigh", "Comm", "Modify", "Other")))
+    for lay in todo:
+        tl = med(lay, "loop")
+        secs = "  ".join(f"{med(lay, k):6.2f}" for k in ("Pair", "Neigh", "Comm", "Modify",
+                                                          "Other"))
+        print(f"  {lay[0]}x{lay[1]:<6d} {tl:9.2f} {med(base, 'loop') / tl:8.3f} "
+              f"{tl / (n * a.steps) * 1e9:17.1f}   {secs}")
+    for lay in todo[1:]:
+        print(f"  {lay[0]}x{lay[1]}: section speed-ups "
+              + ", ".join(f"{k} {med(base, k) / med(lay, k):.2f}"
+                          for k in ("Pair", "Neigh", "Comm", "Modify") if med(lay, k) > 0)
+              + f"; whole loop {med(base, 'loop') / med(lay, 'loop'):.3f} (target >= 1.8 on "
+              "2 cores)")
+    print(f"  all loop times: { {f'{r}x{th}': [round(x['loop'], 2) for x in v] for (r, th), v in t.items()} }")
     return 0
 
 

@@ -46,3 +46,18 @@ else()
   message(FATAL_ERROR "version.h is not among the LAMMPS headers: give -DLAMMPS_VERSION_STRING='<d Mon yyyy>'")
 endif()
 target_compile_options(triaxstyles PRIVATE -Wall -Wextra -Wno-unused-parameter)
+
+# Threads in the pair style's force loop (comm->nthreads of LAMMPS: OMP_NUM_THREADS or
+# `package omp N`).  Compiled with OpenMP but not linked to a runtime: the GOMP symbols
+# are resolved, like LAMMPS's own, from the LAMMPS process, whose OPENMP package has
+# loaded its runtime (the wheel's bundled libgomp); two runtimes in one process would
+# each keep their own thread pool.  OFF for a LAMMPS without the OPENMP package.
+option(TRIAX_OPENMP "thread the pair style's force loop (needs LAMMPS with OPENMP)" ON)
+if(TRIAX_OPENMP)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-fopenmp TRIAX_HAVE_FOPENMP)
+  if(NOT TRIAX_HAVE_FOPENMP)
+    message(FATAL_ERROR "TRIAX_OPENMP=ON but the compiler does not take -fopenmp: give -DTRIAX_OPENMP=OFF")
+  endif()
+  target_compile_options(triaxstyles PRIVATE -fopenmp)
+endif()

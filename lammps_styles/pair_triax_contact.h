@@ -60,6 +60,13 @@
      0 unless history is lost), 4 atoms that arrived from another rank carrying
      contact history (cumulative), 5 neighbour-list rebuilds (cumulative).
    extract(): "G", "nu", "mu", "Sq", "sigma_star", "estar" (scalars).
+
+   Threads: the force loop runs on comm->nthreads OpenMP threads (OMP_NUM_THREADS, or
+   package omp N), when the plugin is built with TRIAX_OPENMP.  Each thread takes the
+   atoms of an equal share of the neighbour entries; forces on the shared atoms go into
+   per-thread buffers summed after the loop in thread order, so a run is reproducible
+   for a given number of threads (and bit-identical to the serial loop on one thread).
+   Per-atom virial tallies (compute stress/atom) run on one thread.
 */
 
 #ifdef PAIR_CLASS
@@ -103,11 +110,15 @@ class PairTriaxContact : public Pair {
   double sigma_star_value;
   class FixTriaxContactHistory *history;
   double *onerad;    // per type: largest radius
-  int *cand;         // neighbours of one atom that touch it
+  int *cand;         // the contacts found by pass 1 of the force loop: (i, j, entry)
   int maxcand;
+  double *tbuf;      // per extra thread: forces then torques of tbuf_atoms atoms, zeroed
+  int tbuf_atoms, tbuf_threads;
 
   void allocate();
   void set_material(double, double, double, double, int);
+  int threads_for(int) const;
+  void grow_thread_buffers(int, int);
   template <int ROUGH, int AFFINE, int TALLY> void eval();
 };
 

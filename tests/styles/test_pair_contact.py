@@ -462,6 +462,46 @@ def test_shear_curve_matches_stock(triax_plugin, packing, capsys):
            "rebuilds, 0 contacts lost")
 
 
+def threaded_run(plugin, data, threads):
+    """Forces, torques and contact counts after 1 and after 30 steps of random motion on
+    `threads` OpenMP threads of one rank (the pair style takes LAMMPS's comm->nthreads)."""
+    lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite", "-pk", "omp",
+                          str(threads)])
+    assert lmp.extract_setting("nthreads") == threads
+    lmp.commands_list(base_commands(plugin, data) + ours() + integrate(damping=False) +
+                      ["compute cp all pair triax/contact",
+                       "thermo_style custom step c_cp[1] c_cp[2]"])
+    random_motion(lmp, speed=0.2)
+    out = []
+    for steps in (1, 29):
+        lmp.command(f"run {steps}")
+        out += [by_id(lmp, "f"), by_id(lmp, "torque"), pair_stats(lmp)[:2]]
+    lmp.close()
+    return out
+
+
+def test_threads_match_one_thread(triax_plugin, packing, capsys):
+    """The threaded force loop: 2 threads give one thread's forces and torques up to the
+    order of the sums (1e-12), the same contacts, and the same digits when run again."""
+    one = threaded_run(triax_plugin, packing, 1)
+    two = threaded_run(triax_plugin, packing, 2)
+    again = threaded_run(triax_plugin, packing, 2)
+    devs = []
+    for k in (0, 1, 3, 4):
+        scale = np.abs(one[k]).max()
+        dev = np.abs(two[k] - one[k]).max() / scale
+        assert dev < 1e-12, (k, dev)
+        devs.append(dev)
+        np.testing.assert_array_equal(two[k], again[k])
+    assert max(devs[:2]) > 0        # the sums were split: 2 threads did run
+    for k in (2, 5):
+        np.testing.assert_array_equal(two[k], one[k])
+    assert one[2][NC] > 1500 and one[2][NSLIDE] > 10
+    figure(capsys, f"2 threads vs 1: max relative difference of forces {devs[0]:.1e}, torques "
+           f"{devs[1]:.1e} after 1 step, {devs[2]:.1e} / {devs[3]:.1e} after 30; "
+           "bit-identical when repeated")
+
+
 # ------------------------------------------------------------ MPI and restart
 
 def mpi_script(plugin, data, curve, nprocs, perturb=False):

@@ -78,9 +78,15 @@ def test_predicted_cpu_for_the_steps_a_run_took():
     # a run to its final strain costs what predict_run says, one rank
     n = cost.particles(cfg)
     assert cost.run_cpu_seconds(n, pred["steps"], "smooth") == pytest.approx(pred["seconds"])
-    # on two ranks: the same work at the parallel efficiency
-    assert cost.run_cpu_seconds(n, 100, "smooth", ranks=2) == pytest.approx(
+    # on two cores (ranks or threads): the same work at the parallel efficiency
+    assert cost.run_cpu_seconds(n, 100, "smooth", cores=2) == pytest.approx(
         cost.run_cpu_seconds(n, 100, "smooth") / cost.PARALLEL_EFFICIENCY)
+    # the wall time of 2 ranks x 2 threads is the work of 4 cores; core-hours count all 4
+    hybrid = {**cfg, "lammps": {**cfg["lammps"], "ranks": 2, "threads": 2}}
+    one = {**cfg, "lammps": {**cfg["lammps"], "ranks": 1, "threads": 1}}
+    p4, p1 = cost.predict_run(hybrid, run), cost.predict_run(one, run)
+    assert p4["seconds"] == pytest.approx(p1["seconds"] / (4 * cost.PARALLEL_EFFICIENCY))
+    assert p4["core_hours"] == pytest.approx(p1["core_hours"] / cost.PARALLEL_EFFICIENCY)
 
 
 def test_inertial_number_and_stiffness_step_cut_the_steps_as_the_path_needs(paper):

@@ -21,6 +21,26 @@ def test_lammps_jobs_ask_for_one_cpu_per_rank_on_one_node(paper):
     assert "slurm_partition" not in res and "slurm_account" not in res
 
 
+def test_threads_are_cpus_per_task_and_the_cores_a_job_holds():
+    raw = study.read_yaml(REPO / "configs" / "paper.yaml")
+    cfg = study.load_config({**raw, "lammps": {**raw["lammps"], "ranks": 2, "threads": 3}})
+    res = resources.job_resources(cfg, "shear", next(iter(study.run_table(cfg).values())))
+    assert res["tasks"] == 2 and res["cpus_per_task"] == 3
+    assert resources.cpus(cfg) == 6
+    # --cores below ranks x threads: as many 3-thread ranks as fit, at least one
+    assert [resources.ranks_for(cfg, c) for c in (6, 5, 3, 2)] == [2, 1, 1, 1]
+    with pytest.raises(study.ConfigError, match="lammps.threads"):
+        study.load_config({**raw, "lammps": {**raw["lammps"], "threads": 0}})
+
+
+def test_srun_gives_every_rank_its_threads(monkeypatch):
+    monkeypatch.setattr(env.shutil, "which", lambda name: f"/usr/bin/{name}")
+    cmd = env.mpi_launcher(2, {"launcher": "srun"}, threads=4)
+    assert cmd[-3:] == ["-n", "2", "--cpus-per-task=4"]
+    assert env.mpi_launcher(2, {"launcher": "srun"})[-2:] == ["-n", "2"]
+    assert env.mpi_launcher(1, {"launcher": "srun"}, threads=4) == []
+
+
 def test_one_rank_is_not_an_mpi_job():
     cfg = study.load_config(REPO / "configs" / "smoke.yaml")
     res = resources.job_resources(cfg, "prepare")

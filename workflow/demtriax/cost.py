@@ -2,7 +2,7 @@
 
     shear steps = integral over axial strain of d eps / (rate(eps) dt(eps))
                   [+ consolidation to its own stress]
-    seconds     = N x steps x c_law / (ranks x efficiency)
+    seconds     = N x steps x c_law / (cores x efficiency),   cores = ranks x threads
 
 every run and preparation once per replicate (sample.replicates).
 
@@ -22,7 +22,7 @@ come from measured runs (README "Cost model").
 N is the configured particle count (a crushing run's growth in N is not predicted).
 c_law is the measured cost of one particle-step of a contact law on one rank of this
 project's 2-core reference machine (demtriax.registry, ContactLaw.cost_per_particle_step);
-efficiency is the parallel efficiency on more ranks.  `run_cpu_seconds` gives the
+efficiency is the parallel efficiency on more cores (ranks or threads).  `run_cpu_seconds` gives the
 prediction for the steps a finished run took, which the runner records beside the run's
 measured CPU time.
 """
@@ -76,15 +76,19 @@ def consolidation_steps(cfg: dict, run: dict) -> int:
     return CONSOLIDATION_CHECKS * cfg["preparation"]["check_every"]
 
 
-def run_cpu_seconds(n_particles: int, steps: int, law: str, ranks: int = 1) -> float:
-    """CPU time (core-seconds) of `steps` steps of `n_particles` with contact law `law`."""
-    eff = 1.0 if ranks == 1 else PARALLEL_EFFICIENCY
+def run_cpu_seconds(n_particles: int, steps: int, law: str, cores: int = 1) -> float:
+    """CPU time (core-seconds) of `steps` steps of `n_particles` with contact law `law`
+    on `cores` cores (ranks x threads)."""
+    eff = 1.0 if cores == 1 else PARALLEL_EFFICIENCY
     return n_particles * steps * registry.contact(law).cost_per_particle_step / eff
 
 
+def _cores(cfg: dict) -> int:
+    return int(cfg["lammps"]["ranks"]) * int(cfg["lammps"]["threads"])
+
+
 def _wall_seconds(cfg: dict, n: int, steps: int, law: str) -> float:
-    ranks = int(cfg["lammps"]["ranks"])
-    return run_cpu_seconds(n, steps, law, ranks) / ranks
+    return run_cpu_seconds(n, steps, law, _cores(cfg)) / _cores(cfg)
 
 
 def expected_p(run: dict, strain: np.ndarray) -> np.ndarray:
@@ -135,7 +139,7 @@ def predict_run(cfg: dict, run: dict) -> dict:
     return {"run": run["run_id"], "particles": n, "timestep_s": float(dt[0]),
             "timestep_end_s": float(dt[-1]), "rate_start": float(rate[0]),
             "rate_end": float(rate[-1]), "shear_steps": shear, "steps": steps,
-            "seconds": sec, "core_hours": sec * int(cfg["lammps"]["ranks"]) / 3600.0}
+            "seconds": sec, "core_hours": sec * _cores(cfg) / 3600.0}
 
 
 def predict_preparation(cfg: dict, prep_id: str) -> dict:
@@ -154,7 +158,7 @@ def predict_preparation(cfg: dict, prep_id: str) -> dict:
     n = particles(cfg)
     sec = _wall_seconds(cfg, n, steps, prep["contact"])
     return {"run": f"prepare {prep_id}", "particles": n, "timestep_s": dt, "steps": steps,
-            "seconds": sec, "core_hours": sec * int(cfg["lammps"]["ranks"]) / 3600.0}
+            "seconds": sec, "core_hours": sec * _cores(cfg) / 3600.0}
 
 
 def table(cfg: dict, runs: dict) -> str:
@@ -164,8 +168,9 @@ def table(cfg: dict, runs: dict) -> str:
     k = int(cfg["sample"]["replicates"])
     rows = [predict_preparation(cfg, p) for p in preparations(cfg)]
     rows += [predict_run(cfg, runs[r]) for r in sorted(runs)]
-    lines = [f"Predicted cost of study '{cfg['study']}' ({cfg['lammps']['ranks']} rank(s) per "
-             f"run; every line once per replicate, {k} replicate(s)):",
+    lines = [f"Predicted cost of study '{cfg['study']}' ({cfg['lammps']['ranks']} rank(s) x "
+             f"{cfg['lammps']['threads']} thread(s) per run; every line once per replicate, "
+             f"{k} replicate(s)):",
              f"  {'job':<32} {'N':>7} {'dt [s] start-end':>19} {'rate [1/s] start-end':>21} "
              f"{'steps':>11} {'wall':>10} {'core-h':>9}"]
     for r in rows:

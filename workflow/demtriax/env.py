@@ -114,7 +114,8 @@ def in_slurm_job(environ: dict | None = None) -> bool:
     return bool((os.environ if environ is None else environ).get("SLURM_JOB_ID"))
 
 
-def mpi_launcher(ranks: int, slurm: dict | None = None, environ: dict | None = None) -> list[str]:
+def mpi_launcher(ranks: int, slurm: dict | None = None, environ: dict | None = None,
+                 threads: int = 1) -> list[str]:
     """The command that starts `ranks` MPI ranks of a program; [] for one rank.
 
     `slurm` is the config's `slurm` section (launcher: auto|srun|mpirun, srun_mpi).
@@ -124,7 +125,8 @@ def mpi_launcher(ranks: int, slurm: dict | None = None, environ: dict | None = N
     wheel's libmpi speaks PMI-2 and clusters often default to none or pmix (with
     MpiDefault=none, plain `srun -n 2` starts two separate 1-rank runs).  The
     wheel's mpirun also works inside a job (hydra starts its proxies with srun),
-    as `launcher: mpirun`.
+    as `launcher: mpirun`.  With threads > 1 srun gives every rank that many CPUs
+    (--cpus-per-task).
     """
     ranks = int(ranks)
     if ranks <= 1:
@@ -138,7 +140,7 @@ def mpi_launcher(ranks: int, slurm: dict | None = None, environ: dict | None = N
         if not srun:
             raise FileNotFoundError("slurm.launcher is srun, but no 'srun' is on PATH")
         return [srun, f"--mpi={slurm.get('srun_mpi') or 'pmi2'}", "--kill-on-bad-exit=1",
-                "-n", str(ranks)]
+                "-n", str(ranks), *([f"--cpus-per-task={threads}"] if threads > 1 else [])]
     if launcher == "mpirun":
         return [mpirun_executable(), "-np", str(ranks)]
     raise ValueError(f"slurm.launcher: unknown launcher {launcher!r} (auto, srun, mpirun)")

@@ -28,6 +28,23 @@ def ranks(cfg: dict) -> int:
     return int(cfg["lammps"]["ranks"])
 
 
+def threads(cfg: dict) -> int:
+    """OpenMP threads per rank of every LAMMPS run (lammps.threads)."""
+    return int(cfg["lammps"]["threads"])
+
+
+def cpus(cfg: dict) -> int:
+    """Cores of one LAMMPS run: ranks x threads (a rule's `threads`)."""
+    return ranks(cfg) * threads(cfg)
+
+
+def ranks_for(cfg: dict, cores: int) -> int:
+    """The ranks a job starts on the `cores` Snakemake gave it (its `threads`, which
+    --cores may have lowered below ranks x threads): as many ranks of lammps.threads
+    threads as fit, at least one."""
+    return max(1, int(cores) // threads(cfg))
+
+
 def runtime_minutes(cfg: dict, stage: str, job: dict | str | None = None) -> int:
     """Wall-time limit of one job [min]: the cost model's prediction, with a safety factor.
 
@@ -54,8 +71,9 @@ def mem_mb(cfg: dict, stage: str, job=None) -> int:
 def job_resources(cfg: dict, stage: str, job=None) -> dict:
     """Snakemake resources of one LAMMPS job of `stage` ('prepare' or 'shear').
 
-    tasks = MPI ranks, one CPU each, all on one node (the rule's `threads`, which
-    set the rank count the job starts, are then the CPUs the job sees there).
+    tasks = MPI ranks, lammps.threads CPUs each, all on one node (the rule's `threads`,
+    ranks x threads, which set the rank count the job starts, are then the CPUs the
+    job sees there).
     With more than one rank the job is marked `mpi`: the SLURM executor then
     runs the job's Snakemake in the batch step itself (not inside `srun -n1`),
     and the runner starts the ranks with `srun` (see demtriax.env.mpi_launcher).
@@ -68,7 +86,7 @@ def job_resources(cfg: dict, stage: str, job=None) -> dict:
     n = ranks(cfg)
     res: dict = {
         "tasks": n,
-        "cpus_per_task": 1,
+        "cpus_per_task": threads(cfg),
         "nodes": 1,
         "mem_mb": mem_mb(cfg, stage, job),
         "runtime": runtime_minutes(cfg, stage, job),

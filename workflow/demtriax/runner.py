@@ -90,21 +90,25 @@ def run_lammps(script: Path, variables: dict, log: Path, lammps: dict,
                ranks: int | None = None, slurm: dict | None = None) -> tuple[float, float]:
     """Run a LAMMPS input script on `ranks` MPI ranks (default: lammps.ranks).
 
-    `lammps` is the stage's `lammps` settings (executable, ranks); `slurm` the
-    config's slurm section (how ranks are started inside a job).  Returns (wall
+    `lammps` is the stage's `lammps` settings (executable, ranks, threads: each rank runs
+    the pair style's force loop on that many OpenMP threads, OMP_NUM_THREADS); `slurm`
+    the config's slurm section (how ranks are started inside a job).  Returns (wall
     time, CPU time) [s]: the CPU time is user + system of the LAMMPS processes
     (all ranks, via the launcher), which other work sharing the machine disturbs
     less than the wall time.  Raises RunFailed with the cause.
     """
     lmp = env.lmp_executable(lammps["executable"])
     ranks = int(ranks or lammps["ranks"])
+    threads = int(lammps["threads"])
     cmd = [lmp, "-in", str(script), "-log", str(log), "-screen", "none", *lammps_vars(variables)]
     if ranks > 1:
-        cmd = [*env.mpi_launcher(ranks, slurm), *cmd]
+        cmd = [*env.mpi_launcher(ranks, slurm, threads=threads), *cmd]
+    environment = env.runtime_env()
+    environment["OMP_NUM_THREADS"] = str(threads)     # not the caller's: threads change digits
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with tempfile.TemporaryFile(mode="w+") as out:
-        proc = subprocess.Popen(cmd, env=env.runtime_env(), stdout=out, stderr=subprocess.STDOUT,
+        proc = subprocess.Popen(cmd, env=environment, stdout=out, stderr=subprocess.STDOUT,
                                 text=True)
         try:
             _, status, usage = os.wait4(proc.pid, 0)
@@ -349,7 +353,7 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
     ranks = int(ranks or s["lammps"]["ranks"])
 
     # the same run (settings, rank count and inputs) may continue from a checkpoint
-    fingerprint = {"settings": digest(s), "ranks": ranks,
+    fingerprint = {"settings": digest(s), "ranks": ranks,   # (threads are in the settings)
                    "preparation_mtime": Path(prep_restart).stat().st_mtime_ns,
                    "plugin_mtime": Path(plugin).stat().st_mtime_ns}
     stamp = workdir / "run.json"
@@ -417,14 +421,15 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
         # beside the measured CPU time (README "Cost model")
         "predicted_cpu_time_s": cost.run_cpu_seconds(
-            prep["n"], done["steps"] + int(start["steps"]), law.name, ranks),
+            prep["n"], done["steps"] + int(start["steps"]), law.name,
+            ranks * int(s["lammps"]["threads"])),
         "resumed": int(checkpoint is not None),
         "seed": s["seed"], "settings_digest": digest(s),
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": s["study"], "final_strain": sh["final_strain"],
         "n_particles": prep["n"], "d_min": prep["d_min"], "d_max": prep["d_max"],
         "r_min": r_min(s, prep["d_min"], crush),
-        "ranks": ranks, "cpu_model": env.cpu_model(),
+        "ranks": ranks, "threads": int(s["lammps"]["threads"]), "cpu_model": env.cpu_model(),
         "contact_law": f"pair triax/contact {' '.join(variables['pair_words'])}",
         "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
         "fix_triax_args": " ".join(variables["triax_words"]),

@@ -24,7 +24,8 @@ from . import registry
 from .config import canonical, get_dotted, set_dotted
 
 # the LAMMPS every stage runs with, and how
-LAMMPS_FIELDS = ("lammps.executable", "lammps.ranks", "lammps.neighbor", "lammps.skin_fraction")
+LAMMPS_FIELDS = ("lammps.executable", "lammps.ranks", "lammps.threads", "lammps.neighbor",
+                 "lammps.skin_fraction")
 # a replicate's sample: every sample field but the number of replicates (and its own seed)
 SAMPLE_FIELDS = ("sample.psd_mm", "sample.size_range_mm", "sample.n_particles",
                  "sample.cell_size", "sample.loose_solid_fraction", "material.density")

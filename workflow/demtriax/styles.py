@@ -64,11 +64,16 @@ def lammps_help(lmp: str) -> str:
                           check=True).stdout
 
 
+def installed_packages(help_text: str) -> list[str]:
+    """The packages that `lmp -h` lists as installed."""
+    m = re.search(r"Installed packages:\s*\n(.*?)\n\s*\n", help_text, re.S)
+    return m.group(1).split() if m else []
+
+
 def has_plugin_package(lmp: str, help_text: str | None = None) -> bool:
     """True if the LAMMPS executable `lmp` was built with the PLUGIN package."""
     out = lammps_help(lmp) if help_text is None else help_text
-    m = re.search(r"Installed packages:\s*\n(.*?)\n\s*\n", out, re.S)
-    return bool(m) and "PLUGIN" in m.group(1).split()
+    return "PLUGIN" in installed_packages(out)
 
 
 def cache_dir() -> Path:
@@ -112,7 +117,11 @@ def setup(lammps_dir: Path | None = None, compiler: str | None = None,
         raise FileNotFoundError(f"C++ compiler '{compiler or os.environ.get('CXX') or 'c++'}' "
                                 "not found: give --compiler")
     cxx = os.path.abspath(cxx)   # one spelling of it; symlinks kept (a wrapper needs its name)
-    cmake_args = [f"-DLAMMPS_DIR={lammps_dir}", f"-DCMAKE_CXX_COMPILER={cxx}", *cmake_args]
+    # the force loop's threads use the OpenMP runtime of the LAMMPS process (the plugin
+    # does not link one): only when LAMMPS has the OPENMP package, and so a runtime
+    openmp = "ON" if "OPENMP" in installed_packages(help_text) else "OFF"
+    cmake_args = [f"-DLAMMPS_DIR={lammps_dir}", f"-DCMAKE_CXX_COMPILER={cxx}",
+                  f"-DTRIAX_OPENMP={openmp}", *cmake_args]
     # the version lines of `lmp -h` (before its usage example, which names the executable)
     version = help_text.split("Usage example")[0].strip()
     files = [Path(exe).resolve(), *sorted(lammps_dir.glob("liblammps*")),

@@ -37,7 +37,7 @@ if BENCH_ACCURACY:
             f"{RES}/logs/bench-accuracy/sample-{{sample}}.log",
         wildcard_constraints:
             sample="|".join(re.escape(s) for s in ACC["samples"]),
-        threads: CFG["lammps"]["ranks"]
+        threads: dtx_res.cpus(CFG)
         resources:
             **dtx_res.job_resources(CFG, "prepare"),
         run:
@@ -77,7 +77,7 @@ if BENCH_ACCURACY:
                 case="|".join(re.escape(c) for c in _cases),
                 run="|".join(re.escape(r) for r in ACC_RUNS),
             priority: _priority
-            threads: CFG["lammps"]["ranks"]
+            threads: dtx_res.cpus(CFG)
             resources:
                 mem_mb=lambda wc: dtx_res.job_resources(ACC_CASES[wc.case]["config"], "shear",
                                                         ACC_RUNS[wc.run])["mem_mb"],

@@ -27,7 +27,7 @@ rule prepare:
         settings=lambda wc: settings_param(dtx_stages.prepare_settings(CFG, wc.prep)),
     log:
         f"{RES}/logs/r{{replicate}}/prepare-{{prep}}.log",
-    threads: CFG["lammps"]["ranks"]
+    threads: dtx_resources.cpus(CFG)
     resources:
         # ranks, CPUs, memory, wall time, partition/account (demtriax/resources.py)
         **dtx_resources.rule_resources(CFG, "prepare"),
@@ -35,4 +35,5 @@ rule prepare:
         from demtriax import runner
         runner.prepare(settings_of(params), Path(input.data), Path(input.info),
                        Path(input.plugin), Path(output.restart), Path(output.data),
-                       Path(output.info), Path(log[0]), ranks=threads, slurm=SLURM)
+                       Path(output.info), Path(log[0]),
+                       ranks=dtx_resources.ranks_for(CFG, threads), slurm=SLURM)

@@ -17,7 +17,7 @@ rule shear:
             dtx_stages.shear_settings(CFG, RUNS[wc.run], int(wc.replicate))),
     log:
         f"{RES}/logs/r{{replicate}}/{{run}}.log",
-    threads: CFG["lammps"]["ranks"]
+    threads: dtx_resources.cpus(CFG)
     resources:
         # ranks, CPUs, memory, wall time (per run), partition/account (demtriax/resources.py)
         **dtx_resources.rule_resources(CFG, "shear", RUNS),
@@ -25,4 +25,4 @@ rule shear:
         from demtriax import runner
         runner.shear(settings_of(params), Path(input.restart), Path(input.info),
                      Path(input.plugin), Path(output.nc), Path(output.series), Path(log[0]),
-                     ranks=threads, slurm=SLURM)
+                     ranks=dtx_resources.ranks_for(CFG, threads), slurm=SLURM)

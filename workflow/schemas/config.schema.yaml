@@ -36,6 +36,14 @@ properties:
         minimum: 1
         default: 1
         description: MPI ranks per LAMMPS run
+      threads:
+        type: integer
+        minimum: 1
+        default: 1
+        description: >
+          OpenMP threads per rank in the pair style's force loop (a run uses ranks x threads
+          cores; the rest of LAMMPS's step stays on one thread per rank). The digits of a
+          run depend on ranks and threads, its statistics do not.
       neighbor:
         enum: [bin, multi]
         default: bin
