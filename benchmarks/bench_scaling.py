@@ -2,7 +2,7 @@
 """Parallel speed-up of a shear run on the full-scale scene: ranks x threads layouts.
 
     .venv/bin/python benchmarks/bench_scaling.py [--steps 3000] [--repeats 2]
-        [--neighbor bin|multi] [--layouts 1x1,2x1,1x2]
+        [--neighbor bin|multi] [--layouts 1x1,2x1,1x2] [--plugin PATH]
 
 The scene is the paper's: 28,309 spheres on the project's grading curve (0.1-1.0 mm),
 G = 29 GPa, isotropically compressed to 150 kPa with mu = 0 by the workflow's own
@@ -108,11 +108,13 @@ def loop_time(ranks: int, threads: int, variables: dict) -> dict:
     text = log.read_text()
     times = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps", text)
     t, procs, steps = times[-1]
-    assert int(procs) == ranks and int(steps) == variables["steps"], times
+    # (LAMMPS counts ranks x threads as its procs)
+    assert int(procs) == ranks * threads and int(steps) == variables["steps"], times
     assert f"MPI tasks x {threads} OpenMP threads" in text, f"not {ranks}x{threads}"
     last = text[text.rindex("MPI task timing breakdown"):]
+    # section | min | avg | max | ... (Other has only avg)
     sections = {m.group(1): float(m.group(2))
-                for m in re.finditer(r"^(\w+)\s+\|\s+\S+\s+\|\s+(\S+)\s+\|", last, re.M)}
+                for m in re.finditer(r"^(\w+)\s+\|[^|]*\|\s+(\S+)\s+\|", last, re.M)}
     return {"loop": float(t), **sections}
 
 
@@ -133,12 +135,14 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--neighbor", choices=["bin", "multi"], default="bin")
     ap.add_argument("--layouts", default="1x1,2x1,1x2", help="ranks x threads, comma-separated")
+    ap.add_argument("--plugin", type=Path, default=PLUGIN,
+                    help="the plugin to time (default: the checkout's build)")
     a = ap.parse_args(argv)
     todo = layouts(a.layouts)
     cfg = scene_config()
     dense, info = prepared_scene(cfg)
     dt = study.run_timestep(cfg, info["d_min"], 2.9e10)
-    variables = {"data": str(dense), "plugin": str(PLUGIN), "lmpdir": str(LMPDIR),
+    variables = {"data": str(dense), "plugin": str(a.plugin.resolve()), "lmpdir": str(LMPDIR),
                  "mu": 0.25, "neigh": a.neighbor, "skin": 0.3 * info["d_min"], "dt": dt,
                  "G": 2.9e10, "nu": 0.2, "steps": a.steps,
                  "pair_words": registry.pair_words("smooth", cfg),

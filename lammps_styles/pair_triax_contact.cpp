@@ -325,17 +325,21 @@ void PairTriaxContact::grow_thread_buffers(int nthr, int nall)
      contiguous storage.
 ------------------------------------------------------------------------- */
 
-template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
+/* the atoms ilist[ii0..ii1) with both passes, forces and torques into fo and to: the
+   contacts of these atoms are listed from cl (room for their neighbour entries).  A
+   function of its own (not a lambda capturing eval's locals): its pointers stay in
+   registers, where a capture's would be reloaded after every store of a contact flag */
+
+template <int ROUGH, int AFFINE, int TALLY>
+void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *const to,
+                                  int *const cl, int &ncontact, int &nslide)
 {
   const double *const x = atom->x[0];
   const double *const v = atom->v[0];
   const double *const omega = atom->omega[0];
-  double *const f = atom->f[0];
-  double *const torque = atom->torque[0];
   const double *const radius = atom->radius;
   const int nlocal = atom->nlocal;
 
-  const int inum = list->inum;
   const int *const ilist = list->ilist;
   const int *const numneigh = list->numneigh;
   int **const firstneigh = list->firstneigh;
@@ -360,8 +364,168 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
 
   constexpr int ES = FixTriaxContactHistory::ESTRIDE;
 
-  // pass 1, all atoms: which neighbours touch (branch-free), into one list of
-  // contacts (i, j, entry); opened contacts lose their history
+  int nc = 0;
+  for (int ii = ii0; ii < ii1; ii++) {
+    const int i = ilist[ii];
+    const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
+    const double radi = radius[i];
+    const int *const jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    const int k0 = offset[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = xi - x[3 * j];
+      const double dely = yi - x[3 * j + 1];
+      const double delz = zi - x[3 * j + 2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radi + radius[j];
+      const int in = rsq < radsum * radsum;
+      const int k = k0 + jj;
+      int *const cnd = cl + 3 * nc;
+      cnd[0] = i;
+      cnd[1] = j;
+      cnd[2] = k;
+      nc += in;
+      if (touchall[k] > in) {    // the contact opened: it loses its history
+        double *const h = ftall + ES * k;
+        h[0] = h[1] = h[2] = h[3] = 0.0;
+      }
+      touchall[k] = (unsigned char) in;
+    }
+  }
+  ncontact = nc;
+
+  // pass 2: one flat loop over the contacts
+  for (int c = 0; c < nc; c++) {
+    const int i = cl[3 * c];
+    const int j = cl[3 * c + 1];
+    double *const h = ftall + ES * cl[3 * c + 2];
+    {
+      const double delx = x[3 * i] - x[3 * j];
+      const double dely = x[3 * i + 1] - x[3 * j + 1];
+      const double delz = x[3 * i + 2] - x[3 * j + 2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radi = radius[i];
+      const double radj = radius[j];
+      const double radsum = radi + radj;
+      const double r = sqrt(rsq);
+      const double inv = 1.0 / (r * radsum);    // one division for 1/r and 1/(R_i+R_j)
+      const double rinv = radsum * inv;
+      const double delta = radsum - r;
+      const double reff = radi * radj * (r * inv);
+      const double nx = rinv * delx, ny = rinv * dely, nz = rinv * delz;
+
+      double dfn, kt;
+      const double fn = TriaxLaw::normal_law<ROUGH>(m, tab, delta, reff, dfn, kt);
+      const double fscrit = mu * fn;
+
+      double h1 = 0.0, h2 = 0.0, h3 = 0.0;
+      if (friction) {
+        h1 = h[0];
+        h2 = h[1];
+        h3 = h[2];
+        if (hist_update) {
+          // relative velocity at the contact, with the cell's streaming velocity
+          double vr1 = v[3 * i] - v[3 * j];
+          double vr2 = v[3 * i + 1] - v[3 * j + 1];
+          double vr3 = v[3 * i + 2] - v[3 * j + 2];
+          if (AFFINE) {
+            vr1 += rate0 * delx;
+            vr2 += rate1 * dely;
+            vr3 += rate2 * delz;
+          }
+          const double vnnr = vr1 * nx + vr2 * ny + vr3 * nz;
+          const double wr1 = radi * omega[3 * i] + radj * omega[3 * j];
+          const double wr2 = radi * omega[3 * i + 1] + radj * omega[3 * j + 1];
+          const double wr3 = radi * omega[3 * i + 2] + radj * omega[3 * j + 2];
+          const double vtr1 = (vr1 - vnnr * nx) - (wr2 * nz - wr3 * ny);
+          const double vtr2 = (vr2 - vnnr * ny) - (wr3 * nx - wr1 * nz);
+          const double vtr3 = (vr3 - vnnr * nz) - (wr1 * ny - wr2 * nx);
+
+          // rotate the stored force onto the new tangent plane, keeping |F_t|:
+          // factor 1/sqrt(1-e), e = (F.n)^2/|F|^2 (~1e-10 per step), by its series
+          const double rsht = h1 * nx + h2 * ny + h3 * nz;
+          if (fabs(rsht) > EPSILON * fscrit) {
+            const double rn = rsht * h[3];
+            const double e = rn * rn;
+            double scale;
+            if (e < 1e-6) {
+              scale = 1.0 + e * (0.5 + 0.375 * e);
+            } else {
+              const double shr2 = h1 * h1 + h2 * h2 + h3 * h3;
+              const double p1 = h1 - rsht * nx, p2 = h2 - rsht * ny, p3 = h3 - rsht * nz;
+              const double prj2 = p1 * p1 + p2 * p2 + p3 * p3;
+              scale = (prj2 > 0.0) ? sqrt(shr2 / prj2) : 0.0;
+            }
+            h1 = (h1 - rsht * nx) * scale;
+            h2 = (h2 - rsht * ny) * scale;
+            h3 = (h3 - rsht * nz) * scale;
+          }
+          // incremental elastic update
+          const double inc = -kt * dt;
+          h1 += inc * vtr1;
+          h2 += inc * vtr2;
+          h3 += inc * vtr3;
+        }
+
+        // Coulomb cap, branch-free (many contacts slide while shearing):
+        // ratio = 1 when |F_t| <= mu F_n
+        const double mag = sqrt(h1 * h1 + h2 * h2 + h3 * h3);
+        nslide += mag > fscrit;
+        if (hist_update) {
+          const double hi = (mag > fscrit ? mag : fscrit) + 1e-300;
+          const double lo = (mag < fscrit ? mag : fscrit) + 1e-300;
+          store_scaled(h, h1, h2, h3, fscrit / hi, 1.0 / lo);    // 1/|F_t|: huge, unused, at F_t = 0
+        } else if (mag > fscrit * (1.0 + 1e-12)) {
+          // the setup evaluation (start of a run) caps, as stock does, but only a
+          // force that exceeds mu F_n by more than rounding (mu lowered between
+          // runs): re-capping an already capped force would change its last bits,
+          // and a run split in pieces or restarted would not continue exactly as
+          // an unbroken one
+          store_scaled(h, h1, h2, h3, fscrit / mag, 1.0 / fscrit);
+        }
+      } else {
+        h[0] = h[1] = h[2] = h[3] = 0.0;    // mu = 0 caps F_t at zero
+      }
+
+      const double fx = fn * nx + h1;
+      const double fy = fn * ny + h2;
+      const double fz = fn * nz + h3;
+      const double c1 = nz * h2 - ny * h3;    // -(n x F_t)
+      const double c2 = nx * h3 - nz * h1;
+      const double c3 = ny * h1 - nx * h2;
+      const double di = radi - 0.5 * delta;
+      const double dj = radj - 0.5 * delta;
+
+      fo[3 * i] += fx;
+      fo[3 * i + 1] += fy;
+      fo[3 * i + 2] += fz;
+      to[3 * i] += di * c1;
+      to[3 * i + 1] += di * c2;
+      to[3 * i + 2] += di * c3;
+      fo[3 * j] -= fx;
+      fo[3 * j + 1] -= fy;
+      fo[3 * j + 2] -= fz;
+      to[3 * j] += dj * c1;
+      to[3 * j + 1] += dj * c2;
+      to[3 * j + 2] += dj * c3;
+
+      if (TALLY) ev_tally_xyz(i, j, nlocal, 1, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
+    }
+  }
+
+}
+
+template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
+{
+  double *const f = atom->f[0];
+  double *const torque = atom->torque[0];
+  const int inum = list->inum;
+  const int *const ilist = list->ilist;
+  const int *const numneigh = list->numneigh;
+  const int *const offset = history->offset;
+
+  // room for pass 1's list of contacts (i, j, entry): one per neighbour entry
   const int nentry = inum ? offset[ilist[inum - 1]] + numneigh[ilist[inum - 1]] : 0;
   if (nentry > maxcand) {
     maxcand = nentry + nentry / 4 + 64;
@@ -369,166 +533,10 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
     memory->create(cand, 3 * maxcand, "pair:cand");
   }
 
-  // the atoms ilist[ii0..ii1) with both passes, forces into fo and to: the contacts
-  // of these atoms are listed from cl (room for their neighbour entries)
-  auto chunk = [&](int ii0, int ii1, double *const fo, double *const to, int *const cl,
-                   int &ncontact, int &nslide) {
-    int nc = 0;
-    for (int ii = ii0; ii < ii1; ii++) {
-      const int i = ilist[ii];
-      const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
-      const double radi = radius[i];
-      const int *const jlist = firstneigh[i];
-      const int jnum = numneigh[i];
-      const int k0 = offset[i];
-      for (int jj = 0; jj < jnum; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        const double delx = xi - x[3 * j];
-        const double dely = yi - x[3 * j + 1];
-        const double delz = zi - x[3 * j + 2];
-        const double rsq = delx * delx + dely * dely + delz * delz;
-        const double radsum = radi + radius[j];
-        const int in = rsq < radsum * radsum;
-        const int k = k0 + jj;
-        int *const cnd = cl + 3 * nc;
-        cnd[0] = i;
-        cnd[1] = j;
-        cnd[2] = k;
-        nc += in;
-        if (touchall[k] > in) {    // the contact opened: it loses its history
-          double *const h = ftall + ES * k;
-          h[0] = h[1] = h[2] = h[3] = 0.0;
-        }
-        touchall[k] = (unsigned char) in;
-      }
-    }
-    ncontact = nc;
-
-    // pass 2: one flat loop over the contacts
-    for (int c = 0; c < nc; c++) {
-      const int i = cl[3 * c];
-      const int j = cl[3 * c + 1];
-      double *const h = ftall + ES * cl[3 * c + 2];
-      {
-        const double delx = x[3 * i] - x[3 * j];
-        const double dely = x[3 * i + 1] - x[3 * j + 1];
-        const double delz = x[3 * i + 2] - x[3 * j + 2];
-        const double rsq = delx * delx + dely * dely + delz * delz;
-        const double radi = radius[i];
-        const double radj = radius[j];
-        const double radsum = radi + radj;
-        const double r = sqrt(rsq);
-        const double inv = 1.0 / (r * radsum);    // one division for 1/r and 1/(R_i+R_j)
-        const double rinv = radsum * inv;
-        const double delta = radsum - r;
-        const double reff = radi * radj * (r * inv);
-        const double nx = rinv * delx, ny = rinv * dely, nz = rinv * delz;
-
-        double dfn, kt;
-        const double fn = TriaxLaw::normal_law<ROUGH>(m, tab, delta, reff, dfn, kt);
-        const double fscrit = mu * fn;
-
-        double h1 = 0.0, h2 = 0.0, h3 = 0.0;
-        if (friction) {
-          h1 = h[0];
-          h2 = h[1];
-          h3 = h[2];
-          if (hist_update) {
-            // relative velocity at the contact, with the cell's streaming velocity
-            double vr1 = v[3 * i] - v[3 * j];
-            double vr2 = v[3 * i + 1] - v[3 * j + 1];
-            double vr3 = v[3 * i + 2] - v[3 * j + 2];
-            if (AFFINE) {
-              vr1 += rate0 * delx;
-              vr2 += rate1 * dely;
-              vr3 += rate2 * delz;
-            }
-            const double vnnr = vr1 * nx + vr2 * ny + vr3 * nz;
-            const double wr1 = radi * omega[3 * i] + radj * omega[3 * j];
-            const double wr2 = radi * omega[3 * i + 1] + radj * omega[3 * j + 1];
-            const double wr3 = radi * omega[3 * i + 2] + radj * omega[3 * j + 2];
-            const double vtr1 = (vr1 - vnnr * nx) - (wr2 * nz - wr3 * ny);
-            const double vtr2 = (vr2 - vnnr * ny) - (wr3 * nx - wr1 * nz);
-            const double vtr3 = (vr3 - vnnr * nz) - (wr1 * ny - wr2 * nx);
-
-            // rotate the stored force onto the new tangent plane, keeping |F_t|:
-            // factor 1/sqrt(1-e), e = (F.n)^2/|F|^2 (~1e-10 per step), by its series
-            const double rsht = h1 * nx + h2 * ny + h3 * nz;
-            if (fabs(rsht) > EPSILON * fscrit) {
-              const double rn = rsht * h[3];
-              const double e = rn * rn;
-              double scale;
-              if (e < 1e-6) {
-                scale = 1.0 + e * (0.5 + 0.375 * e);
-              } else {
-                const double shr2 = h1 * h1 + h2 * h2 + h3 * h3;
-                const double p1 = h1 - rsht * nx, p2 = h2 - rsht * ny, p3 = h3 - rsht * nz;
-                const double prj2 = p1 * p1 + p2 * p2 + p3 * p3;
-                scale = (prj2 > 0.0) ? sqrt(shr2 / prj2) : 0.0;
-              }
-              h1 = (h1 - rsht * nx) * scale;
-              h2 = (h2 - rsht * ny) * scale;
-              h3 = (h3 - rsht * nz) * scale;
-            }
-            // incremental elastic update
-            const double inc = -kt * dt;
-            h1 += inc * vtr1;
-            h2 += inc * vtr2;
-            h3 += inc * vtr3;
-          }
-
-          // Coulomb cap, branch-free (many contacts slide while shearing):
-          // ratio = 1 when |F_t| <= mu F_n
-          const double mag = sqrt(h1 * h1 + h2 * h2 + h3 * h3);
-          nslide += mag > fscrit;
-          if (hist_update) {
-            const double hi = (mag > fscrit ? mag : fscrit) + 1e-300;
-            const double lo = (mag < fscrit ? mag : fscrit) + 1e-300;
-            store_scaled(h, h1, h2, h3, fscrit / hi, 1.0 / lo);    // 1/|F_t|: huge, unused, at F_t = 0
-          } else if (mag > fscrit * (1.0 + 1e-12)) {
-            // the setup evaluation (start of a run) caps, as stock does, but only a
-            // force that exceeds mu F_n by more than rounding (mu lowered between
-            // runs): re-capping an already capped force would change its last bits,
-            // and a run split in pieces or restarted would not continue exactly as
-            // an unbroken one
-            store_scaled(h, h1, h2, h3, fscrit / mag, 1.0 / fscrit);
-          }
-        } else {
-          h[0] = h[1] = h[2] = h[3] = 0.0;    // mu = 0 caps F_t at zero
-        }
-
-        const double fx = fn * nx + h1;
-        const double fy = fn * ny + h2;
-        const double fz = fn * nz + h3;
-        const double c1 = nz * h2 - ny * h3;    // -(n x F_t)
-        const double c2 = nx * h3 - nz * h1;
-        const double c3 = ny * h1 - nx * h2;
-        const double di = radi - 0.5 * delta;
-        const double dj = radj - 0.5 * delta;
-
-        fo[3 * i] += fx;
-        fo[3 * i + 1] += fy;
-        fo[3 * i + 2] += fz;
-        to[3 * i] += di * c1;
-        to[3 * i + 1] += di * c2;
-        to[3 * i + 2] += di * c3;
-        fo[3 * j] -= fx;
-        fo[3 * j + 1] -= fy;
-        fo[3 * j + 2] -= fz;
-        to[3 * j] += dj * c1;
-        to[3 * j + 1] += dj * c2;
-        to[3 * j + 2] += dj * c3;
-
-        if (TALLY) ev_tally_xyz(i, j, nlocal, 1, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
-      }
-    }
-
-  };
-
   int ncontact = 0, nslide = 0;
   const int nthr = threads_for(TALLY);
   if (nthr <= 1) {
-    chunk(0, inum, f, torque, cand, ncontact, nslide);
+    eval_atoms<ROUGH, AFFINE, TALLY>(0, inum, f, torque, cand, ncontact, nslide);
   } else {
     // threads: atoms split by neighbour entries; thread 0 adds into f and torque,
     // the others into their own zeroed buffers, summed in after the loop (and left
@@ -556,7 +564,9 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
       double *const fo = t ? buf + (long) (t - 1) * stride : f;
       double *const to = t ? fo + 3 * tbuf_atoms : torque;
       int nct = 0, nsl = 0;
-      if (ii1 > ii0) chunk(ii0, ii1, fo, to, cand + 3 * (long) offset[ilist[ii0]], nct, nsl);
+      if (ii1 > ii0)
+        eval_atoms<ROUGH, AFFINE, TALLY>(ii0, ii1, fo, to, cand + 3 * (long) offset[ilist[ii0]],
+                                         nct, nsl);
       ncontact += nct;
       nslide += nsl;
 #if defined(_OPENMP)

@@ -120,6 +120,8 @@ class PairTriaxContact : public Pair {
   int threads_for(int) const;
   void grow_thread_buffers(int, int);
   template <int ROUGH, int AFFINE, int TALLY> void eval();
+  template <int ROUGH, int AFFINE, int TALLY>
+  void eval_atoms(int, int, double *, double *, int *, int &, int &);
 };
 
 }    // namespace LAMMPS_NS
