@@ -170,9 +170,10 @@ def changed_configs():
 def test_every_field_reruns_exactly_its_readers(done_study):
     base, cases = changed_configs()
     untested = [k for k, raw in cases if raw is None]
-    # fields without another valid value in this study (n_particles <-> cell_size)
-    assert set(untested) <= {"sample.cell_size", "sample.n_particles", "runs.crushing.method"}, \
-        untested
+    # fields without another valid value in this study (n_particles <-> cell_size; the
+    # user's own files, which tests/unit/test_inputs.py and test_own_inputs.py cover)
+    assert set(untested) <= {"sample.cell_size", "sample.n_particles", "runs.crushing.method",
+                             "sample.psd_csv", "sample.data_file"}, untested
     cases = [(k, raw) for k, raw in cases if raw is not None]
     assert len(cases) > 60
     with ThreadPoolExecutor(max_workers=2) as pool:

@@ -152,7 +152,9 @@ def predict_preparation(cfg: dict, prep_id: str) -> dict:
     dt = run_timestep(cfg, sample_psd(cfg).d_min, prep["shear_modulus"],
                       fraction=st["timestep_fraction"])
     # per-axis log strain from the loose to a dense solid fraction, at the rate cap
-    strain = math.log(DENSE_SOLID_FRACTION / cfg["sample"]["loose_solid_fraction"]) / 3.0
+    # (a user's sample already denser than that has no compression in the model, only checks)
+    strain = max(0.0, math.log(DENSE_SOLID_FRACTION / cfg["sample"]["loose_solid_fraction"])
+                 / 3.0)
     steps = (steps_for_strain(strain, st["max_rate"], dt)
              + PREPARATION_SETTLE_CHECKS * st["check_every"])
     n = particles(cfg)

@@ -197,10 +197,16 @@ def make_sample(s: dict, out_data: Path, out_json: Path) -> dict:
     the data file and its grading."""
     smp = s["sample"]
     psd = sample_psd(s)
-    rng = np.random.default_rng(s["seed"])
-    loose = make_loose_sample(psd, rng, n_particles=smp["n_particles"],
-                              cell_size=smp["cell_size"],
-                              loose_solid_fraction=smp["loose_solid_fraction"])
+    if smp["data_file"] is not None:        # the user's own sample (demtriax.inputs)
+        from .inputs import read_data_file  # noqa: PLC0415
+
+        loose = read_data_file(smp["data_file"], s["material"]["density"],
+                               smp["data_file_max_overlap"])
+    else:
+        rng = np.random.default_rng(s["seed"])
+        loose = make_loose_sample(psd, rng, n_particles=smp["n_particles"],
+                                  cell_size=smp["cell_size"],
+                                  loose_solid_fraction=smp["loose_solid_fraction"])
     write_lammps_data(out_data, loose, s["material"]["density"])
     stats = asdict(grading_stats(loose.diameters))
     info = {**stats, "n": loose.n, "loose_cell_size": loose.cell_size,

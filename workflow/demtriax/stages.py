@@ -28,7 +28,8 @@ LAMMPS_FIELDS = ("lammps.executable", "lammps.ranks", "lammps.threads", "lammps.
                  "lammps.skin_fraction")
 # a replicate's sample: every sample field but the number of replicates (and its own seed)
 SAMPLE_FIELDS = ("sample.psd_mm", "sample.size_range_mm", "sample.n_particles",
-                 "sample.cell_size", "sample.loose_solid_fraction", "material.density")
+                 "sample.cell_size", "sample.loose_solid_fraction", "sample.data_file",
+                 "sample.data_file_max_overlap", "material.density")
 # compressing to a stationary state (the stress of a preparation is preparation's own
 # confining_stress; a drained or constant-p' run consolidates to its stress with the same)
 STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
@@ -60,6 +61,10 @@ def sample_settings(cfg: dict, replicate: int) -> dict:
     from .study import replicate_seed  # noqa: PLC0415
 
     out = restrict(cfg, SAMPLE_FIELDS)
+    if cfg["sample"]["data_file"] is not None:     # its contents, not only its name
+        from .inputs import file_digest  # noqa: PLC0415
+
+        out["data_file_sha256"] = file_digest(cfg["sample"]["data_file"])
     out["seed"] = replicate_seed(cfg, replicate)
     out["replicate"] = int(replicate)
     return out

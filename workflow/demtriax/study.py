@@ -41,6 +41,37 @@ def sample_psd(cfg: dict):
     return psd
 
 
+def _user_inputs(cfg: dict) -> None:
+    """The grading from psd_csv or data_file (demtriax.inputs), written into psd_mm; with
+    data_file also the particle count and the file's solid fraction."""
+    from . import inputs  # noqa: PLC0415
+
+    smp = cfg["sample"]
+    given = [k for k in ("psd_mm", "psd_csv", "data_file") if smp[k] is not None]
+    if len(given) != 1:
+        raise ConfigError("sample: give exactly one of psd_mm, psd_csv (a sieve-curve CSV) or "
+                          f"data_file (your own sample), got {', '.join(given) or 'none'}")
+    if smp["psd_csv"] is not None:
+        smp["psd_mm"] = inputs.read_sieve_csv(smp["psd_csv"])
+    elif smp["data_file"] is not None:
+        clash = [k for k in ("n_particles", "cell_size", "loose_solid_fraction",
+                             "size_range_mm") if smp[k] is not None]
+        if clash:
+            raise ConfigError(f"sample.data_file: {', '.join(clash)} come(s) from the data file; "
+                              "leave them out")
+        if smp["replicates"] != 1:
+            raise ConfigError(f"sample.replicates: {smp['replicates']} replicates of one data "
+                              "file would be the same sample; with data_file it must be 1")
+        own = inputs.read_data_file(smp["data_file"], cfg["material"]["density"],
+                                    smp["data_file_max_overlap"])
+        smp["psd_mm"] = inputs.psd_points(own.diameters)
+        smp["n_particles"] = own.n
+        smp["loose_solid_fraction"] = own.solid_fraction
+    if smp["loose_solid_fraction"] is None:
+        raise ConfigError("sample.loose_solid_fraction: required (the solid fraction of the "
+                          "generated loose packing, at most 0.45)")
+
+
 def _derived_defaults(cfg: dict) -> None:
     """Defaults that follow from other fields (the schema says which), written in."""
     for p in registry.targeted_paths():
@@ -109,6 +140,7 @@ def load_config(source: dict | str | Path) -> dict:
     """Read (if a path), fill every default, validate; returns the complete config."""
     raw = read_yaml(source) if isinstance(source, (str, Path)) else source
     cfg = complete(raw)
+    _user_inputs(cfg)
     _derived_defaults(cfg)
     _check_semantics(cfg)
     return cfg

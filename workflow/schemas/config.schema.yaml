@@ -67,17 +67,26 @@ properties:
   sample:
     type: object
     additionalProperties: false
-    required: [psd_mm, loose_solid_fraction]
     properties:
       psd_mm:
-        type: array
+        type: [array, "null"]
+        default: null
         minItems: 2
         items:
           type: array
           minItems: 2
           maxItems: 2
           items: {type: number}
-        description: "(diameter [mm], percent passing by mass) points, log-linear between them"
+        description: "(diameter [mm], percent passing by mass) points, log-linear between them; give it, psd_csv or data_file"
+      psd_csv:
+        type: [string, "null"]
+        default: null
+        description: "a sieve curve as a CSV file (header diameter_mm,percent_passing; a row per sieve; path relative to the working directory), read into psd_mm when the config is loaded (demtriax.inputs)"
+      data_file:
+        type: [string, "null"]
+        default: null
+        description: "your own sample: a LAMMPS data file for atom_style sphere (id type diameter density x y z, SI units) in a cubic box, periodic; it replaces the generated loose packing (replicates 1; its grading and count become psd_mm and n_particles; no n_particles, cell_size, loose_solid_fraction or size_range_mm then)"
+      data_file_max_overlap: {type: number, minimum: 0, maximum: 1, default: 0.05, description: "the largest overlap of two spheres of data_file, as a fraction of the smaller radius (periodic images included), that it may have"}
       size_range_mm:
         type: [array, "null"]
         default: null
@@ -87,7 +96,7 @@ properties:
         description: "truncate the PSD to [d_lo, d_hi] mm for a reduced-scale scene"
       n_particles: {type: [integer, "null"], minimum: 10, default: null, description: "number of particles (give it or cell_size)"}
       cell_size: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "dense cell side [m] (instead of n_particles)"}
-      loose_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.45}
+      loose_solid_fraction: {type: [number, "null"], exclusiveMinimum: 0, maximum: 0.45, default: null, description: "solid fraction of the generated loose packing (required unless data_file; with data_file the file's)"}
       replicates: {type: integer, minimum: 1, maximum: 1000, default: 1, description: "replicate samples K: every run once per replicate, replicate k placed with seed + k"}
   preparation:
     type: object
