@@ -125,6 +125,8 @@ def other_value(key: str, value, node: dict):
         return {"bm.max_dilatancy_rate": [0.1],
                 "bm.stored_decay_strain": [1e-3]}.get(key, [value + "x"])
     if isinstance(value, list):
+        if not value:
+            return {"shear.dump_strains": [[0.01]]}.get(key, [])
         if value and isinstance(value[0], list):           # psd points
             out = copy.deepcopy(value)
             out[-1][0] *= 0.95

@@ -319,6 +319,9 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
             dt),
         "series": str(workdir / "series.txt"),
         "workdir": str(workdir),
+        # particle and contact dumps at these strains (shear_stage.lmp), 1e300 the end mark
+        "dump_list": [*sorted(float(e) for e in sh["dump_strains"]), 1e300],
+        "dump_dir": str(workdir / "dumps"),
         # stopping at critical state: the check at each checkpoint (cs_check.lmp), from
         # cs_min_strain on
         "stop_at_cs": int(bool(sh["stop_at_cs"])),
@@ -456,6 +459,12 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
                       rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"],
                       crushing={"workdir": workdir, "series": workdir / "crush.txt",
                                 "psd_strains": s["crushing"]["psd_strains"]} if crush else None)
+    dumps = workdir / "dumps"
+    if sh["dump_strains"]:
+        final_dumps = Path(out_nc).with_suffix(".dumps")
+        shutil.rmtree(final_dumps, ignore_errors=True)
+        if dumps.is_dir():
+            os.replace(dumps, final_dumps)
     os.replace(series_path, out_series)
     shutil.rmtree(workdir, ignore_errors=True)
     return meta

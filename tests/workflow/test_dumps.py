@@ -1,0 +1,67 @@
+"""Particle and contact dumps at chosen strains (shear.dump_strains): LAMMPS dump files that
+OVITO reads, with every particle and every touching pair, consistent with each other."""
+import numpy as np
+
+import tiny_study as tiny
+
+RUN = "cv-smooth-G1e8"
+CONFIG = tiny.config(
+    "dumps", 4, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
+    shear={"final_strain": 0.004, "output_strain": 0.001, "dump_strains": [0.0, 0.0025]})
+
+
+def read_dump(path):
+    """(timestep, box lengths, column names, rows) of a one-snapshot LAMMPS text dump."""
+    lines = path.read_text().splitlines()
+    assert lines[0] == "ITEM: TIMESTEP"
+    step = int(lines[1])
+    i = lines.index(next(line for line in lines if line.startswith("ITEM: BOX BOUNDS")))
+    box = np.array([[float(v) for v in lines[i + k].split()[:2]] for k in (1, 2, 3)])
+    header = next(k for k, line in enumerate(lines) if line.startswith(("ITEM: ATOMS",
+                                                                         "ITEM: ENTRIES")))
+    cols = lines[header].split()[2:]
+    rows = np.array([[float(v) for v in line.split()] for line in lines[header + 1:]])
+    return step, box[:, 1] - box[:, 0], cols, rows
+
+
+def test_dumps_at_the_chosen_strains(tmp_path):
+    work = tiny.study_dir(tmp_path, CONFIG)
+    tiny.snakemake(work, "--cores", "1", f"results/dumps/runs/{RUN}/r0.nc")
+    folder = work / "results" / "dumps" / "runs" / RUN / "r0.dumps"
+    names = sorted(p.name for p in folder.iterdir())
+    # the first output at or past each strain: the start, and the output at 0.003 (the
+    # first step past it)
+    strains = sorted({n.split("_")[1][:-5] for n in names})
+    assert names == sorted(f"{kind}_{e}.dump" for kind in ("contacts", "particles")
+                           for e in strains), names
+    assert float(strains[0]) == 0.0 and 0.003 <= float(strains[1]) < 0.0031, strains
+    assert not (work / "results" / "dumps" / "runs" / RUN / "r0.work").exists()
+    for eps in strains:
+        step, side, cols, atoms = read_dump(folder / f"particles_{eps}.dump")
+        assert cols == "id type radius x y z vx vy vz fx fy fz omegax omegay omegaz".split()
+        assert atoms.shape == (180, 15) and np.all(atoms[:, 2] > 0)
+        cstep, _, ccols, pairs = read_dump(folder / f"contacts_{eps}.dump")
+        assert cstep == step
+        assert ccols == "index atom1 atom2 overlap fn ft ftx fty ftz".split()
+        assert len(pairs) > 200 and np.all(pairs[:, 3] > 0) and np.all(pairs[:, 4] > 0)
+        # every contact's overlap from the particle dump's positions (10 significant
+        # digits); across the periodic boundary the step used its ghost images from before
+        # the step's box change (fix triax), which moves them by rate x dt x L at most
+        by_id = {int(a[0]): a for a in atoms}
+        inside = across = 0
+        for row in pairs:
+            a, b = by_id[int(row[1])], by_id[int(row[2])]
+            d = a[3:6] - b[3:6]
+            wrapped = np.any(np.abs(d) > side / 2)
+            d -= side * np.round(d / side)
+            err = abs(row[3] - (a[2] + b[2] - np.linalg.norm(d)))
+            assert err < (1e-3 if wrapped else 1e-8) * a[2], (row, err, wrapped)
+            across += wrapped
+            inside += not wrapped
+        assert inside > 100 and across > 10
+        if eps == strains[1]:    # sheared with friction: tangential forces, at most mu F_n
+            # (F_t is the step's, capped with the step's F_n; F_n is recomputed at the
+            # positions after the step, lower where a contact unloads)
+            assert np.any(pairs[:, 5] > 0)
+            ratio = pairs[:, 5] / (0.25 * pairs[:, 4])
+            assert np.quantile(ratio, 0.5) < 0.95 and np.quantile(ratio, 0.95) < 1.02
