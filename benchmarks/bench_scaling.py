@@ -6,8 +6,9 @@
 
 The scene is the paper's: 28,309 spheres on the project's grading curve (0.1-1.0 mm),
 G = 29 GPa, isotropically compressed to 150 kPa with mu = 0 by the workflow's own
-stages (demtriax.runner.make_sample and prepare, on 2 ranks; its creep only brought
-below 6 /s, see scene_config; cached in build/bench/scaling/, delete it to rebuild).  The timed part is a CV shear at 1 /s with
+stages (demtriax.runner.make_sample and prepare, on 2 ranks; its creep and kinetic energy
+only brought below limits far above the paper study's, see scene_config; cached in
+build/bench/scaling/, delete it to rebuild).  The timed part is a CV shear at 1 /s with
 mu = 0.25 and pair triax/contact (the production law), the same number of steps for every
 layout, in one run of this script on one machine.  A layout RxT is R MPI ranks of T
 OpenMP threads each (lammps.threads: the pair style's force loop runs on T threads;
@@ -66,12 +67,11 @@ def scene_config() -> dict:
     cfg["study"] = "bench-scaling"
     cfg["lammps"] = {"ranks": 2, "neighbor": "multi"}
     cfg["preparation"]["max_rate"] = 2000.0
-    # a dense packing on its stress target is all the timing needs: the creep of e is let
-    # fall only below 6 /s (creep_tolerance 3 over the 0.5 s of the paper's shear), not to
-    # the paper study's 2e-4 /s, which 28k spheres at mu = 0 do not reach in 130k steps
-    # (still 2.1 /s there, falling about as 1/steps); the kinetic energy only below 1e7 x
-    # the paper study's limit (ke_tolerance 1e5 instead of 0.01: 6.5e-6 J instead of
-    # 6.5e-13 J at its 0.5 /s; the packing still had 1.5e-6 J after 86k steps)
+    # a packing on its stress target is all the timing needs: the creep of e is let fall
+    # only below 17 /s (creep_tolerance 3 over the 0.18 s of the paper's shear at its start
+    # rate, 1.45 /s) and the kinetic energy below 2.1e-5 J (ke_tolerance 1e5), not to the
+    # paper study's 5.5e-4 /s and 2.1e-12 J, which 28k spheres at mu = 0 did not reach in
+    # 126k steps (creep still 2.1 /s there, falling about as 1/steps; 1.5e-6 J at 86k)
     cfg["preparation"]["creep_tolerance"] = 3.0
     cfg["preparation"]["ke_tolerance"] = 1.0e5
     cfg["runs"] = {"undrained": {"methods": ["CV"], "contacts": ["smooth"],
