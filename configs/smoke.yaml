@@ -1,14 +1,14 @@
 # The default study: the same kinds of run as paper.yaml at reduced scale, so that
 # `snakemake --cores 2` finishes it in minutes on a 2-core laptop.
-# What it trades away (see README "The smoke study"):
+# What it trades away (see docs/smoke-study.md):
 #   - N = 600 particles instead of 28,309 (a cell about 4.2 d_max across), on 3 replicate
-#     samples: what fits in 10 minutes on 2 cores (README "The smoke study");
+#     samples: what fits in 10 minutes on 2 cores (docs/smoke-study.md);
 #   - sizes 0.3-1.0 mm instead of 0.1-1.0 mm (the fines below 0.3 mm are cut, so
 #     the smallest particle, and with it the time step, is 3x larger);
 #   - an inertial number of 9e-4 instead of the paper's ~7e-5 at 150 kPa (the quasi-static
-#     limit it keeps to is 7.9e-5), held while p' changes (README "Rate and time step");
+#     limit it keeps to is 7.9e-5), held while p' changes (docs/performance.md "Fewer steps");
 #   - final axial strain 0.25 as in the paper, every run to the end: at this N the trend
-#     test cannot tell a stationary window from a drifting one before then (README
+#     test cannot tell a stationary window from a drifting one before then (docs/performance.md
 #     "Stopping at critical state"), and a 10 % window instead of 5 %.
 study: smoke
 seed: 20200401

@@ -7,7 +7,7 @@
 # `slurm:` section.  Without them in the config, give them here or on the command line:
 #   --default-resources slurm_partition=compute slurm_account=myproject
 # The cheap steps (plugin build, sample, gather, report) run on the submitting host.
-# README "Cluster (SLURM)" says more, also for clusters without accounting (slurmdbd).
+# docs/cluster.md says more, also for clusters without accounting (slurmdbd).
 executor: slurm
 jobs: 100
 # the submitting host runs the local rules one at a time (the plugin build is one of them)

@@ -17,7 +17,7 @@ Both need p'(eps), the path's expected mean stress (`expected_p`): it rises line
 from the consolidation stress to its end value over RISE_STRAIN; that value is
 KAPPA[path] x G on the undrained paths (their stresses scale with the particle
 stiffness), sigma'_3 / (1 - M/3) drained and the target at constant p'.  The constants
-come from measured runs (README "Cost model").
+come from measured runs (docs/performance.md "Cost model").
 
 N is the configured particle count (a crushing run's growth in N is not predicted).
 c_law is the measured cost of one particle-step of a contact law on one rank of this
@@ -46,7 +46,7 @@ PREPARATION_SETTLE_CHECKS = 40
 DENSE_SOLID_FRACTION = 0.63
 
 # expected p'(eps) of a shear run: a linear rise over RISE_STRAIN to its end value
-# (README "Cost model": measured on the smoke scene and the paper's values)
+# (docs/performance.md "Cost model": measured on the smoke scene and the paper's values)
 KAPPA = {"CV": 3.0e-3, "BM": 1.5e-3}      # p' at the end / G on the undrained paths
 RISE_STRAIN = 0.25
 M_CS = 0.78                               # q/p' at critical state (drained runs' p'_cs)

@@ -94,7 +94,7 @@ def mpirun_executable() -> str:
 def cpu_model() -> str:
     """The CPU model of this machine (from /proc/cpuinfo, else the platform), for provenance.
 
-    A run is bit-identical only on the same CPU, build and rank count (README
+    A run is bit-identical only on the same CPU, build and rank count (docs/workflow.md
     "Reproducibility"); the run files record where they ran.
     """
     try:

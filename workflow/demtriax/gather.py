@@ -85,10 +85,10 @@ STAT_SUFFIXES = {"mean": "ensemble mean of", "se": "standard error of the mean o
                  "ci_low": "lower end of the 95 % Student-t interval of the mean of",
                  "ci_high": "upper end of the 95 % Student-t interval of the mean of",
                  "n": "number of replicates with a value of"}
-# what a run's numbers can be compared with (README "Reproducibility")
+# what a run's numbers can be compared with (docs/workflow.md "Reproducibility")
 REPRODUCIBILITY = ("bit-identical for the same config, seed, rank count, CPU and build; on "
                    "another CPU or rank count a run diverges by chaos and agrees only "
-                   "statistically, as ensembles (README \"Reproducibility\")")
+                   "statistically, as ensembles (docs/workflow.md \"Reproducibility\")")
 CS_SUMMARY_COLUMNS = ("run replicate seed method contact shear_modulus confining_stress e0 Z0 "
                       "consolidation_steps p_cs q_cs M_cs e_cs cs_reached window strain_end "
                       "stopped_at_cs").split()

@@ -414,7 +414,7 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "strain_rate": rate, "inertial_number_target": sh["inertial_number"] or math.nan,
         "timestep_mode": sh["timestep"], "d50": prep["d50"],
         "density": s["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
-        # the cost model's steps for the whole shear stage (README "Cost model")
+        # the cost model's steps for the whole shear stage (docs/performance.md "Cost model")
         "n_steps_planned": cost.shear_steps(
             sh, s["material"]["density"], run,
             run_timestep(s, prep["d_min"], run["shear_modulus"], crush, fraction=1.0),
@@ -428,7 +428,7 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "consolidation_steps": int(prep["preparation_steps"]) + int(start["steps"]),
         "preparation_e0": prep["e0"],
         "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
-        # beside the measured CPU time (README "Cost model")
+        # beside the measured CPU time (docs/performance.md "Cost model")
         "predicted_cpu_time_s": cost.run_cpu_seconds(
             prep["n"], done["steps"] + int(start["steps"]), law.name,
             ranks * int(s["lammps"]["threads"])),

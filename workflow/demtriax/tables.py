@@ -353,7 +353,7 @@ def bm_table(ds, labels, ref) -> Table:
              "porosity at the start of shearing. A run flagged EXCEEDS has left the method.",
              "The bound: a step may change the volume by at most D times its axial strain; "
              "with the criterion, D is at most the air still free over the axial strain left "
-             "to the final strain (README \"BM method\").",
+             "to the final strain (docs/physics.md, \"BM method\").",
              "Paper: dilation of about 1–2 % at critical state (trends.bm_dilation_cs_range)."]
     if not rows:
         notes.insert(0, "No BM runs in this study.")
@@ -477,7 +477,7 @@ def scale_table(ds, ref) -> Table:
          "paper": smp.get("max_inertial_number", math.nan)},
     ])
     notes = ["The paper's values are for its full-scale study; a reduced scene trades them for "
-             "run time (see the README).",
+             "run time (see docs/performance.md).",
              f"The paper's quasi-static limit of I: "
              f"{paper('quasi_static_limit_inertial_number', digits=2)}."]
     return Table("scale", "Scale of the study, beside the paper", ["", "this study", "paper"],

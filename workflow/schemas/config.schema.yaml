@@ -190,7 +190,7 @@ properties:
       volume change is per unit of axial strain (a dilatancy rate), so it does not depend
       on the time step or the strain rate; by default it is the paper's per-step cap taken
       per step of the paper's scene (paper_scene), and the paper's air-volume criterion
-      holds |eps_v| within (1 - S_r) n0 (see README).
+      holds |eps_v| within (1 - S_r) n0 (see docs/physics.md).
     properties:
       K_w: {type: number, exclusiveMinimum: 0, default: 2.2e9, description: "bulk modulus of water [Pa]"}
       S_r: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.95, description: "degree of saturation, (0, 1]"}
@@ -416,7 +416,7 @@ properties:
     additionalProperties: false
     default: {}
     description: >
-      Cluster execution (profiles/slurm, README "Cluster (SLURM)"). Only how jobs are
+      Cluster execution (profiles/slurm, docs/cluster.md). Only how jobs are
       submitted and ranks started; no result depends on it.
     properties:
       partition: {type: [string, "null"], default: null, description: "SLURM partition of the LAMMPS jobs; null = --default-resources slurm_partition=... or the cluster's default"}
