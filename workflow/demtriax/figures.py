@@ -241,13 +241,13 @@ def fig_fluid_bulk_modulus(ctx):
         kf = np.asarray(fluid_bulk_modulus(p_abs, s_r, k_w), dtype=float)
         bold = math.isclose(s_r, s_r_study, rel_tol=1e-9)
         shade = 0.85 * k / max(1, len(s_values) - 1)
-        ax.plot(p_abs / 1e9, kf / 1e9, color="k" if bold else cmap(shade),
+        ax.plot(p_abs / MPA, kf / 1e9, color="k" if bold else cmap(shade),
                 linewidth=2.2 if bold else 1.1,
                 label=f"S_r = {s_r:.2f}" + (" (study)" if bold else ""))
-    ax.axvline(p_atm / 1e9, color="0.4", linestyle=":", linewidth=1)
-    ax.axvline(0.25 * p_atm / 1e9, color="0.4", linestyle="--", linewidth=1)
-    ax.text(p_atm / 1e9, 0.3 * k_w / 1e9, " P_atm", fontsize=7, color="0.3")
-    ax.text(0.25 * p_atm / 1e9, 0.3 * k_w / 1e9, " 0.25 P_atm (lower limit)", fontsize=7,
+    ax.axvline(p_atm / MPA, color="0.4", linestyle=":", linewidth=1)
+    ax.axvline(0.25 * p_atm / MPA, color="0.4", linestyle="--", linewidth=1)
+    ax.text(p_atm / MPA, 0.3 * k_w / 1e9, " P_atm", fontsize=7, color="0.3")
+    ax.text(0.25 * p_atm / MPA, 0.3 * k_w / 1e9, " 0.25 P_atm (lower limit)", fontsize=7,
             color="0.3", rotation=90, va="top")
     # the BM runs' own (P_a, K_f)
     ds = ctx.ds
@@ -258,13 +258,13 @@ def fig_fluid_bulk_modulus(ctx):
             ok = np.isfinite(pa[i]) & np.isfinite(kf[i])
             if ok.any():
                 n_bm += 1
-                ax.plot(pa[i][ok] / 1e9, kf[i][ok] / 1e9, linestyle="none", marker="o",
+                ax.plot(pa[i][ok] / MPA, kf[i][ok] / 1e9, linestyle="none", marker="o",
                         markersize=3.5, markerfacecolor="none",
                         color=ctx.styles[i]["color"], label=f"{ctx.labels[i]} (run)")
     notes.append(f"{n_bm} BM run(s) overlaid" if n_bm else
                  "no BM run series (fluid_pressure_abs, fluid_bulk_modulus) in the study: "
                  "the law alone")
-    ax.set(xscale="log", yscale="log", xlabel="absolute fluid pressure P_a [GPa]",
+    ax.set(xscale="log", yscale="log", xlabel="absolute fluid pressure P_a [MPa]",
            ylabel="bulk modulus of pore fluid K_f [GPa]",
            title=f"Eq. 7, K_w = {k_w / 1e9:.3g} GPa")
     _legend(ax, len(s_values) + n_bm, loc="lower right")
@@ -297,10 +297,21 @@ def fig_crushing(ctx):
     ea = _strain_pct(ctx)
     fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
     _plot_runs(ax, ctx, list(dict.fromkeys(pairs)), ea, p, MPA, band="p_eff")
+    # the paper's DEM values at 15 % (CV smooth 29 GPa, N = 28,309) and the laboratory's
+    p_paper = _ref(ctx, "crushing", "p_without_crushing_at_15pct_Pa")
+    drop = _ref(ctx, "crushing", "p_reduction_at_15pct")
+    if p_paper is not None:
+        ax.plot([15.0], [float(p_paper) / MPA], marker="D", markersize=7, color="k",
+                markerfacecolor="none", linestyle="none",
+                label="paper (DEM), without crushing, 15 %")
+        if drop is not None:
+            ax.plot([15.0], [float(p_paper) * (1.0 - float(drop)) / MPA], marker="D",
+                    markersize=7, color="k", linestyle="none",
+                    label=f"paper (DEM), with crushing (−{100 * float(drop):.0f} %)")
     lab = _ref(ctx, "trends", "lab_p_at_15pct_Pa")
     if lab is not None:
-        ax.plot([15.0], [float(lab) / MPA], marker="*", markersize=10, color="k",
-                linestyle="none", label="laboratory, Kuwano (1999), 15 %")
+        ax.plot([15.0], [float(lab) / MPA], marker="*", markersize=11, color="0.45",
+                linestyle="none", label="laboratory, Kuwano (1999), 400 kPa, 15 % (not DEM)")
     ax.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]")
     _finish(fig, ctx, ref_loc="center right")
     return fig, notes
@@ -362,9 +373,11 @@ def fig_stresses(ctx):
     fig, (ax_p, ax_q) = _new_figure(2)
     _plot_runs(ax_p, ctx, idx, ea, _values(ctx, "p_eff"), MPA, band="p_eff")
     _plot_runs(ax_q, ctx, idx, ea, _values(ctx, "q"), MPA, band="q")
+    # log axes: the runs span 0.1 to 100 MPa (drained, 1.46 GPa and 29 GPa undrained)
     ax_p.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]",
-             title="(a)")
-    ax_q.set(xlabel="axial strain ε_a [%]", ylabel="deviator stress q [MPa]", title="(b)")
+             title="(a)", yscale="log")
+    ax_q.set(xlabel="axial strain ε_a [%]", ylabel="deviator stress q [MPa]", title="(b)",
+             yscale="log")
     _finish(fig, ctx)
     return fig, []
 
@@ -558,11 +571,30 @@ def fig_stress_paths(ctx):
     for i in idx:
         ax.plot(p[i] / MPA, q[i] / MPA, label=ctx.labels[i], **ctx.styles[i])
     m = float(ctx.csl.get("csl_M", math.nan))
-    if math.isfinite(m):
-        pq = np.array([0.0, np.nanmax(p[idx]) / MPA])
+    positive = p[idx][np.isfinite(p[idx]) & (p[idx] > 0)]
+    if math.isfinite(m) and positive.size:
+        pq = np.array([positive.min(), positive.max()]) / MPA
         ax.plot(pq, m * pq, color="k", linestyle="--", linewidth=1, label=f"CSL fit M = {m:.3g}")
+    # log axes: the paths span 0.1 to 100 MPa; the CSL q = M p' is a line of slope 1
     ax.set(xlabel="mean effective stress p' [MPa]", ylabel="deviator stress q [MPa]",
-           xlim=(0, None), ylim=(0, None))
+           xscale="log", yscale="log")
+    _finish(fig, ctx)
+    return fig, []
+
+
+def fig_excess_pore_pressure(ctx):
+    idx = _main_runs(ctx, ("excess_pore_pressure",))
+    du = _values(ctx, "excess_pore_pressure")
+    method = [str(m) for m in ctx.ds["method"].values]
+    idx = [i for i in idx if method[i] in ("CV", "BM")]
+    if not idx:
+        raise Skip("no undrained (CV or BM) run in the study")
+    fig, (ax,) = _new_figure(1, width=5.2, height=3.8)
+    _plot_runs(ax, ctx, idx, _strain_pct(ctx), du, MPA, band="excess_pore_pressure")
+    # symmetric log: the 1.46 GPa runs' few MPa and the 29 GPa runs' tens of MPa, both signs
+    ax.set_yscale("symlog", linthresh=0.1)
+    ax.axhline(0.0, color="0.6", linewidth=0.8)
+    ax.set(xlabel="axial strain ε_a [%]", ylabel="excess pore pressure Δu [MPa]")
     _finish(fig, ctx)
     return fig, []
 
@@ -574,7 +606,8 @@ FIGURES: list[FigureSpec] = [
                "Bulk-modulus method", fig_fluid_bulk_modulus),
     FigureSpec("fig05", "5", "fig05_crushing", "Crushing against no crushing",
                "p' against axial strain for the runs with particle crushing and the same runs "
-               "without, with the laboratory value of Kuwano (1999) at 15 %.",
+               "without, with the paper's DEM values at 15 % (without crushing, and 63 % lower "
+               "with it) and, for scale, the laboratory value of Kuwano (1999).",
                "Crushing", fig_crushing),
     FigureSpec("fig06", "6", "fig06_psd", "Particle-size distribution before and after shearing",
                "PSD by number before shearing and at later strains, for the runs that recorded it.",
@@ -583,7 +616,7 @@ FIGURES: list[FigureSpec] = [
                "q/p' against axial strain, with the fitted critical-state M and the paper's 0.72.",
                "Macro-scale", fig_stress_ratio),
     FigureSpec("fig08", "8", "fig08_stresses", "Mean effective and deviator stress",
-               "(a) p' and (b) q against axial strain.", "Macro-scale", fig_stresses),
+               "(a) p' and (b) q against axial strain (log axes).", "Macro-scale", fig_stresses),
     FigureSpec("fig09", "9", "fig09_shear_modulus", "Shear-modulus degradation",
                "Secant shear modulus G_sec = (1/3) Δq/Δε_q against triaxial shear strain (log "
                "axes), with the paper's initial value.", "Macro-scale", fig_shear_modulus),
@@ -604,8 +637,12 @@ FIGURES: list[FigureSpec] = [
                "φ_d = φ_1 − φ_3 against axial strain, with the paper's critical-state range and "
                "peak.", "Micro-scale", fig_fabric),
     FigureSpec("figS1", "S1", "figS1_stress_paths", "Stress paths",
-               "q against p' for every sheared run, with the fitted critical-state line "
-               "(not a figure of the paper).", "Macro-scale", fig_stress_paths),
+               "q against p' for every sheared run (log axes), with the fitted critical-state "
+               "line (not a figure of the paper).", "Macro-scale", fig_stress_paths),
+    FigureSpec("figS2", "S2", "figS2_excess_pore_pressure", "Excess pore pressure",
+               "Δu = σ'₃,0 − σ'₃ against axial strain for the undrained runs (symmetric log "
+               "axis; negative is suction; not a figure of the paper).", "Macro-scale",
+               fig_excess_pore_pressure),
 ]
 
 
