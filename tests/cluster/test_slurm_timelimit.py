@@ -1,7 +1,7 @@
 """A shear job killed at its SLURM time limit resumes when the same command is run again.
 
-One tiny run (1 rank, CV smooth, G = 0.1 GPa) sized to shear for about twice 90 s,
-checkpointing every 0.15 % of axial strain, goes through `--profile profiles/slurm` with
+One tiny run (1 rank, CV smooth, G = 0.1 GPa) sized from this machine's measured speed to
+shear for about 200 s, with 108 outputs and 36 checkpoints, goes through `--profile profiles/slurm` with
 the shear rule's wall time overridden as a user would (`--set-resources shear:runtime=1`).
 SLURM's smallest limit is one minute and slurmctld checks limits on its own 30-s period,
 so the job lives 60-90 s; then it gets SIGTERM (and SIGKILL KillWait = 5 s later).
@@ -31,14 +31,38 @@ REPO = tiny.REPO
 STUDY = "timelimit"
 RUN = "cv-smooth-G1e8"
 TARGET = f"results/{STUDY}/runs/{RUN}/r0.nc"
-# 3.8 million steps: 145-200 s of shear on one core of the 2-core test machines seen so
-# far, so that even a CPU twice as fast is still shearing when the job is killed (it lives
-# 60-90 s; with half as many steps one machine finished its run at 72 s, inside that window,
-# and the test failed there); a checkpoint every 0.15 % of strain (5-7 s)
-CONFIG = tiny.config(
-    STUDY, 13, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
-    shear={"strain_rate": 0.02, "final_strain": 0.054, "output_strain": 0.0005,
-           "checkpoint_strain": 0.0015, "stop_at_cs": False})
+SHEAR_SECONDS = 200      # of shear on one core: the job lives 60-90 s, so it is still
+                         # shearing when killed even on a CPU twice as fast as measured
+OUTPUTS, CHECKPOINT_EVERY = 108, 3                  # outputs per run; outputs per checkpoint
+
+
+def config(final_strain: float) -> dict:
+    """The tiny CV run to `final_strain`, with 108 outputs and a checkpoint every third."""
+    out = float(f"{final_strain / OUTPUTS:.3g}")
+    return tiny.config(
+        STUDY, 13, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
+        shear={"strain_rate": 0.02, "final_strain": out * OUTPUTS, "output_strain": out,
+               "checkpoint_strain": out * CHECKPOINT_EVERY, "stop_at_cs": False})
+
+
+def sized_config(root: Path) -> dict:
+    """The run sized in strain from this machine's measured speed on the same run.
+
+    The steps per second of a tiny run differ by more than 4x between the machines seen
+    (one finished 1.9 million steps in 72 s, another does 5,700 steps/s), so a run sized in
+    steps is either finished before the kill on one or takes ten minutes on the other.  A
+    short local run of the same sample (0.3 % of strain) measures the speed; the strain
+    scales with the steps at the fixed rate and time step.
+    """
+    calib = tiny.study_dir(root / "calibration", config(0.003))
+    tiny.snakemake(calib, "--cores", "1", TARGET)
+    meta = json.loads((calib / "results" / STUDY / "runs" / RUN / "r0.json").read_text())
+    steps_per_s = meta["n_steps"] / meta["wall_time_s"]
+    strain = 0.003 * steps_per_s * SHEAR_SECONDS / meta["n_steps"]
+    print(f"\ntime limit test: {steps_per_s:.0f} steps/s measured, run sized to {strain:.4f} strain")
+    return config(strain)
+
+
 LIMIT = ("--set-resources", "shear:runtime=1")       # minutes: SLURM's smallest
 
 
@@ -80,8 +104,9 @@ def accounting(cluster, jobs: list[str]) -> list[dict]:
 @pytest.fixture(scope="module")
 def timelimit(slurm, tmp_path_factory):
     root = tmp_path_factory.mktemp("timelimit")
-    work = tiny.study_dir(root / "slurm", CONFIG)
-    ref = tiny.study_dir(root / "unbroken", CONFIG)
+    cfg = sized_config(root)
+    work = tiny.study_dir(root / "slurm", cfg)
+    ref = tiny.study_dir(root / "unbroken", cfg)
     res = work / "results" / STUDY
     t_start = time.monotonic()
     # the unbroken reference, locally on 1 rank, on the CPU the SLURM job leaves free
@@ -175,5 +200,5 @@ def test_same_command_resumes_and_matches_the_unbroken_run(slurm, timelimit):
     assert (res / prep).read_bytes() == (ref / prep).read_bytes()
     series = (res / "runs" / RUN / "r0.series.txt").read_bytes()
     assert series == (ref / "runs" / RUN / "r0.series.txt").read_bytes()
-    assert series.count(b"\n") > 50                         # 54 outputs to 2.7 % strain
+    assert series.count(b"\n") > OUTPUTS // 2                # more than half the run's outputs
     assert meta["n_steps"] > step
