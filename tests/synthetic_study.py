@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from demtriax import gather, runfile
+from demtriax import distributions, gather, runfile
 
 M_TRUE = 0.71
 LAMBDA = 0.012
@@ -120,6 +120,38 @@ def _write_series(path, df):
                     + "\n")
 
 
+def _distributions(seed: int, p_cs: float, stiff: float) -> tuple[dict, dict]:
+    """Contact histograms at the start and the end, as a run file has them: lognormal
+    overlaps around the series' mean, normals gathered towards the axis as it is loaded."""
+    rng = np.random.default_rng(seed)
+    data = {}
+    snaps = []
+    for k, (mean, squeeze) in enumerate([(0.002 / stiff, 1.0), (0.01 / stiff * (p_cs / 60e6) ** (2 / 3),
+                                                                  0.7)]):
+        n = 3000 + 100 * k
+        ov = mean * rng.lognormal(-0.5, 1.0, n)
+        v = rng.normal(size=(n, 3))
+        v[:, :2] *= squeeze                    # more normals near the axial (z) direction
+        v /= np.linalg.norm(v, axis=1)[:, None]
+        counts, below, above = distributions.overlap_counts(ov)
+        snaps.append((counts, below, above, distributions.normal_counts(v), n))
+    data = {
+        "dist_strain_reached": (("dist_strain",), np.array([0.0, FINAL])),
+        "dist_n_contacts": (("dist_strain",), np.array([s[4] for s in snaps])),
+        "overlap_count": (("dist_strain", "overlap_bin"), np.array([s[0] for s in snaps])),
+        "overlap_count_below": (("dist_strain",), np.array([s[1] for s in snaps])),
+        "overlap_count_above": (("dist_strain",), np.array([s[2] for s in snaps])),
+        "normal_count": (("dist_strain", "normal_bin"), np.array([s[3] for s in snaps])),
+    }
+    edges_o, edges_n = distributions.OVERLAP_EDGES, distributions.NORMAL_EDGES_DEG
+    data["overlap_bin_bounds"] = (("overlap_bin", "bounds"), np.column_stack([edges_o[:-1], edges_o[1:]]))
+    data["normal_bin_bounds"] = (("normal_bin", "bounds"), np.column_stack([edges_n[:-1], edges_n[1:]]))
+    coords = {"dist_strain": np.array([0.0, FINAL]),
+              "overlap_bin": np.sqrt(edges_o[:-1] * edges_o[1:]),
+              "normal_bin": 0.5 * (edges_n[:-1] + edges_n[1:])}
+    return data, coords
+
+
 def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
     work = Path(work)
     work.mkdir(parents=True, exist_ok=True)
@@ -140,7 +172,8 @@ def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
         s, m, nc = work / f"{rid}.series.txt", work / f"{rid}.json", work / f"{rid}.nc"
         _write_series(s, df)
         m.write_text(json.dumps(meta))
-        runfile.write_run(s, m, nc, window=0.05, rate_tol=0.05, e_tol=0.005)
+        runfile.write_run(s, m, nc, window=0.05, rate_tol=0.05, e_tol=0.005,
+                          distributions=_distributions(len(out), p_cs, 1.0 if g > 1e10 else 0.3))
         if crush:  # a PSD before shearing and at 15 %
             with xr.open_dataset(nc) as ds:
                 ds = ds.load()

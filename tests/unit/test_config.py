@@ -87,6 +87,9 @@ def broken(path, value):
     (["shear", "timestep_safety"], 3.0, "shear.timestep_safety: 3.0 is greater than the maximum of 2"),
     (["shear", "rate_change"], 1.0, "shear.rate_change: 1.0 is greater than or equal to"),
     (["preparation", "stationary_rate"], 0.0, "preparation.stationary_rate: 0.0 is less than or equal"),
+    (["shear", "small_strain_from"], 0.0025, "shear.small_strain_from: 0.0025 is not below "
+                                             "shear.output_strain (0.0025)"),
+    (["shear", "small_strain_per_decade"], 0, "shear.small_strain_per_decade: 0 is less than the minimum"),
 ])
 def test_bad_values_name_the_field(path, value, message):
     with pytest.raises(ConfigError) as err:

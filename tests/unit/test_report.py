@@ -35,7 +35,7 @@ def full(tmp_path_factory):
 def figure_blocks(page):
     """figure key -> 'drawn' | 'skipped: reason' from report.html."""
     out = {}
-    for m in re.finditer(r'<figure class="figure" id="(\w+)" data-figure="\w+">\s*<img [^>]*'
+    for m in re.finditer(r'<figure class="figure" id="(\w+)" data-figure="\w+"[^>]*>\s*<img [^>]*'
                          r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page):
         assert len(m.group(2)) > 1000, m.group(1)
         out[m.group(1)] = "drawn"
@@ -87,6 +87,29 @@ def test_full_study_has_every_figure(full):
     assert 'href="report.html"' in (out / "index.html").read_text()
     assert "study: synthetic" in page        # the config used
     assert "Provenance" in page and "deadbeef" in page and "55" in page
+
+
+def test_every_panel_of_every_figure_has_data(full):
+    page = (full[1] / "report.html").read_text()
+    found = dict(re.findall(r'<figure class="figure" id="(\w+)" [^>]*data-axes-with-data="([^"]*)"',
+                            page))
+    assert set(found) == set(KEYS)
+    for key, value in found.items():
+        k, n = map(int, value.split("/"))
+        assert n >= 1 and k == n, (key, value)
+
+
+def test_axes_with_data_finds_an_empty_panel():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = figures._figure()
+    a, b, c = (fig.add_subplot(1, 3, k) for k in (1, 2, 3))
+    a.plot([0, 1], [1, 2], label="run A")
+    b.plot([0, 1], [np.nan, np.nan], label="run A")      # a run, but no finite point
+    b.axhline(1.0, label="paper")                        # a reference line is not data
+    c.plot([1], [1], gid=figures.DATA_GID, label="run A, before shearing")
+    assert figures.axes_with_data(fig, ["run A"]) == (2, 3)
 
 
 def test_study_nc_carries_the_csl_fit_and_the_new_variables(full):

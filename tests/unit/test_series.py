@@ -107,3 +107,17 @@ def test_lammps_nan_is_kept(tmp_path):
     path.write_text("# step a\n0 -nan\n1 inf\n")
     got = series.read(path, required=("step", "a"))
     assert np.isnan(got["a"][0]) and np.isinf(got["a"][1])
+
+
+def test_small_strain_outputs_are_log_spaced_below_the_first_output():
+    sh = {"small_strain_from": 1e-5, "small_strain_per_decade": 4, "output_strain": 0.0025,
+          "final_strain": 0.25}
+    e = np.array(series.small_strain_outputs(sh))
+    assert e[0] == 1e-5 and e.size == 10 and e[-1] < 0.0025
+    np.testing.assert_allclose(e[1:] / e[:-1], 10 ** 0.25, rtol=1e-5)
+    # the next one would be at or past the first regular output
+    assert e[-1] * 10 ** 0.25 >= 0.0025 * (1 - 1e-6)
+    # an output strain on the log grid is not repeated; a short run stops at its end
+    assert series.small_strain_outputs({**sh, "output_strain": 1e-3})[-1] < 1e-3
+    assert max(series.small_strain_outputs({**sh, "final_strain": 2e-4})) < 2e-4
+    assert series.small_strain_outputs({**sh, "small_strain_from": None}) == []

@@ -1,13 +1,18 @@
 """Particle and contact dumps at chosen strains (shear.dump_strains): LAMMPS dump files that
-OVITO reads, with every particle and every touching pair, consistent with each other."""
+OVITO reads, with every particle and every touching pair, consistent with each other; and
+the contact histograms at the distribution strains (shear.distribution_strains), counted
+from dumps that are deleted unless asked for."""
 import numpy as np
+import xarray as xr
 
 import tiny_study as tiny
+from demtriax import distributions
 
 RUN = "cv-smooth-G1e8"
 CONFIG = tiny.config(
     "dumps", 4, {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}},
-    shear={"final_strain": 0.004, "output_strain": 0.001, "dump_strains": [0.0, 0.0025]})
+    shear={"final_strain": 0.004, "output_strain": 0.001, "dump_strains": [0.0, 0.0025],
+           "distribution_strains": [0.0025, 0.004]})
 
 
 def read_dump(path):
@@ -28,6 +33,7 @@ def test_dumps_at_the_chosen_strains(tmp_path):
     work = tiny.study_dir(tmp_path, CONFIG)
     tiny.snakemake(work, "--cores", "1", f"results/dumps/runs/{RUN}/r0.nc")
     folder = work / "results" / "dumps" / "runs" / RUN / "r0.dumps"
+    check_distributions(work / "results" / "dumps" / "runs" / RUN / "r0.nc", folder)
     names = sorted(p.name for p in folder.iterdir())
     # the first output at or past each strain: the start, and the output at 0.003 (the
     # first step past it)
@@ -65,3 +71,41 @@ def test_dumps_at_the_chosen_strains(tmp_path):
             assert np.any(pairs[:, 5] > 0)
             ratio = pairs[:, 5] / (0.25 * pairs[:, 4])
             assert np.quantile(ratio, 0.5) < 0.95 and np.quantile(ratio, 0.95) < 1.02
+
+
+def check_distributions(run_nc, folder):
+    """The histograms at 0.0025 (whose dumps are kept) and at 0.004 (the end: counted, then
+    its dumps deleted), against the kept dumps and against the run's own series."""
+    with xr.open_dataset(run_nc) as ds:
+        ds = ds.load()
+    assert list(ds["dist_strain"].values) == [0.0025, 0.004]
+    reached = ds["dist_strain_reached"].values
+    assert 0.003 <= reached[0] < 0.0031 and 0.004 <= reached[1] < 0.0041, reached
+    # the dumps of 0.004 are gone; those of 0.0025 are the ones counted
+    kept = sorted(p.name for p in folder.glob("particles_*.dump"))
+    assert len(kept) == 2 and abs(float(kept[1][10:-5]) - reached[0]) < 1e-6, kept
+    particles, contacts = folder / kept[1], folder / ("contacts_" + kept[1][10:])
+    h = distributions.from_dumps(particles, contacts)
+    at = ds.sel(dist_strain=0.0025)
+    np.testing.assert_array_equal(at["overlap_count"].values, h["overlap_counts"])
+    np.testing.assert_array_equal(at["normal_count"].values, h["normal_counts"])
+    for k in (0, 1):   # every contact is in a bin or counted apart
+        row = ds.isel(dist_strain=k)
+        assert (row["overlap_count"].sum() + row["overlap_count_below"]
+                + row["overlap_count_above"]) == row["dist_n_contacts"] > 200
+        assert row["normal_count"].sum() == row["dist_n_contacts"]
+    # the same contacts as the series' contact statistics at that output: their number,
+    # their mean overlap / mean radius, and the fabric of the normals (minimum image)
+    i = int(np.flatnonzero(ds["axial_strain"].values == reached[0])[0])
+    assert ds["step"].values[i] == h["step"]
+    # (a pair across the periodic boundary that barely touches can touch in one direction
+    # only: its ghost image is from before the step's box change, so the series' ordered-pair
+    # count may be half an integer off)
+    assert abs(ds["n_contacts"].values[i] - h["n_contacts"]) <= max(1, 0.005 * h["n_contacts"])
+    p, box = distributions.read_dump(particles)
+    c, _ = distributions.read_dump(contacts)
+    assert abs(c["overlap"].mean() / p["radius"].mean() / ds["overlap_mean"].values[i] - 1) < 2e-3
+    xyz = {int(a): v for a, v in zip(p["id"], np.column_stack([p["x"], p["y"], p["z"]]))}
+    normals = distributions.contact_normals(np.array([xyz[int(a)] for a in c["atom1"]]),
+                                            np.array([xyz[int(a)] for a in c["atom2"]]), box)
+    assert abs(distributions.fabric_deviator(normals) - ds["fabric_dev"].values[i]) < 2e-3

@@ -4,7 +4,8 @@ A synthetic study file (every kind of run, so every figure is drawn) is put wher
 workflow expects it; the `report` rule alone builds the report from it (--allowed-rules
 report: no simulation runs), `snakemake --report` collects it, and headless Chromium opens
 report.html: a screenshot that is not blank, every figure in the DOM with its image
-decoded, no console errors.  Chromium is a system dependency (`make system-deps`, which
+decoded and data in each of its panels, the crushing ratio with a value, no console
+errors.  Chromium is a system dependency (`make system-deps`, which
 `make test` runs): without it this test fails, it does not skip.
 """
 import os
@@ -111,6 +112,15 @@ def test_report_html_in_headless_chromium(built, tmp_path):
         m = re.search(rf'<figure class="figure" id="{spec.key}"[^>]*>\s*<img [^>]*'
                       rf'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', dom.stdout)
         assert m and len(m.group(1)) > 1000, spec.key
+        # every panel of every figure draws some run's data (demtriax.figures.axes_with_data)
+        d = re.search(rf'<figure class="figure" id="{spec.key}"[^>]*data-axes-with-data="(\d+)/(\d+)"',
+                      dom.stdout)
+        assert d and int(d.group(2)) >= 1 and d.group(1) == d.group(2), (spec.key, d and d.groups())
+    # the crushing ratio row has this study's value and the paper's
+    row = re.search(r"<tr><td>crushed/uncrushed</td>(.*?)</tr>", dom.stdout)
+    assert row, "no crushed/uncrushed row in the ratios table"
+    cells = re.findall(r"<td[^>]*>(.*?)</td>", row.group(1))
+    assert re.match(r"\d+\.\d+", cells[3]) and re.match(r"\d+\.\d+", cells[4]), cells
     for text in (proc.stderr, dom.stderr):                    # no page errors
         console = [line for line in text.splitlines() if ":CONSOLE" in line]
         assert not console, console

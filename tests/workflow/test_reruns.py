@@ -119,7 +119,8 @@ def other_value(key: str, value, node: dict):
                 "shear.max_strain_rate": [500.0], "preparation.stationary_rate": [10.0],
                 "slurm.partition": ["debug"],
                 "slurm.account": ["demtriax"],
-                "sample.size_range_mm": [[0.45, 0.6]], "sample.cell_size": []}.get(key, [])
+                "sample.size_range_mm": [[0.45, 0.6]], "sample.cell_size": [],
+                "shear.distribution_strains": [[0.01]]}.get(key, [])
     if isinstance(value, str):
         # a number or the named default (bm.max_dilatancy_rate: paper_scene)
         return {"bm.max_dilatancy_rate": [0.1],

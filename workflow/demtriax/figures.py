@@ -26,7 +26,7 @@ from .critical_state import secant_shear_modulus, stress_ratio
 from .csl import SHEAR_METHODS, csl_void_ratio
 
 __all__ = ["STYLE", "FigureSpec", "FIGURES", "Context", "Skip", "run_styles", "placeholder",
-           "build"]
+           "build", "axes_with_data"]
 
 STYLE = {
     "font.size": 9,
@@ -45,6 +45,8 @@ _MARKER = {p.name: p.marker for p in registry.PATHS.values()}
 _LINESTYLE = {c.name: c.linestyle for c in registry.CONTACTS.values()}
 _PAPER = dict(color="0.35", linestyle=":", linewidth=1.2)
 _BAND = dict(color="0.5", alpha=0.15, linewidth=0)
+# the gid of an artist that draws a run's data under a label of its own (axes_with_data)
+DATA_GID = "run-data"
 
 
 class Skip(Exception):
@@ -259,7 +261,7 @@ def fig_fluid_bulk_modulus(ctx):
             if ok.any():
                 n_bm += 1
                 ax.plot(pa[i][ok] / MPA, kf[i][ok] / 1e9, linestyle="none", marker="o",
-                        markersize=3.5, markerfacecolor="none",
+                        markersize=3.5, markerfacecolor="none", gid=DATA_GID,
                         color=ctx.styles[i]["color"], label=f"{ctx.labels[i]} (run)")
     notes.append(f"{n_bm} BM run(s) overlaid" if n_bm else
                  "no BM run series (fluid_pressure_abs, fluid_bulk_modulus) in the study: "
@@ -340,7 +342,7 @@ def fig_psd(ctx):
                 continue
             before = stage[i, k] == 0
             ax.plot(d[i][ok] * 1e3, passing[i, k][ok], color=ctx.styles[i]["color"],
-                    linestyle="-" if before else "--",
+                    linestyle="-" if before else "--", gid=DATA_GID,
                     label=f"{ctx.labels[i]}, " + ("before shearing" if before
                                                    else f"ε_a = {stage[i, k] * 100:.3g} %"))
             n_lines += 1
@@ -387,8 +389,8 @@ def fig_shear_modulus(ctx):
     ds = ctx.ds
     q, eq = _values(ctx, "q"), _values(ctx, "shear_strain")
     ea = ds["axial_strain"].values.astype(float)
-    step = ds["series_strain_step"].values.astype(float) if "series_strain_step" in ds \
-        else np.full(ds.sizes["run"], math.nan)
+    first_out = (ds["series_first_strain"].values.astype(float) if "series_first_strain" in ds
+                 else np.full(ds.sizes["run"], math.nan))
     fig, (ax,) = _new_figure(1, width=5.2, height=3.8)
     notes = []
     drawn = 0
@@ -397,8 +399,8 @@ def fig_shear_modulus(ctx):
         g = secant_shear_modulus(q[i], eq[i])
         x = eq[i] - eq[i][0]
         ok = np.isfinite(g) & (g > 0) & (x > 0)
-        if math.isfinite(step[i]):  # below the first sample the grid only interpolates
-            ok &= ea >= 0.999 * step[i]
+        if math.isfinite(first_out[i]):  # below the first output the grid only interpolates
+            ok &= ea >= 0.999 * first_out[i]
         if not ok.any():
             notes.append(f"{ctx.labels[i]}: no positive secant modulus")
             continue
@@ -599,6 +601,118 @@ def fig_excess_pore_pressure(ctx):
     return fig, []
 
 
+def _pooled(ctx, name):
+    """(run, dist_strain, bin) counts of every replicate summed (NaN where none has one),
+    and the strains; Skip if the study has none."""
+    full = ctx.full if ctx.full is not None else ctx.ds
+    if name not in full:
+        raise Skip(f"variable '{name}' absent from the study file (no distribution strains: "
+                   "shear.distribution_strains)")
+    v = full[name].values.astype(float)
+    if "replicate" in full[name].dims:
+        have = np.isfinite(v).any(axis=1)
+        v = np.where(have, np.nansum(v, axis=1), np.nan)
+    return v, full["dist_strain"].values.astype(float)
+
+
+def _strain_panels(strains, limit=3) -> list[int]:
+    """The distribution strains drawn: all, or the first, a middle and the last."""
+    k = len(strains)
+    return list(range(k)) if k <= limit else [0, k // 2, k - 1]
+
+
+def fig_overlap_distribution(ctx):
+    idx = _main_runs(ctx)
+    counts, strains = _pooled(ctx, "overlap_count")
+    centres = ctx.full["overlap_bin"].values.astype(float)
+    edges = ctx.full["overlap_bin_bounds"].values.astype(float)
+    width = np.log10(edges[:, 1] / edges[:, 0])
+    panels = _strain_panels(strains)
+    fig, axes = _new_figure(len(panels))
+    drawn = 0
+    for ax, k in zip(axes, panels):
+        for i in idx:
+            c = counts[i, k]
+            if not np.isfinite(c).all() or c.sum() <= 0:
+                continue
+            drawn += 1
+            # fraction of the contacts per decade of δ/R̄
+            ax.plot(centres * 100, c / c.sum() / width, label=ctx.labels[i], **ctx.styles[i])
+        mean_max = _ref(ctx, "trends", "mean_overlap_over_mean_radius_max")
+        if mean_max is not None:
+            ax.axvline(100 * float(mean_max), label=f"paper: mean below {100 * float(mean_max):g} %",
+                       **_PAPER)
+        ax.set(xscale="log", xlabel="overlap / mean radius δ/R̄ [%]",
+               ylabel="fraction of contacts per decade [-]", title=f"ε_a = {100 * strains[k]:g} %")
+    if not drawn:
+        raise Skip("no run has overlap counts at a distribution strain")
+    _finish(fig, ctx)
+    return fig, ["pooled over the replicates"]
+
+
+def fig_contact_normals(ctx):
+    idx = _main_runs(ctx)
+    counts, strains = _pooled(ctx, "normal_count")
+    from .distributions import NORMAL_EDGES_DEG, normal_density  # noqa: PLC0415
+
+    panels = _strain_panels(strains)
+    fig = _figure(figsize=(3.4 * len(panels) + 0.7, 3.6), layout="constrained")
+    axes = [fig.add_subplot(1, len(panels), k + 1, projection="polar")
+            for k in range(len(panels))]
+    theta = np.radians(NORMAL_EDGES_DEG)
+    drawn = 0
+    for ax, k in zip(axes, panels):
+        for i in idx:
+            c = counts[i, k]
+            if not np.isfinite(c).all() or c.sum() <= 0:
+                continue
+            drawn += 1
+            e = normal_density(c)
+            # a step per bin, mirrored into the four quadrants (θ from the axial direction,
+            # which points up; a normal and its opposite are the same contact)
+            t = np.repeat(theta, 2)[1:-1]
+            r = np.repeat(e, 2)
+            quad = [t, np.pi - t[::-1], np.pi + t, 2 * np.pi - t[::-1]]
+            rr = [r, r[::-1], r, r[::-1]]
+            ax.plot(np.concatenate(quad), np.concatenate(rr), label=ctx.labels[i],
+                    **ctx.styles[i])
+        ax.plot(np.linspace(0, 2 * np.pi, 181), np.ones(181), label="isotropic", **_PAPER)
+        ax.set_theta_zero_location("N")
+        ax.set_title(f"ε_a = {100 * strains[k]:g} %")
+        ax.set_rlabel_position(22.5)
+    if not drawn:
+        raise Skip("no run has contact-normal counts at a distribution strain")
+    _finish(fig, ctx)
+    return fig, ["density of contact normals per unit solid angle, relative to an isotropic "
+                 "packing (1 = isotropic), the axial direction up; pooled over the replicates"]
+
+
+def axes_with_data(fig, labels) -> tuple[int, int]:
+    """(panels that draw a run's data, panels): a panel counts when one of its lines,
+    markers or point sets labelled with a run label (`labels`), or marked as a run's data
+    (gid DATA_GID), has a finite point."""
+    import matplotlib.collections as mcoll  # noqa: PLC0415
+    import matplotlib.lines as mlines  # noqa: PLC0415
+
+    names = set(labels)
+    panels = [ax for ax in fig.axes if ax.get_visible() and ax.axison]
+    with_data = 0
+    for ax in panels:
+        for artist in ax.get_children():
+            if artist.get_label() not in names and artist.get_gid() != DATA_GID:
+                continue
+            if isinstance(artist, mlines.Line2D):
+                xy = np.asarray(artist.get_xydata(), dtype=float)
+            elif isinstance(artist, mcoll.Collection):
+                xy = np.asarray(artist.get_offsets(), dtype=float)
+            else:
+                continue
+            if xy.size and np.isfinite(xy).all(axis=-1).any():
+                with_data += 1
+                break
+    return with_data, len(panels)
+
+
 FIGURES: list[FigureSpec] = [
     FigureSpec("fig01", "1", "fig01_fluid_bulk_modulus", "Bulk modulus of the pore fluid",
                "K_f against the absolute fluid pressure P_a from Eq. 7 for degrees of saturation "
@@ -643,6 +757,14 @@ FIGURES: list[FigureSpec] = [
                "Δu = σ'₃,0 − σ'₃ against axial strain for the undrained runs (symmetric log "
                "axis; negative is suction; not a figure of the paper).", "Macro-scale",
                fig_excess_pore_pressure),
+    FigureSpec("figS3", "S3", "figS3_overlap_distribution", "Overlap distribution",
+               "Fraction of the contacts per decade of overlap / mean radius at the distribution "
+               "strains (shear.distribution_strains), every replicate's contacts pooled (not a "
+               "figure of the paper).", "Micro-scale", fig_overlap_distribution),
+    FigureSpec("figS4", "S4", "figS4_contact_normals", "Contact-normal distribution",
+               "Rose of the contact normals' density per unit solid angle relative to isotropic, "
+               "against the angle from the axial direction (up), at the distribution strains "
+               "(not a figure of the paper).", "Micro-scale", fig_contact_normals),
 ]
 
 

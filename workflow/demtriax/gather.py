@@ -17,6 +17,7 @@ statistics on (run) as `<name>_mean`, `_se`, `_ci_low`, `_ci_high`, `_n`; `seed`
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -25,6 +26,7 @@ import pandas as pd
 import xarray as xr
 
 from . import __version__, pairs, registry, series
+from . import distributions as dist
 from .files import atomic_output
 from .measures import MEASURES
 from .runfile import INERTIAL_NUMBER, PSD_VARIABLES, attr_value, load_run, now
@@ -98,6 +100,9 @@ DEFAULT_GRID_POINTS = 1001
 COUNT_SERIES = ("n_particles",)
 COUNT_SCALARS = ("sample_n_particles", "n_steps", "consolidation_steps")
 FILL_COUNT = -1
+# the contact histograms' counts (demtriax.distributions), stored the same way
+DIST_COUNTS = ("dist_n_contacts", "overlap_count", "overlap_count_below", "overlap_count_above",
+               "normal_count")
 # 0/1 variables (CF flags): name -> meanings of 0 and 1
 FLAGS = {
     "crushing": "no_crushing crushing",
@@ -193,6 +198,52 @@ def _csl_attrs(ds: xr.Dataset) -> dict:
                      stack["cs_reached"].values)
 
 
+def small_strain_outputs(run: xr.Dataset) -> list[float]:
+    """The small-strain output strains a run file records (none in older run files)."""
+    value = run.attrs.get("small_strain_outputs", "[]")
+    if isinstance(value, str):
+        value = json.loads(value)
+    return [float(e) for e in np.atleast_1d(value)]
+
+
+def _distributions(files, order, reps) -> tuple[dict, dict]:
+    """The runs' contact histograms (demtriax.distributions) on (run, replicate,
+    dist_strain, ...): the union of their distribution strains; counts as floats, NaN where
+    a run has no snapshot at a strain (stored as integers with FILL_COUNT)."""
+    strains = sorted({float(e) for _, ds in files.values() if "dist_strain" in ds.coords
+                      for e in ds["dist_strain"].values})
+    if not strains:
+        return {}, {}
+    n, nk, nd = len(order), len(reps), len(strains)
+    shapes = {"dist_strain_reached": (), "dist_n_contacts": (), "overlap_count_below": (),
+              "overlap_count_above": (),
+              "overlap_count": (dist.OVERLAP_EDGES.size - 1,),
+              "normal_count": (dist.NORMAL_EDGES_DEG.size - 1,)}
+    values = {name: np.full((n, nk, nd, *extra), np.nan) for name, extra in shapes.items()}
+    for i, r in enumerate(order):
+        for j, k in enumerate(reps):
+            ds = files[(r, k)][1] if (r, k) in files else None
+            if ds is None or "dist_strain" not in ds.coords:
+                continue
+            for e in ds["dist_strain"].values:
+                at = ds.sel(dist_strain=e)
+                for name in shapes:
+                    v = at[name].values.astype(float)
+                    values[name][i, j, strains.index(float(e))] = np.where(v < 0, np.nan, v)
+    dims = ("run", "replicate", "dist_strain")
+    data = {name: ((*dims, *(("overlap_bin",) if name == "overlap_count" else ("normal_bin",)
+                             if name == "normal_count" else ())), v)
+            for name, v in values.items()}
+    edges_o = np.column_stack([dist.OVERLAP_EDGES[:-1], dist.OVERLAP_EDGES[1:]])
+    edges_n = np.column_stack([dist.NORMAL_EDGES_DEG[:-1], dist.NORMAL_EDGES_DEG[1:]])
+    data["overlap_bin_bounds"] = (("overlap_bin", "bounds"), edges_o)
+    data["normal_bin_bounds"] = (("normal_bin", "bounds"), edges_n)
+    coords = {"dist_strain": ("dist_strain", np.array(strains)),
+              "overlap_bin": ("overlap_bin", np.sqrt(edges_o[:, 0] * edges_o[:, 1])),
+              "normal_bin": ("normal_bin", edges_n.mean(axis=1))}
+    return data, coords
+
+
 def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=None,
            replicates=None, study_attrs=None, axial_grid_points: int = DEFAULT_GRID_POINTS,
            final_strain=None, confidence: float = DEFAULT_CONFIDENCE) -> xr.Dataset:
@@ -239,7 +290,11 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     final_strain = float(final_strain)
     if not (math.isfinite(final_strain) and final_strain > 0):
         raise ValueError(f"gather: final_strain must be > 0, got {final_strain!r}")
-    grid = np.linspace(0.0, final_strain, int(axial_grid_points))
+    # the regular grid, and the runs' small-strain outputs (log-spaced, below the first
+    # regular output: the secant modulus at small strain, Fig. 9)
+    grid = np.union1d(np.linspace(0.0, final_strain, int(axial_grid_points)),
+                      [e for _, ds in files.values() for e in small_strain_outputs(ds)
+                       if 0.0 < e < final_strain])
 
     n, nk = len(order), len(reps)
     first = {r: next(ds for (rid, _), (_, ds) in files.items() if rid == r) for r in order}
@@ -307,6 +362,9 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         data_vars["psd_diameter"] = (("run", "replicate", "psd_point"), diam)
         data_vars["psd_passing"] = (("run", "replicate", "psd_stage", "psd_point"), passing)
         data_vars["psd_stage_strain"] = (("run", "replicate", "psd_stage"), stage)
+    dist_vars, dist_coords = _distributions(files, order, reps)
+    data_vars.update(dist_vars)
+    coords.update(dist_coords)
     # ensemble statistics per run
     for name in ENSEMBLE:
         data_vars.update(_ensemble_vars(np.asarray(data_vars[name][1], dtype=float), name,
@@ -351,6 +409,12 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     for name, (units, long) in PSD_VARIABLES.items():
         if name in out:
             out[name].attrs.update(units=units, long_name=long)
+    for name, (units, long) in (dist.VARIABLES | dist.COORDS).items():
+        if name in out:
+            out[name].attrs.update(units=units, long_name=long)
+    for name in ("overlap_bin", "normal_bin"):
+        if name in out:
+            out[name].attrs["bounds"] = f"{name}_bounds"
     described = {**{k: v for k, v in MEASURES.items()},
                  **{name: (units, long) for name, units, long in RUN_RECORD.values()},
                  AT_COMPARE[0]: AT_COMPARE[1:]}
@@ -382,7 +446,8 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         "Conventions": CONVENTIONS,
         "history": f"{now()} demtriax.gather {__version__}: {len(files)} run file(s) of "
                    f"{n} run(s) x {nk} replicate(s) on a {int(axial_grid_points)}-point "
-                   "axial-strain grid",
+                   f"axial-strain grid and {grid.size - int(axial_grid_points)} small-strain "
+                   "points",
         "source": f"LAMMPS {prov('lammps_version')} with the demtriax styles (DEM, periodic "
                   "cell of spheres)",
         "references": REFERENCES,
@@ -434,7 +499,7 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
            for s in STAT_SUFFIXES}})
     # counts as integers (FILL_COUNT where absent); the returned dataset keeps NaN there
     encoding = {name: {"dtype": "int32", "_FillValue": FILL_COUNT}
-                for name in (*COUNT_SERIES, *COUNT_SCALARS) if name in out}
+                for name in (*COUNT_SERIES, *COUNT_SCALARS, *DIST_COUNTS) if name in out}
     with atomic_output(out_nc) as tmp_nc:
         out.to_netcdf(tmp_nc, engine="netcdf4", format="NETCDF4", encoding=encoding)
         with atomic_output(out_csv) as tmp_csv:

@@ -69,6 +69,7 @@ MEASURES: dict[str, tuple[str, str]] = {
     "inertial_below_limit_from_strain": ("1", "axial strain after which I stays at or below "
                                               "1e-4"),
     "series_strain_step": ("1", "median axial-strain step between outputs of the series"),
+    "series_first_strain": ("1", "the first positive axial strain of the series' outputs"),
     "strain_end": ("1", "axial strain of the last output"),
     "e_start": ("1", "void ratio at the start of shearing"),
     "p_start": ("Pa", "mean effective stress at the start of shearing"),
@@ -166,6 +167,7 @@ def run_measures(series: dict, window: float, rate_tol: float, e_tol: float,
     steps = np.diff(ea)
     steps = steps[steps > 0]
     out["series_strain_step"] = float(np.median(steps)) if steps.size else math.nan
+    out["series_first_strain"] = float(ea[ea > 0].min()) if (ea > 0).any() else math.nan
     out["strain_end"] = float(ea[-1])
     out["e_start"] = float(col["void_ratio"][0])
     out["p_start"] = float(p[0])

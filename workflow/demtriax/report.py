@@ -322,8 +322,10 @@ def make_report(study_nc, out_dir, reference=None, svg: bool = True) -> list[Pat
             try:
                 fig, notes = figs.build(spec, ctx)
                 skip = None
+                data_axes = "{}/{}".format(*figs.axes_with_data(fig, labels))
             except figs.Skip as exc:
                 fig, notes, skip = figs.placeholder(spec, str(exc)), [], str(exc)
+                data_axes = "0/0"
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=DPI)
             png = buf.getvalue()
@@ -336,7 +338,7 @@ def make_report(study_nc, out_dir, reference=None, svg: bool = True) -> list[Pat
                 written.append(out_dir / f"{spec.stem}.svg")
             sections.append({"key": spec.key, "number": spec.number, "stem": spec.stem,
                              "title": spec.title, "caption": spec.caption, "skip": skip,
-                             "notes": notes,
+                             "notes": notes, "data_axes": data_axes,
                              "png_b64": None if skip else base64.b64encode(png).decode("ascii")})
 
     tables = tabs.all_tables(ds, labels, ref, csl)

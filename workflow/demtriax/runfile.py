@@ -21,6 +21,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__, registry, series
+from . import distributions as dist
 from .files import atomic_output
 from .measures import MEASURES, run_measures
 from .timestep import inertial_number
@@ -134,11 +135,13 @@ def _crush_variables(workdir: Path, crush_series: Path, psd_strains) -> dict:
 
 
 def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, e_tol: float,
-              crushing: dict | None = None) -> dict:
+              crushing: dict | None = None, distributions: tuple | None = None) -> dict:
     """Write the run's netCDF file; return its measures.
 
     `crushing`: for a crushing run, {"workdir", "series", "psd_strains"} (its work
     folder with the PSD dumps, its crush series, the strains of the PSDs kept).
+    `distributions`: (data variables, coordinates) of the contact histograms at the
+    distribution strains (demtriax.distributions.run_variables).
     """
     cols = series.read(series_path)
     extra = [c for c in cols if c not in series.COLUMNS]
@@ -158,10 +161,15 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
     if crushing:
         data_vars.update(_crush_variables(Path(crushing["workdir"]), Path(crushing["series"]),
                                           crushing["psd_strains"]))
-    ds = xr.Dataset(data_vars, coords={"step": cols["step"],
-                                       "axial_strain": ("step", cols["axial_strain"])})
+    coords = {"step": cols["step"], "axial_strain": ("step", cols["axial_strain"])}
+    if distributions:
+        data_vars.update(distributions[0])
+        coords.update(distributions[1])
+    ds = xr.Dataset(data_vars, coords=coords)
     for name in ds.variables:
-        if name == "inertial_number":
+        if name in dist.VARIABLES or name in dist.COORDS:
+            units, long = (dist.VARIABLES | dist.COORDS)[name]
+        elif name == "inertial_number":
             units, long = INERTIAL_NUMBER
         elif name in PSD_VARIABLES:
             units, long = PSD_VARIABLES[name]

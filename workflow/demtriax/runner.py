@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, bm, cost, crushing, env, gather, registry, runfile, series
+from . import (__version__, bm, cost, crushing, distributions, env, gather, registry,
+               runfile, series)
 from .config import digest
 from .files import atomic_output, write_json
 from .paths import LMPDIR, REPO
@@ -319,8 +320,11 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
             dt),
         "series": str(workdir / "series.txt"),
         "workdir": str(workdir),
+        # rows at the log-spaced small strains below the first output, 1e300 the end mark
+        "early_list": [*series.small_strain_outputs(sh), 1e300],
         # particle and contact dumps at these strains (shear_stage.lmp), 1e300 the end mark
-        "dump_list": [*sorted(float(e) for e in sh["dump_strains"]), 1e300],
+        # (and at the distribution strains, whose dumps are counted and then deleted)
+        "dump_list": [*distributions.dump_targets(sh)[0], 1e300],
         "dump_dir": str(workdir / "dumps"),
         # stopping at critical state: the check at each checkpoint (cs_check.lmp), from
         # cs_min_strain on
@@ -443,6 +447,7 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
         "fix_triax_args": " ".join(variables["triax_words"]),
         "cs_window": sh["cs_window"],
+        "small_strain_outputs": series.small_strain_outputs(sh),
     }
     if run["method"] == "BM":
         values = bm.fix_values(s["bm"], s["material"], run["shear_modulus"], sh["final_strain"])
@@ -455,11 +460,22 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
             sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
+    dumps = workdir / "dumps"
+    targets, dist = distributions.dump_targets(sh)
+    snaps = distributions.snapshots(dumps, targets)
+    rows = series.read(series_path, required=("step", "axial_strain"))
+    strain_of_step = dict(zip(rows["step"].astype(int).tolist(), rows["axial_strain"].tolist()))
     runfile.write_run(series_path, meta_path, out_nc, window=sh["cs_window"],
                       rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"],
                       crushing={"workdir": workdir, "series": workdir / "crush.txt",
-                                "psd_strains": s["crushing"]["psd_strains"]} if crush else None)
-    dumps = workdir / "dumps"
+                                "psd_strains": s["crushing"]["psd_strains"]} if crush else None,
+                      distributions=(distributions.run_variables(snaps, dist, strain_of_step)
+                                     if dist else None))
+    kept = {float(e) for e in sh["dump_strains"]}
+    for target, (_, particles, contacts) in snaps.items():
+        if target not in kept:          # a distribution strain's dumps, counted
+            particles.unlink()
+            contacts.unlink()
     if sh["dump_strains"]:
         final_dumps = Path(out_nc).with_suffix(".dumps")
         shutil.rmtree(final_dumps, ignore_errors=True)

@@ -94,6 +94,24 @@ INTEGER_COLUMNS = ("step", "n_contacts", "n_particles", "crush_events", "fines_i
                    "n_at_limit", "force_capped")
 
 
+def small_strain_outputs(shear: dict) -> list[float]:
+    """The axial strains of the log-spaced outputs below the first regular output.
+
+    From shear.small_strain_from, shear.small_strain_per_decade per decade, every one below
+    shear.output_strain (and the final strain); [] when small_strain_from is null.  The
+    run writes a row at the first step at or past each (shear_stage.lmp) and gather adds
+    them to its common grid, so that the secant modulus is resolved at small strain.
+    """
+    start = shear["small_strain_from"]
+    if start is None:
+        return []
+    top = min(float(shear["output_strain"]), float(shear["final_strain"]))
+    per = int(shear["small_strain_per_decade"])
+    n = int(np.ceil(per * np.log10(top / float(start)) - 1e-9)) if top > start else 0
+    strains = float(start) * 10.0 ** (np.arange(n) / per)
+    return [float(f"{e:.6g}") for e in strains if e < top * (1.0 - 1e-6)]
+
+
 def units(name: str) -> str:
     return (COLUMNS.get(name) or CRUSH_COLUMNS[name])[1]
 

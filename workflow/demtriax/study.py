@@ -117,6 +117,11 @@ def _check_semantics(cfg: dict) -> None:
         raise ConfigError(f"shear.max_strain_rate: {sh['max_strain_rate']} 1/s is below "
                           f"shear.strain_rate ({sh['strain_rate']} 1/s), the lowest rate the "
                           "inertial number may set; give max_strain_rate >= strain_rate")
+    if sh["small_strain_from"] is not None and sh["small_strain_from"] >= sh["output_strain"]:
+        raise ConfigError(f"shear.small_strain_from: {sh['small_strain_from']} is not below "
+                          f"shear.output_strain ({sh['output_strain']}), where the regular "
+                          "outputs start; give a smaller strain, or null for no small-strain "
+                          "outputs")
     if sh["stop_at_cs"] and sh["cs_min_strain"] > sh["final_strain"]:
         raise ConfigError(f"shear.cs_min_strain: {sh['cs_min_strain']} is beyond shear.final_strain "
                           f"{sh['final_strain']}, so stop_at_cs could never stop a run; give a "

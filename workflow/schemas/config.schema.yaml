@@ -133,11 +133,18 @@ properties:
       gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "lateral servo gain alpha"}
       max_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "cap on the lateral servo's strain rate [1/s]; null = 10 x the highest axial rate (strain_rate, or max_strain_rate with inertial_number)"}
       output_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between outputs"}
+      small_strain_from: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0e-5, description: "the first of the log-spaced outputs below the first regular one (output_strain), small_strain_per_decade per decade of axial strain, so that the secant shear modulus is resolved from small strain (Fig. 9; the paper's first point is at 1e-5); null = regular outputs only"}
+      small_strain_per_decade: {type: integer, minimum: 1, maximum: 20, default: 4, description: "outputs per decade of axial strain from small_strain_from up to output_strain"}
       dump_strains:
         type: array
         items: {type: number, minimum: 0}
         default: []
         description: "axial strains at which a run writes its particles (id type radius x y z v f omega) and contacts (atom ids, overlap, F_n, F_t) as LAMMPS dump files, which OVITO reads, into runs/<run>/r<k>.dumps/ (at the first output at or past each strain; [] = none)"
+      distribution_strains:
+        type: [array, "null"]
+        items: {type: number, minimum: 0}
+        default: null
+        description: "axial strains at which a run counts its contacts' overlaps and normals into histograms (study.nc, the report's overlap and contact-normal figures), from dumps written as for dump_strains and deleted after unless listed there too; null = the start (0) and final_strain; [] = none"
       thermo_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between log lines"}
       cs_window: {type: number, exclusiveMinimum: 0, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when it shows no trend)"}
       cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.02, description: "critical state: the 95 % interval of the window's trend of p' and q, relative to their means, per 1 % of axial strain, lies within +-this"}
