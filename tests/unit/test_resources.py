@@ -27,8 +27,12 @@ def test_threads_are_cpus_per_task_and_the_cores_a_job_holds():
     res = resources.job_resources(cfg, "shear", next(iter(study.run_table(cfg).values())))
     assert res["tasks"] == 2 and res["cpus_per_task"] == 3
     assert resources.cpus(cfg) == 6
-    # --cores below ranks x threads: as many 3-thread ranks as fit, at least one
-    assert [resources.ranks_for(cfg, c) for c in (6, 5, 3, 2)] == [2, 1, 1, 1]
+    # --cores below ranks x threads: as many 3-thread ranks as fit; below one rank's
+    # threads, an error that names the field and the way out (not 3 threads on 2 cores)
+    assert [resources.ranks_for(cfg, c) for c in (6, 5, 3)] == [2, 1, 1]
+    with pytest.raises(ValueError, match=r"lammps.threads: 3 threads per rank need at least 3 "
+                                         r"cores, but this job was given 2 .*--cores 3"):
+        resources.ranks_for(cfg, 2)
     with pytest.raises(study.ConfigError, match="lammps.threads"):
         study.load_config({**raw, "lammps": {**raw["lammps"], "threads": 0}})
 

@@ -41,8 +41,14 @@ def cpus(cfg: dict) -> int:
 def ranks_for(cfg: dict, cores: int) -> int:
     """The ranks a job starts on the `cores` Snakemake gave it (its `threads`, which
     --cores may have lowered below ranks x threads): as many ranks of lammps.threads
-    threads as fit, at least one."""
-    return max(1, int(cores) // threads(cfg))
+    threads as fit.  Fewer cores than one rank's threads is an error, not a rank that
+    oversubscribes them."""
+    t = threads(cfg)
+    if int(cores) < t:
+        raise ValueError(f"lammps.threads: {t} threads per rank need at least {t} cores, but "
+                         f"this job was given {int(cores)} (snakemake --cores); run with "
+                         f"--cores {t} or more, or set lammps.threads to {int(cores)} or less")
+    return int(cores) // t
 
 
 def runtime_minutes(cfg: dict, stage: str, job: dict | str | None = None) -> int:
