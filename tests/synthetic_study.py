@@ -124,7 +124,6 @@ def _distributions(seed: int, p_cs: float, stiff: float) -> tuple[dict, dict]:
     """Contact histograms at the start and the end, as a run file has them: lognormal
     overlaps around the series' mean, normals gathered towards the axis as it is loaded."""
     rng = np.random.default_rng(seed)
-    data = {}
     snaps = []
     for k, (mean, squeeze) in enumerate([(0.002 / stiff, 1.0), (0.01 / stiff * (p_cs / 60e6) ** (2 / 3),
                                                                   0.7)]):
@@ -143,12 +142,9 @@ def _distributions(seed: int, p_cs: float, stiff: float) -> tuple[dict, dict]:
         "overlap_count_above": (("dist_strain",), np.array([s[2] for s in snaps])),
         "normal_count": (("dist_strain", "normal_bin"), np.array([s[3] for s in snaps])),
     }
-    edges_o, edges_n = distributions.OVERLAP_EDGES, distributions.NORMAL_EDGES_DEG
-    data["overlap_bin_bounds"] = (("overlap_bin", "bounds"), np.column_stack([edges_o[:-1], edges_o[1:]]))
-    data["normal_bin_bounds"] = (("normal_bin", "bounds"), np.column_stack([edges_n[:-1], edges_n[1:]]))
-    coords = {"dist_strain": np.array([0.0, FINAL]),
-              "overlap_bin": np.sqrt(edges_o[:-1] * edges_o[1:]),
-              "normal_bin": 0.5 * (edges_n[:-1] + edges_n[1:])}
+    bounds, coords = distributions.bins()
+    data.update(bounds)
+    coords["dist_strain"] = np.array([0.0, FINAL])
     return data, coords
 
 

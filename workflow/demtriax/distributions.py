@@ -138,6 +138,17 @@ COORDS = {
 }
 
 
+def bins() -> tuple[dict, dict]:
+    """(the bins' edge variables, their centres as coordinates): geometric centres of the
+    overlap bins, arithmetic of the angle bins."""
+    o = np.column_stack([OVERLAP_EDGES[:-1], OVERLAP_EDGES[1:]])
+    a = np.column_stack([NORMAL_EDGES_DEG[:-1], NORMAL_EDGES_DEG[1:]])
+    return ({"overlap_bin_bounds": (("overlap_bin", "bounds"), o),
+             "normal_bin_bounds": (("normal_bin", "bounds"), a)},
+            {"overlap_bin": ("overlap_bin", np.sqrt(o[:, 0] * o[:, 1])),
+             "normal_bin": ("normal_bin", a.mean(axis=1))})
+
+
 def dump_targets(shear: dict) -> tuple[list[float], list[float]]:
     """(every strain a run dumps at, the distribution strains): the union of
     shear.dump_strains and shear.distribution_strains (null: the start and final_strain)."""
@@ -189,11 +200,7 @@ def run_variables(snaps: dict, dist: list[float], strain_of_step: dict) -> tuple
             "overlap_count_below": (("dist_strain",), below),
             "overlap_count_above": (("dist_strain",), above),
             "normal_count": (("dist_strain", "normal_bin"), nn)}
-    data["overlap_bin_bounds"] = (("overlap_bin", "bounds"),
-                                  np.column_stack([OVERLAP_EDGES[:-1], OVERLAP_EDGES[1:]]))
-    data["normal_bin_bounds"] = (("normal_bin", "bounds"),
-                                 np.column_stack([NORMAL_EDGES_DEG[:-1], NORMAL_EDGES_DEG[1:]]))
-    coords = {"dist_strain": np.asarray(dist, dtype=float),
-              "overlap_bin": np.sqrt(OVERLAP_EDGES[:-1] * OVERLAP_EDGES[1:]),
-              "normal_bin": 0.5 * (NORMAL_EDGES_DEG[:-1] + NORMAL_EDGES_DEG[1:])}
+    bounds, coords = bins()
+    data.update(bounds)
+    coords["dist_strain"] = np.asarray(dist, dtype=float)
     return data, coords

@@ -234,13 +234,9 @@ def _distributions(files, order, reps) -> tuple[dict, dict]:
     data = {name: ((*dims, *(("overlap_bin",) if name == "overlap_count" else ("normal_bin",)
                              if name == "normal_count" else ())), v)
             for name, v in values.items()}
-    edges_o = np.column_stack([dist.OVERLAP_EDGES[:-1], dist.OVERLAP_EDGES[1:]])
-    edges_n = np.column_stack([dist.NORMAL_EDGES_DEG[:-1], dist.NORMAL_EDGES_DEG[1:]])
-    data["overlap_bin_bounds"] = (("overlap_bin", "bounds"), edges_o)
-    data["normal_bin_bounds"] = (("normal_bin", "bounds"), edges_n)
-    coords = {"dist_strain": ("dist_strain", np.array(strains)),
-              "overlap_bin": ("overlap_bin", np.sqrt(edges_o[:, 0] * edges_o[:, 1])),
-              "normal_bin": ("normal_bin", edges_n.mean(axis=1))}
+    bounds, coords = dist.bins()
+    data.update(bounds)
+    coords["dist_strain"] = ("dist_strain", np.array(strains))
     return data, coords
 
 
