@@ -615,6 +615,14 @@ def _pooled(ctx, name):
     return v, full["dist_strain"].values.astype(float)
 
 
+def _with_counts(counts, idx, k):
+    """(run index, its counts) of the runs in `idx` with counts at distribution strain k."""
+    for i in idx:
+        c = counts[i, k]
+        if np.isfinite(c).all() and c.sum() > 0:
+            yield i, c
+
+
 def _strain_panels(strains, limit=3) -> list[int]:
     """The distribution strains drawn: all, or the first, a middle and the last."""
     k = len(strains)
@@ -631,10 +639,7 @@ def fig_overlap_distribution(ctx):
     fig, axes = _new_figure(len(panels))
     drawn = 0
     for ax, k in zip(axes, panels):
-        for i in idx:
-            c = counts[i, k]
-            if not np.isfinite(c).all() or c.sum() <= 0:
-                continue
+        for i, c in _with_counts(counts, idx, k):
             drawn += 1
             # fraction of the contacts per decade of δ/R̄
             ax.plot(centres * 100, c / c.sum() / width, label=ctx.labels[i], **ctx.styles[i])
@@ -662,10 +667,7 @@ def fig_contact_normals(ctx):
     theta = np.radians(NORMAL_EDGES_DEG)
     drawn = 0
     for ax, k in zip(axes, panels):
-        for i in idx:
-            c = counts[i, k]
-            if not np.isfinite(c).all() or c.sum() <= 0:
-                continue
+        for i, c in _with_counts(counts, idx, k):
             drawn += 1
             e = normal_density(c)
             # a step per bin, mirrored into the four quadrants (θ from the axial direction,
