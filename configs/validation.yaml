@@ -2,11 +2,10 @@
 # (0.1-1.0 mm through its D10..D60, Cu 3.0, Cc 0.57; physics.md section 1), material, stress,
 # friction, damping, S_r and roughness, every kind of run of the paper, on K replicates.
 #   snakemake -n --configfile configs/validation.yaml     # the cost model's prediction
-# STATUS: not yet runnable as a validation.  Its preparation does not become stationary:
-# measured on one sample (2-core machine), after 308,000 steps the void ratio still creeps at
-# 0.4-0.8 /s (limit 4.9e-3 /s) with a kinetic energy of 1.2e-8 J (limit 2.6e-11 J), and the
-# cost model predicts 98,854 steps.  The protocol for a stationary start at the paper's
-# grading is issue 18's open question (docs/layout.md "Not done yet").
+#   make study CONFIG=configs/validation.yaml CORES=2     # the study (results/validation/)
+# The preparations are stationary by the kinetic energy of the force network (the default
+# preparation.ke_of: network): at this grading about 45 % of the particles are rattlers,
+# which hold almost all the kinetic energy of a static packing (docs/physics.md, Preparation).
 # What it trades (the cost model, demtriax.cost):
 #   - N = 4,200 instead of 28,309: the smallest count whose cell (4.0 mm) is 4 d_max across
 #     with the full grading (fewer particles need the fines cut, as the smoke study does);

@@ -160,6 +160,10 @@ def _common_vars(s: dict, data: Path, plugin: Path, sample: dict, shear_modulus:
     }
 
 
+# preparation.ke_of: the fewest contacts a particle has for its kinetic energy to count
+KE_MIN_CONTACTS = {"network": 2, "all": 0}
+
+
 def stationary_vars(s: dict, sample: dict, sigma: float) -> dict:
     """The variables of converge.lmp: when an isotropic stage is stationary (the stress on
     target, the kinetic energy and the creep of e small against the shear's scales)."""
@@ -172,6 +176,8 @@ def stationary_vars(s: dict, sample: dict, sigma: float) -> dict:
         "tol": st["tolerance"],
         # the kinetic energy of the shear's affine velocity between neighbours
         "ke_max": st["ke_tolerance"] * 0.5 * mass * (rate * sample["d50"]) ** 2,
+        # whose kinetic energy: the force network's (2 contacts or more) or every particle's
+        "ke_min_contacts": KE_MIN_CONTACTS[st["ke_of"]],
         "creep_tol": st["creep_tolerance"],
         "shear_time": sh["final_strain"] / rate,
         "creep_window": st["creep_checks"] * st["check_every"],
@@ -232,8 +238,7 @@ def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_rest
     with atomic_output(out_restart) as tmp_restart, atomic_output(out_data) as tmp_data:
         variables = {**_common_vars(s, loose_data, plugin, sample, g, prep["contact"], dt),
                      **stationary_vars(s, sample, prep["stress"]),
-                     "out_restart": str(tmp_restart), "out_data": str(tmp_data),
-                     "thermo_every": s["preparation"]["check_every"]}
+                     "out_restart": str(tmp_restart), "out_data": str(tmp_data)}
         wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, s["lammps"], ranks, slurm)
         done = _last_line(log, r"PREPARED e=(?P<e>\S+) p=(?P<p>\S+) Z=(?P<z>\S+) V=(?P<v>\S+) "
                                r"steps=(?P<steps>\d+)", "prepare.lmp")

@@ -34,7 +34,7 @@ SAMPLE_FIELDS = ("sample.psd_mm", "sample.size_range_mm", "sample.n_particles",
 # confining_stress; a drained or constant-p' run consolidates to its stress with the same)
 STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
     "timestep_fraction", "max_rate", "gain", "tolerance", "stationary_rate", "ke_tolerance",
-    "creep_tolerance", "creep_checks", "check_every", "max_steps"))
+    "ke_of", "creep_tolerance", "creep_checks", "check_every", "max_steps"))
 # the stationarity criteria are scaled by the shear (its rate where it starts, unless
 # preparation.stationary_rate is given, and its duration)
 SHEAR_RATE_FIELDS = ("shear.strain_rate", "shear.inertial_number", "shear.max_strain_rate")
