@@ -7,8 +7,6 @@ rattler) and set moving.  With `preparation.ke_of: network` the test's kinetic e
 that of the particles with two or more contacts, which stays near zero; with `all` it is
 every particle's, the rattler's ½mv² included.
 """
-import re
-
 import numpy as np
 import pytest
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR, lammps
@@ -83,13 +81,6 @@ def test_stationarity_counts_the_kinetic_energy_of_the_network(scene, ke_of):
         assert counted < 0.5 * total
     else:
         assert counted == pytest.approx(total, rel=1e-12)
-
-
-def test_a_bad_ke_of_names_the_field():
-    cfg = tiny_study.config("conv", 5, {"drained": {"sigma3": [1.0e5]}},
-                            preparation={"ke_of": "rattlers"})
-    with pytest.raises(ValueError, match=re.escape("preparation.ke_of")):
-        study.load_config(cfg)
 
 
 def test_the_default_counts_the_network():

@@ -90,6 +90,9 @@ def broken(path, value):
     (["shear", "small_strain_from"], 0.0025, "shear.small_strain_from: 0.0025 is not below "
                                              "shear.output_strain (0.0025)"),
     (["shear", "small_strain_per_decade"], 0, "shear.small_strain_per_decade: 0 is less than the minimum"),
+    (["shear", "overlap_limit"], 1.5, "shear.overlap_limit: 1.5 is greater than the maximum of 1"),
+    (["shear", "overlap_limit"], 0.0, "shear.overlap_limit: 0.0 is less than or equal to the minimum"),
+    (["preparation", "ke_of"], "rattlers", "preparation.ke_of: 'rattlers' is not one of"),
 ])
 def test_bad_values_name_the_field(path, value, message):
     with pytest.raises(ConfigError) as err:
@@ -174,3 +177,14 @@ def test_reordered_config_is_the_same_config():
     b = study.load_config(reorder(raw))
     assert list(a) != list(b)
     assert config.digest(a) == config.digest(b) and config.canonical(a) == config.canonical(b)
+
+
+def test_the_overlap_limit_reaches_fix_triax():
+    cfg = study.load_config(REPO / "configs" / "validation.yaml")
+    run = study.run_table(cfg)["cv-smooth-G2.9e10"]
+    scene = {"strain_rate": 10.0, "timestep_max": 1e-8, "d50": 5e-4, "r_min": 5e-5}
+    words = registry.triax_words(run, cfg, scene)
+    assert words[words.index("overlap_limit") + 1] == "0.6"
+    smoke_cfg = study.load_config(REPO / "configs" / "smoke.yaml")
+    words = registry.triax_words(study.run_table(smoke_cfg)["cv-smooth-G2.9e10"], smoke_cfg, scene)
+    assert words[words.index("overlap_limit") + 1] == "0.3"

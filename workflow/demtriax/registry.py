@@ -142,7 +142,8 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
         words += ["inertial", *(repr(float(v)) for v in (
             sh["inertial_number"], scene["d50"], cfg["material"]["density"], lo, hi,
             sh["rate_change"]))]
-    words += _words(("alpha", float(sh["gain"])), ("maxrate", float(sh["max_rate"] or 10.0 * hi)))
+    words += _words(("alpha", float(sh["gain"])), ("maxrate", float(sh["max_rate"] or 10.0 * hi)),
+                    ("overlap_limit", float(sh["overlap_limit"])))
     if sh["timestep"] == "stiffness":
         words += ["dt_stiffness", *(repr(float(v)) for v in (
             sh["timestep_safety"], scene["timestep_max"], sh["timestep_growth"]))]

@@ -313,6 +313,8 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
                                        fraction=s["preparation"]["timestep_fraction"]),
         "triax_words": registry.triax_words(run, s, scene),
         "mu_shear": s["material"]["friction_shear"],
+        # a consolidation to a run's own stress (tens of MPa at constant p') has its limit
+        "overlap_limit": sh["overlap_limit"],
         # strain drives the stage (shear_stage.lmp): outputs every output_strain, the
         # last at final_strain, a checkpoint every checkpoint_strain (a whole number of
         # outputs: a run stops, and resumes, on an output)
