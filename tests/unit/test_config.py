@@ -184,7 +184,7 @@ def test_the_overlap_limit_reaches_fix_triax():
     run = study.run_table(cfg)["cv-smooth-G2.9e10"]
     scene = {"strain_rate": 10.0, "timestep_max": 1e-8, "d50": 5e-4, "r_min": 5e-5}
     words = registry.triax_words(run, cfg, scene)
-    assert words[words.index("overlap_limit") + 1] == "0.6"
+    assert words[words.index("overlap_limit") + 1] == "1.0"
     smoke_cfg = study.load_config(REPO / "configs" / "smoke.yaml")
     words = registry.triax_words(study.run_table(smoke_cfg)["cv-smooth-G2.9e10"], smoke_cfg, scene)
     assert words[words.index("overlap_limit") + 1] == "0.3"
