@@ -496,6 +496,10 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     # counts as integers (FILL_COUNT where absent); the returned dataset keeps NaN there
     encoding = {name: {"dtype": "int32", "_FillValue": FILL_COUNT}
                 for name in (*COUNT_SERIES, *COUNT_SCALARS, *DIST_COUNTS) if name in out}
+    # lossless deflate of every numeric variable (the series on the grid are most of the file)
+    for name, var in out.data_vars.items():
+        if var.dtype.kind in "biuf" and var.ndim > 0:
+            encoding.setdefault(name, {}).update(zlib=True, complevel=4)
     with atomic_output(out_nc) as tmp_nc:
         out.to_netcdf(tmp_nc, engine="netcdf4", format="NETCDF4", encoding=encoding)
         with atomic_output(out_csv) as tmp_csv:
