@@ -215,11 +215,12 @@ def _distributions(files, order, reps) -> tuple[dict, dict]:
     if not strains:
         return {}, {}
     n, nk, nd = len(order), len(reps), len(strains)
-    shapes = {"dist_strain_reached": (), "dist_n_contacts": (), "overlap_count_below": (),
-              "overlap_count_above": (),
-              "overlap_count": (dist.OVERLAP_EDGES.size - 1,),
-              "normal_count": (dist.NORMAL_EDGES_DEG.size - 1,)}
-    values = {name: np.full((n, nk, nd, *extra), np.nan) for name, extra in shapes.items()}
+    bin_dims = {"overlap_count": ("overlap_bin", dist.OVERLAP_EDGES.size - 1),
+                "normal_count": ("normal_bin", dist.NORMAL_EDGES_DEG.size - 1)}
+    names = ("dist_strain_reached", "dist_n_contacts", "overlap_count_below",
+             "overlap_count_above", *bin_dims)
+    values = {name: np.full((n, nk, nd, *bin_dims[name][1:]), np.nan) if name in bin_dims
+              else np.full((n, nk, nd), np.nan) for name in names}
     for i, r in enumerate(order):
         for j, k in enumerate(reps):
             ds = files[(r, k)][1] if (r, k) in files else None
@@ -227,12 +228,11 @@ def _distributions(files, order, reps) -> tuple[dict, dict]:
                 continue
             for e in ds["dist_strain"].values:
                 at = ds.sel(dist_strain=e)
-                for name in shapes:
+                for name in names:
                     v = at[name].values.astype(float)
                     values[name][i, j, strains.index(float(e))] = np.where(v < 0, np.nan, v)
     dims = ("run", "replicate", "dist_strain")
-    data = {name: ((*dims, *(("overlap_bin",) if name == "overlap_count" else ("normal_bin",)
-                             if name == "normal_count" else ())), v)
+    data = {name: ((*dims, *bin_dims[name][:1]) if name in bin_dims else dims, v)
             for name, v in values.items()}
     bounds, coords = dist.bins()
     data.update(bounds)

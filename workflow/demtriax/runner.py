@@ -470,14 +470,17 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
     dumps = workdir / "dumps"
     targets, dist = distributions.dump_targets(sh)
     snaps = distributions.snapshots(dumps, targets)
-    rows = series.read(series_path, required=("step", "axial_strain"))
-    strain_of_step = dict(zip(rows["step"].astype(int).tolist(), rows["axial_strain"].tolist()))
+    dist_vars = None
+    if dist:                    # the step of each snapshot -> its axial strain, from the series
+        rows = series.read(series_path, required=("step", "axial_strain"))
+        dist_vars = distributions.run_variables(
+            snaps, dist, dict(zip(rows["step"].astype(int).tolist(),
+                                  rows["axial_strain"].tolist())))
     runfile.write_run(series_path, meta_path, out_nc, window=sh["cs_window"],
                       rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"],
                       crushing={"workdir": workdir, "series": workdir / "crush.txt",
                                 "psd_strains": s["crushing"]["psd_strains"]} if crush else None,
-                      distributions=(distributions.run_variables(snaps, dist, strain_of_step)
-                                     if dist else None))
+                      distributions=dist_vars)
     kept = {float(e) for e in sh["dump_strains"]}
     for target, (_, particles, contacts) in snaps.items():
         if target not in kept:          # a distribution strain's dumps, counted
