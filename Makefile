@@ -4,6 +4,7 @@
 #   make smoke          the default study (configs/smoke.yaml) -> results/smoke, reports/smoke
 #   make test           the test suite (builds the plugin first)
 #   make study CONFIG=configs/paper.yaml CORES=8
+#   make ladder CORES=2  the validation study's N-convergence ladder -> reports/validation-ladder
 #   make install        only the environment
 
 PYTHON ?= python3
@@ -18,7 +19,7 @@ PLUGIN := build/styles/triaxstyles.so
 export LD_LIBRARY_PATH := $(abspath $(VENV))/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIBRARY_PATH))
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: install smoke study test plugin clean
+.PHONY: install smoke study ladder test plugin clean
 
 install: $(STAMP)
 
@@ -39,6 +40,11 @@ smoke: $(STAMP)
 
 study: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES) --keep-going --configfile $(CONFIG)
+
+# every rung of the ladder (a study each, resumable), then its report (demtriax/ladder.py)
+LADDER ?= configs/validation-ladder.yaml
+ladder: $(STAMP)
+	PYTHONPATH=workflow $(BIN)/python -m demtriax.ladder $(LADDER) --cores $(CORES)
 
 test: plugin system-deps
 	$(BIN)/pytest

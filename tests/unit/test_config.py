@@ -130,10 +130,11 @@ def test_semantic_checks():
 
 def test_schema_names_the_registry_paths_and_laws():
     runs = config.schema()["properties"]["runs"]["properties"]
-    assert runs["undrained"]["properties"]["methods"]["items"]["enum"] == registry.undrained_paths()
+    undrained_set = config.schema()["$defs"]["undrained_set"]["properties"]
+    assert undrained_set["methods"]["items"]["enum"] == registry.undrained_paths()
     assert runs["crushing"]["properties"]["method"]["enum"] == registry.undrained_paths()
     contacts = list(registry.CONTACTS)
-    assert runs["undrained"]["properties"]["contacts"]["items"]["enum"] == contacts
+    assert undrained_set["contacts"]["items"]["enum"] == contacts
     for p in registry.targeted_paths():
         sec = runs[p.runs_section]["properties"]
         assert p.target_key in sec and sec["contact"]["enum"] == contacts
@@ -188,3 +189,23 @@ def test_the_overlap_limit_reaches_fix_triax():
     smoke_cfg = study.load_config(REPO / "configs" / "smoke.yaml")
     words = registry.triax_words(study.run_table(smoke_cfg)["cv-smooth-G2.9e10"], smoke_cfg, scene)
     assert words[words.index("overlap_limit") + 1] == "0.3"
+
+
+def test_undrained_runs_as_a_list_of_sets():
+    """runs.undrained may be a list of sets: the study has their union, once each."""
+    cfg = smoke()
+    cfg["runs"] = {"undrained": [
+        {"methods": ["CV"], "contacts": ["smooth", "rough"], "shear_moduli": [2.9e10]},
+        {"methods": ["BM"], "contacts": ["smooth"], "shear_moduli": [2.9e10]},
+        {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [2.9e10, 1.46e9]}]}
+    runs = study.run_table(study.load_config(cfg))
+    assert sorted(runs) == ["bm-smooth-G2.9e10", "cv-rough-G2.9e10", "cv-smooth-G1.46e9",
+                            "cv-smooth-G2.9e10"]
+    # an error in one set names that set's field
+    cfg["runs"]["undrained"][1]["methods"] = ["XX"]
+    with pytest.raises(ConfigError, match=r"runs.undrained.1.methods.0: 'XX' is not one of"):
+        study.load_config(cfg)
+    cfg["runs"]["undrained"] = "CV"
+    with pytest.raises(ConfigError, match=r"runs.undrained: 'CV' is not valid under any of the "
+                                          r"given schemas: it must be one set of runs"):
+        study.load_config(cfg)

@@ -110,6 +110,23 @@ def _message(error) -> str:
     return error.message
 
 
+def _meant(error) -> list:
+    """The errors to report for one validation error.  A value that fits none of a
+    field's alternatives (oneOf) but has the type of exactly one of them was meant as
+    that one: its own errors name the field at fault (runs.undrained.methods.0, not
+    runs.undrained)."""
+    if error.validator != "oneOf" or not error.context:
+        return [error]
+    branches: dict = {}
+    for sub in error.context:
+        branches.setdefault(sub.relative_schema_path[0], []).append(sub)
+    meant = [subs for subs in branches.values()
+             if not any(s.validator == "type" and not s.relative_path for s in subs)]
+    if len(meant) != 1:
+        return [error]
+    return [f for sub in meant[0] for f in _meant(sub)]
+
+
 def _path_of(error) -> str:
     return ".".join(str(p) for p in error.absolute_path) or "(top level)"
 
@@ -119,7 +136,8 @@ def validate(cfg: dict) -> None:
     import jsonschema  # noqa: PLC0415  (its import costs 0.1 s: only when validating)
 
     validator = jsonschema.Draft202012Validator(schema())
-    errors = sorted(validator.iter_errors(cfg), key=lambda e: list(e.absolute_path))
+    errors = sorted((f for e in validator.iter_errors(cfg) for f in _meant(e)),
+                    key=lambda e: list(e.absolute_path))
     if errors:
         lines = [f"{_path_of(e)}: {_message(e)}" for e in errors]
         raise ConfigError("config is not valid:\n  " + "\n  ".join(lines))

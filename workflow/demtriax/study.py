@@ -162,7 +162,7 @@ def run_table(cfg: dict) -> dict[str, dict]:
         runs[run_id] = {"run_id": run_id, **kw}
 
     und = spec.get("undrained")
-    if und:
+    for und in (und if isinstance(und, list) else [und] if und else []):
         for method in und["methods"]:
             for contact in und["contacts"]:
                 for g in und["shear_moduli"]:

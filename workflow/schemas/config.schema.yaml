@@ -159,13 +159,12 @@ properties:
     additionalProperties: false
     properties:
       undrained:
-        type: object
-        additionalProperties: false
-        required: [methods, contacts, shear_moduli]
-        properties:
-          methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}}
-          contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}}
-          shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}}
+        description: >
+          one set of runs (every method x contact x G of its three lists) or a list of such
+          sets (their union: a run in two sets is one run)
+        oneOf:
+          - {$ref: "#/$defs/undrained_set"}
+          - {type: array, minItems: 1, items: {$ref: "#/$defs/undrained_set"}}
       drained:
         type: object
         additionalProperties: false
@@ -432,3 +431,12 @@ properties:
       account: {type: [string, "null"], default: null, description: "SLURM account of the LAMMPS jobs; null = --default-resources slurm_account=... or none"}
       launcher: {enum: [auto, srun, mpirun], default: auto, description: "how ranks > 1 are started: auto = srun inside a SLURM job, the MPICH wheel's mpirun elsewhere"}
       srun_mpi: {type: string, pattern: "^[A-Za-z0-9_]+$", default: pmi2, description: "srun --mpi=<this> (pmi2 for the MPICH wheel; pmix for an Open MPI build)"}
+$defs:
+  undrained_set:
+    type: object
+    additionalProperties: false
+    required: [methods, contacts, shear_moduli]
+    properties:
+      methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}}
+      contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}}
+      shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}}
