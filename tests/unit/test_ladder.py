@@ -105,15 +105,15 @@ def test_the_summary_of_a_rung_is_the_study_s_own_ensemble(tmp_path):
     i = {str(r): k for k, r in enumerate(ds["run"].values)}
     p = ds["p_cs"].values
     per = p[i["bm-smooth-G2.9e10"]] / p[i["cv-smooth-G2.9e10"]]
-    assert by[("ratio_p_cs", "BM/CV")]["mean"] == pytest.approx(per.mean(), rel=1e-12)
-    assert by[("ratio_p_cs", "BM/CV")]["paper"] == pytest.approx(41.9 / 95.18, rel=2e-3)
-    assert by[("ratio_p_cs", "reduced G/G")]["verdict"] in ("consistent", "differs", "unresolved")
+    assert by[("ratio_p_cs", "bm-smooth-G2.9e10/cv-smooth-G2.9e10")]["mean"] == pytest.approx(per.mean(), rel=1e-12)
+    assert by[("ratio_p_cs", "bm-smooth-G2.9e10/cv-smooth-G2.9e10")]["paper"] == pytest.approx(41.9 / 95.18, rel=2e-3)
+    assert by[("ratio_p_cs", "cv-smooth-G1.46e9/cv-smooth-G2.9e10")]["verdict"] in ("consistent", "differs", "unresolved")
     # M is fitted over the ladder's runs only, every replicate's end state
     sel = [i[r] for r in rung["runs"]]
     m = fit_stress_ratio(p[sel].ravel(), ds["q_cs"].values[sel].ravel())
-    assert by[("M", "CSL q = M p' (the ladder's runs)")]["mean"] == pytest.approx(m["M"])
-    assert by[("M", "CSL q = M p' (the ladder's runs)")]["replicates"] == 12
-    assert math.isclose(by[("M", "CSL q = M p' (the ladder's runs)")]["paper"], 0.72)
+    assert by[("M", "csl")]["mean"] == pytest.approx(m["M"])
+    assert by[("M", "csl")]["replicates"] == 12
+    assert math.isclose(by[("M", "csl")]["paper"], 0.72)
     # a rung without one of the ladder's runs is an error that names it
     with pytest.raises(ValueError, match="the rung N = 4200 has no run.*cv-smooth-G9e9"):
         ladder.summarise(ds, 4200, rung["runs"] + ["cv-smooth-G9e9"], ref)

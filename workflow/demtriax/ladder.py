@@ -182,12 +182,13 @@ LADDER_PAIRS = [("reduced G/G", "cv-smooth-G1.46e9", "cv-smooth-G2.9e10"),
                 ("rough/smooth", "cv-rough-G2.9e10", "cv-smooth-G2.9e10")]
 
 
-def _record(n, quantity, subject, ci, paper, effect=None):
+def _record(n, quantity, subject, label, ci, paper, effect=None):
     from .stats import verdict  # noqa: PLC0415
 
     v = (verdict(ci["ci_low"], ci["ci_high"], paper, "=", effect=effect)
          if paper is not None and math.isfinite(paper) else "not given")
-    return {"n_particles": n, "quantity": quantity, "subject": subject, "mean": ci["mean"],
+    return {"n_particles": n, "quantity": quantity, "subject": subject, "label": label,
+            "mean": ci["mean"],
             "ci_low": ci["ci_low"], "ci_high": ci["ci_high"], "replicates": ci["n"],
             "paper": paper if paper is not None else math.nan, "verdict": v}
 
@@ -197,12 +198,15 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     ids on `run`, the stress path on `method`), not demtriax.results.open_study's view."""
     from .csl import CSLError, fit_stress_ratio  # noqa: PLC0415
     from .reference import paper_run  # noqa: PLC0415
+    from .report import run_labels  # noqa: PLC0415
     from .stats import mean_ci  # noqa: PLC0415
 
     index = {str(r): i for i, r in enumerate(ds["run"].values)}
     missing = [r for r in runs if r not in index]
     if missing:
         raise ValueError(f"the rung N = {n} has no run(s) {', '.join(missing)}")
+    # labels among the ladder's runs alone, so that every rung labels a run alike
+    label = dict(zip(runs, run_labels(ds.isel(run=[index[r] for r in runs]))))
     ref_runs = {}
     for r in runs:
         i = index[r]
@@ -212,7 +216,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     for r in runs:
         for q in ("p_cs", "q_cs"):
             paper = ref_runs[r].get(f"{q}_Pa") if ref_runs[r] else None
-            out.append(_record(n, q, r, mean_ci(ds[q].values[index[r]]), paper))
+            out.append(_record(n, q, r, label[r], mean_ci(ds[q].values[index[r]]), paper))
     pairs = {str(p): j for j, p in enumerate(ds["pair"].values)} if "pair" in ds.dims else {}
     for kind, num, den in LADDER_PAIRS:
         if num not in runs or den not in runs:
@@ -222,7 +226,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
             raise ValueError(f"the rung N = {n} has no paired ratio {key}")
         a, b = ref_runs[num], ref_runs[den]
         paper = a["p_cs_Pa"] / b["p_cs_Pa"] if a and b else None
-        out.append(_record(n, "ratio_p_cs", kind, mean_ci(ds["ratio_p_cs"].values[pairs[key]]),
+        out.append(_record(n, "ratio_p_cs", key, kind, mean_ci(ds["ratio_p_cs"].values[pairs[key]]),
                            paper, effect=abs(paper - 1.0) if paper is not None else None))
     sel = [index[r] for r in runs]
     p, q = ds["p_cs"].values[sel].ravel(), ds["q_cs"].values[sel].ravel()
@@ -233,7 +237,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     except CSLError:
         m = {"mean": math.nan, "ci_low": math.nan, "ci_high": math.nan, "n": int(ok.sum())}
     paper_m = ref.get("trends", {}).get("stress_ratio_cs_M")
-    out.append(_record(n, "M", "CSL q = M p' (the ladder's runs)", m,
+    out.append(_record(n, "M", "csl", "M over the ladder's runs", m,
                        float(paper_m) if paper_m is not None else None))
     return out
 
@@ -255,7 +259,7 @@ def table_markdown(records: list[dict], paper_n: int | None) -> str:
     for r in records:
         s = _unit(r["quantity"])
         paper = fmt(r["paper"], s, digits=3) if math.isfinite(r["paper"]) else "not given"
-        lines.append(f"| {QUANTITY_TEXT[r['quantity']]} | {r['subject']} | {r['n_particles']} | "
+        lines.append(f"| {QUANTITY_TEXT[r['quantity']]} | {r['label']} | {r['n_particles']} | "
                      f"{fmt_ci(r['mean'], r['ci_low'], r['ci_high'], s)} | {r['replicates']} | "
                      f"{paper} | {r['verdict']} |")
     return "\n".join(lines)
@@ -290,7 +294,7 @@ def figure(records: list[dict], paper_n: int | None):
                 hi = np.array([r["ci_high"] for r in rows]) * s
                 colour = f"C{k}"
                 ax.errorbar(n * (1 + 0.02 * k), mean, yerr=[mean - lo, hi - mean], color=colour,
-                            marker="o", capsize=3, label=subject.split(" (")[0])
+                            marker="o", capsize=3, label=rows[0]["label"])
                 if math.isfinite(rows[0]["paper"]) and paper_n:
                     ax.axhline(rows[0]["paper"] * s, color=colour, linestyle=":", linewidth=1.0)
                     ax.plot([paper_n], [rows[0]["paper"] * s], color=colour, marker="*",
