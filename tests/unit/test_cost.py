@@ -125,3 +125,36 @@ def test_the_model_against_measured_runs():
         steps = cost.shear_steps(cfg["shear"], 2675.0, run, dt_r, d50, run["shear_modulus"])[0]
         assert 0.7 < steps / measured < 1.4, (rid, steps, measured)
     assert registry.rate_limits(cfg) == (5.0, 1000.0)
+
+
+# preparations measured on the 2-core reference machine at the paper's grading
+# (configs/validation.yaml and its ladder, I = 9e-4): (N, G, steps to stationary)
+MEASURED_PREPARATIONS = [
+    (4200, 2.9e10, 442000), (4200, 2.9e10, 638000), (4200, 2.9e10, 434000),
+    (4200, 2.9e10, 632000), (4200, 2.9e10, 354000), (4200, 2.9e10, 362000),
+    (4200, 1.46e9, 54000), (4200, 1.46e9, 82000), (4200, 1.46e9, 78000),
+    (4200, 1.46e9, 54000), (4200, 1.46e9, 50000), (4200, 1.46e9, 68000),
+    (6000, 2.9e10, 588000), (6000, 2.9e10, 790000), (6000, 2.9e10, 600000),
+    (6000, 2.9e10, 418000), (6000, 1.46e9, 118000), (6000, 1.46e9, 72000),
+]
+
+
+def test_preparations_against_measured():
+    """A preparation's steps: the compression at the rate cap, then the settling time,
+    against preparations measured at the paper's grading: each within the scatter of
+    replicates (0.6-1.6x) and the geometric mean within 15 %."""
+    cfg0 = study.load_config(REPO / "configs" / "validation.yaml")
+    ratios = []
+    for n, g, measured in MEASURED_PREPARATIONS:
+        cfg = {**cfg0, "sample": {**cfg0["sample"], "n_particles": n},
+               "preparation": {**cfg0["preparation"], "shear_modulus": g}}
+        prep = next(p for p, v in study.preparations(cfg).items()
+                    if v["contact"] == "smooth" and v["shear_modulus"] == g)
+        pred = cost.predict_preparation(cfg, prep)
+        assert pred["particles"] == n
+        ratios.append(pred["steps"] / measured)
+        assert 0.6 < ratios[-1] < 1.6, (n, g, measured, pred["steps"])
+    assert 0.87 < math.exp(sum(map(math.log, ratios)) / len(ratios)) < 1.15
+    # a stiffer and a larger packing take longer to settle
+    assert cost.settle_time(2.9e10, 4200) > cost.settle_time(1.46e9, 4200)
+    assert cost.settle_time(2.9e10, 8400) > cost.settle_time(2.9e10, 4200)

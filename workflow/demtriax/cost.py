@@ -19,6 +19,10 @@ KAPPA[path] x G on the undrained paths (their stresses scale with the particle
 stiffness), sigma'_3 / (1 - M/3) drained and the target at constant p'.  The constants
 come from measured runs (docs/performance.md "Cost model").
 
+A preparation is its compression from the loose to a dense solid fraction at the servo's
+rate cap, then the physical time its packing creeps before it is stationary (`settle_time`,
+fitted to measured preparations), at PREPARATION_COST_FACTOR of a shear step's cost.
+
 N is the configured particle count (a crushing run's growth in N is not predicted).
 c_law is the measured cost of one particle-step of a contact law on one rank of this
 project's 2-core reference machine (demtriax.registry, ContactLaw.cost_per_particle_step);
@@ -41,8 +45,19 @@ PARALLEL_EFFICIENCY = 0.85
 # a drained or constant-p' run's consolidation from its preparation to its own stress,
 # in stationarity checks
 CONSOLIDATION_CHECKS = 10
-# a preparation's way from compressed to stationary, in stationarity checks
-PREPARATION_SETTLE_CHECKS = 40
+# a preparation's way from compressed to stationary: the physical time the servo-held
+# packing creeps before the stationarity checks pass,
+#   SETTLE_TIME_S (G / SETTLE_G_REF)^SETTLE_G_EXPONENT (N / SETTLE_N_REF)^SETTLE_N_EXPONENT
+# (docs/performance.md "Cost model": a least-squares fit in logs to the validation study's
+# preparations and its ladder's, at the paper's grading and I = 9e-4)
+SETTLE_TIME_S = 11.4e-3
+SETTLE_G_REF = 2.9e10
+SETTLE_G_EXPONENT = 0.16
+SETTLE_N_REF = 4200
+SETTLE_N_EXPONENT = 0.85
+# a preparation's particle-step costs this fraction of a shear run's (Z ~ 4 at sigma'_0,
+# no outputs; measured 0.43-0.79 of the shear's 2.5e-7 CPU-s on the reference machine)
+PREPARATION_COST_FACTOR = 0.6
 DENSE_SOLID_FRACTION = 0.63
 
 # expected p'(eps) of a shear run: a linear rise over RISE_STRAIN to its end value
@@ -142,6 +157,21 @@ def predict_run(cfg: dict, run: dict) -> dict:
             "seconds": sec, "core_hours": sec * _cores(cfg) / 3600.0}
 
 
+def settle_time(shear_modulus: float, n_particles: int) -> float:
+    """The physical time [s] a compressed packing of N particles of this G creeps before it
+    is stationary (the fit above)."""
+    return (SETTLE_TIME_S * (float(shear_modulus) / SETTLE_G_REF) ** SETTLE_G_EXPONENT
+            * (float(n_particles) / SETTLE_N_REF) ** SETTLE_N_EXPONENT)
+
+
+def settle_steps(cfg: dict, shear_modulus: float, dt: float) -> int:
+    """The steps a compressed packing takes to become stationary (whole checks of
+    preparation.check_every)."""
+    t = settle_time(shear_modulus, particles(cfg))
+    every = int(cfg["preparation"]["check_every"])
+    return every * max(1, math.ceil(t / dt / every))
+
+
 def predict_preparation(cfg: dict, prep_id: str) -> dict:
     """Predicted steps and time of one preparation (the loose packing compressed to
     sigma'_0 with one contact law and G, to a stationary state)."""
@@ -156,9 +186,9 @@ def predict_preparation(cfg: dict, prep_id: str) -> dict:
     strain = max(0.0, math.log(DENSE_SOLID_FRACTION / cfg["sample"]["loose_solid_fraction"])
                  / 3.0)
     steps = (steps_for_strain(strain, st["max_rate"], dt)
-             + PREPARATION_SETTLE_CHECKS * st["check_every"])
+             + settle_steps(cfg, prep["shear_modulus"], dt))
     n = particles(cfg)
-    sec = _wall_seconds(cfg, n, steps, prep["contact"])
+    sec = PREPARATION_COST_FACTOR * _wall_seconds(cfg, n, steps, prep["contact"])
     return {"run": f"prepare {prep_id}", "particles": n, "timestep_s": dt, "steps": steps,
             "seconds": sec, "core_hours": sec * _cores(cfg) / 3600.0}
 
