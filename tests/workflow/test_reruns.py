@@ -151,9 +151,7 @@ def changed_configs():
             value = config.get_dotted(base, key)
         except KeyError:
             continue                   # a field of a section this study leaves out
-        node = config.schema()
-        for part in key.split("."):
-            node = node["properties"][part]
+        node = config.field_schema(key)
         for candidate in other_value(key, value, node):
             raw = copy.deepcopy(base)
             config.set_dotted(raw, key, candidate)

@@ -67,19 +67,34 @@ def schema() -> dict:
     return json.loads(_schema_cached())
 
 
-def _subschema(dotted: str) -> dict:
-    node = schema()
+def _object_form(node: dict, root: dict) -> dict:
+    """A field's schema as an object with properties where it has one: a field that is one
+    object or a list of them (a oneOf of `$ref`s to $defs) is read as the object, so that
+    its fields have dotted names (runs.undrained.methods)."""
+    for alt in node.get("oneOf", ()):
+        ref = alt.get("$ref") or (alt.get("items") or {}).get("$ref")
+        if ref and ref.startswith("#/$defs/"):
+            target = root["$defs"][ref.split("/")[-1]]
+            if target.get("properties"):
+                return target
+    return node
+
+
+def field_schema(dotted: str) -> dict:
+    """The schema of a field by its dotted name; KeyError if the schema has none."""
+    root = node = schema()
     for part in dotted.split("."):
-        props = node.get("properties", {})
+        props = _object_form(node, root).get("properties", {})
         if part not in props:
             raise KeyError(f"the config schema has no field {dotted!r}")
         node = props[part]
     return node
 
 
+
 def schema_default(dotted: str):
     """The schema's default of a field, e.g. schema_default("bm.S_r") -> 0.95."""
-    node = _subschema(dotted)
+    node = field_schema(dotted)
     if "default" not in node:
         raise KeyError(f"the config schema gives no default for {dotted!r}")
     return copy.deepcopy(node["default"])
@@ -192,10 +207,12 @@ def apply_overrides(raw: dict, overrides: dict | None, where: str) -> dict:
 def leaf_keys(node: dict | None = None, prefix: str = "") -> list[str]:
     """The dotted names of every leaf field of the schema (objects with properties recurse;
     an object that may be null is a field itself as well)."""
-    node = schema() if node is None else node
+    root = schema()
+    node = root if node is None else node
     out = []
     for key, sub in node.get("properties", {}).items():
         name = f"{prefix}{key}"
+        sub = _object_form(sub, root)
         if sub.get("properties"):
             if "null" in (sub.get("type") or []):
                 out.append(name)
