@@ -131,3 +131,26 @@ def test_the_report_has_every_rung_and_quantity(tmp_path):
     assert np.isfinite(table["mean"]).all() and (table["ci_low"] < table["ci_high"]).all()
     md = (tmp_path / "ladder.md").read_text()
     assert "| ratio of p'_cs | BM/CV | 4200 |" in md and "convergence.png" in md
+
+
+def test_the_change_between_rungs_is_welch_s_interval():
+    """stats.difference_ci is Welch's interval of two independent means (scipy's own);
+    add_changes takes each record's change from the smallest N."""
+    from scipy import stats as sst
+
+    from demtriax.stats import difference_ci, mean_ci
+
+    a, b = [100.3, 97.1, 103.6], [94.0, 91.2, 99.1, 95.5]
+    d = difference_ci(mean_ci(a), mean_ci(b))
+    ref = sst.ttest_ind(b, a, equal_var=False).confidence_interval(0.95)
+    assert (d["ci_low"], d["ci_high"]) == pytest.approx((ref.low, ref.high), rel=1e-10)
+    assert d["mean"] == pytest.approx(np.mean(b) - np.mean(a))
+    assert math.isnan(difference_ci(mean_ci(a), mean_ci([95.0]))["ci_low"])
+    recs = [{"quantity": "p_cs", "subject": "x", "n_particles": n, "mean": np.mean(v),
+             "se": mean_ci(v)["se"], "replicates": len(v)}
+            for n, v in ((6000, b), (4200, a), (8400, [60.0, 61.0, 59.5]))]
+    ladder.add_changes(recs)
+    by = {r["n_particles"]: r for r in recs}
+    assert by[4200]["change_resolved"] is None and by[4200]["change"] == 0.0
+    assert by[6000]["change_ci_low"] == pytest.approx(ref.low, rel=1e-10)
+    assert by[6000]["change_resolved"] is False and by[8400]["change_resolved"] is True

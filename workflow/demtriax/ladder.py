@@ -188,7 +188,7 @@ def _record(n, quantity, subject, label, ci, paper, effect=None):
     v = (verdict(ci["ci_low"], ci["ci_high"], paper, "=", effect=effect)
          if paper is not None and math.isfinite(paper) else "not given")
     return {"n_particles": n, "quantity": quantity, "subject": subject, "label": label,
-            "mean": ci["mean"],
+            "mean": ci["mean"], "se": ci["se"],
             "ci_low": ci["ci_low"], "ci_high": ci["ci_high"], "replicates": ci["n"],
             "paper": paper if paper is not None else math.nan, "verdict": v}
 
@@ -233,13 +233,34 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     ok = np.isfinite(p) & np.isfinite(q)
     try:
         fm = fit_stress_ratio(p[ok], q[ok])
-        m = {"mean": fm["M"], "ci_low": fm["ci_low"], "ci_high": fm["ci_high"], "n": fm["n"]}
+        m = {"mean": fm["M"], "se": fm["se"], "ci_low": fm["ci_low"], "ci_high": fm["ci_high"],
+             "n": fm["n"]}
     except CSLError:
-        m = {"mean": math.nan, "ci_low": math.nan, "ci_high": math.nan, "n": int(ok.sum())}
+        m = {"mean": math.nan, "se": math.nan, "ci_low": math.nan, "ci_high": math.nan,
+             "n": int(ok.sum())}
     paper_m = ref.get("trends", {}).get("stress_ratio_cs_M")
     out.append(_record(n, "M", "csl", "M over the ladder's runs", m,
                        float(paper_m) if paper_m is not None else None))
     return out
+
+
+def add_changes(records: list[dict]) -> list[dict]:
+    """Each record's change from the same quantity at the ladder's smallest N, with Welch's
+    t interval (the rungs' samples are independent): `change`, `change_ci_low`,
+    `change_ci_high`, and `change_resolved` (whether the interval excludes zero)."""
+    from .stats import difference_ci  # noqa: PLC0415
+
+    first = {}
+    for r in sorted(records, key=lambda r: r["n_particles"]):
+        key = (r["quantity"], r["subject"])
+        first.setdefault(key, r)
+        a = first[key]
+        d = difference_ci({"mean": a["mean"], "se": a["se"], "n": a["replicates"]},
+                          {"mean": r["mean"], "se": r["se"], "n": r["replicates"]})
+        resolved = (math.isfinite(d["ci_low"]) and (d["ci_low"] > 0 or d["ci_high"] < 0))
+        r.update(change=d["mean"], change_ci_low=d["ci_low"], change_ci_high=d["ci_high"],
+                 change_resolved=bool(resolved) if r is not a else None)
+    return records
 
 
 QUANTITY_TEXT = {"p_cs": "p'_cs [MPa]", "q_cs": "q_cs [MPa]", "ratio_p_cs": "ratio of p'_cs",
@@ -255,13 +276,20 @@ def table_markdown(records: list[dict], paper_n: int | None) -> str:
     from .tables import fmt, fmt_ci  # noqa: PLC0415
 
     lines = ["| quantity | run or pair | N | ours (mean ± 95 % t half-width) | replicates | paper "
-             f"(N = {paper_n if paper_n else '?'}) | verdict |", "|---|---|---|---|---|---|---|"]
+             f"(N = {paper_n if paper_n else '?'}) | verdict | change from the smallest N "
+             "(Welch 95 % interval) |", "|---|---|---|---|---|---|---|---|"]
     for r in records:
         s = _unit(r["quantity"])
         paper = fmt(r["paper"], s, digits=3) if math.isfinite(r["paper"]) else "not given"
+        if r.get("change_resolved") is None:
+            change = "—"
+        else:
+            change = (f"{fmt(r['change'], s, digits=3)} [{fmt(r['change_ci_low'], s, digits=3)}, "
+                      f"{fmt(r['change_ci_high'], s, digits=3)}]: "
+                      + ("resolved" if r["change_resolved"] else "within the noise"))
         lines.append(f"| {QUANTITY_TEXT[r['quantity']]} | {r['label']} | {r['n_particles']} | "
                      f"{fmt_ci(r['mean'], r['ci_low'], r['ci_high'], s)} | {r['replicates']} | "
-                     f"{paper} | {r['verdict']} |")
+                     f"{paper} | {r['verdict']} | {change} |")
     return "\n".join(lines)
 
 
@@ -324,6 +352,7 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
     for rung in rungs:
         with xr.open_dataset(study_nc(rung)) as ds:
             records += summarise(ds.load(), rung["n"], rung["runs"], ref)
+    add_changes(records)
     order = {q: i for i, q in enumerate(QUANTITY_TEXT)}
     records.sort(key=lambda r: (order[r["quantity"]], r["subject"], r["n_particles"]))
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -344,7 +373,9 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
         "replicate's end state counted. The paper's values are single realisations at "
         f"N = {paper_n}. Verdicts as in the study reports: consistent = the paper's value lies "
         "in our interval and the interval is no wider than the effect; differs = outside; "
-        "unresolved = inside a wider interval.\n\n"
+        "unresolved = inside a wider interval. The change from the smallest N is the "
+        "difference of the two rungs' means (their samples are independent) with Welch's t "
+        "interval: resolved when it excludes zero, else within the noise.\n\n"
         + ("**Rungs left out** (not run or not current): " + "; ".join(left_out) + ".\n\n"
            if left_out else "")
         + table_markdown(records, paper_n) + "\n\n![convergence](convergence.png)\n")

@@ -1,8 +1,9 @@
 """Statistics, in one place: Student-t intervals of means and of fitted coefficients.
 
 Every interval the package reports is a Student-t interval (scipy.stats.t): of the
-mean of K replicates (`mean_ci`), and of the coefficients of the critical-state-line
-fits (demtriax.csl, `t_half_width`).
+mean of K replicates (`mean_ci`), of the difference of two independent means (Welch's,
+`difference_ci`: the N-convergence ladder's rungs), and of the coefficients of the
+critical-state-line fits (demtriax.csl, `t_half_width`).
 """
 
 from __future__ import annotations
@@ -92,3 +93,20 @@ def verdict(ci_low: float, ci_high: float, paper, relation: str = "=",
         return "differs"
     scale = abs(x) if effect is None else abs(effect)
     return "consistent" if ci_high - ci_low <= scale else "unresolved"
+
+
+def difference_ci(a: dict, b: dict, confidence: float = DEFAULT_CONFIDENCE) -> dict:
+    """The difference b - a of two independent means (each a dict with mean, se and n, as
+    `mean_ci` gives) with Welch's t interval (Welch-Satterthwaite degrees of freedom);
+    NaN where either has no standard error."""
+    va, vb = float(a["se"]) ** 2, float(b["se"]) ** 2
+    diff = float(b["mean"]) - float(a["mean"])
+    nan = math.nan
+    if not (math.isfinite(va) and math.isfinite(vb)) or int(a["n"]) < 2 or int(b["n"]) < 2:
+        return {"mean": diff, "se": nan, "dof": nan, "ci_low": nan, "ci_high": nan}
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return {"mean": diff, "se": 0.0, "dof": nan, "ci_low": diff, "ci_high": diff}
+    dof = (va + vb) ** 2 / (va ** 2 / (int(a["n"]) - 1) + vb ** 2 / (int(b["n"]) - 1))
+    half = t_half_width(se, dof, confidence)
+    return {"mean": diff, "se": se, "dof": dof, "ci_low": diff - half, "ci_high": diff + half}
