@@ -91,7 +91,6 @@ def field_schema(dotted: str) -> dict:
     return node
 
 
-
 def schema_default(dotted: str):
     """The schema's default of a field, e.g. schema_default("bm.S_r") -> 0.95."""
     node = field_schema(dotted)

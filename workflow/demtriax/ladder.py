@@ -380,16 +380,20 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
            if left_out else "")
         + table_markdown(records, paper_n) + "\n\n![convergence](convergence.png)\n")
     written.append(md)
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
     fig = figure(records, paper_n)
     for ext in ("png", "svg"):
         path = out_dir / f"convergence.{ext}"
         fig.savefig(path, dpi=150)
         written.append(path)
+    plt.close(fig)
     return written
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m demtriax.ladder", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m demtriax.ladder",
+                                 description=__doc__.split("\n\n")[0])
     ap.add_argument("config", help="the ladder config (configs/validation-ladder.yaml)")
     ap.add_argument("--cores", type=int, default=2, help="cores for each rung's Snakemake run")
     ap.add_argument("--report-only", action="store_true",
@@ -408,8 +412,8 @@ def main(argv=None) -> int:
         return 2
     for rung in rungs:
         ok, why = rung_is_current(rung)
-        print(f"ladder: N = {rung['n']} ({rung['study']}{', the base study' if rung['is_base'] else ''}): {why}",
-              flush=True)
+        base = ", the base study" if rung["is_base"] else ""
+        print(f"ladder: N = {rung['n']} ({rung['study']}{base}): {why}", flush=True)
         if args.dry_run or (not ok and not args.report_only):
             run_rung(ladder, rung, args.cores, dry_run=args.dry_run)
     if args.dry_run:
