@@ -200,6 +200,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     from .reference import paper_run  # noqa: PLC0415
     from .report import run_labels  # noqa: PLC0415
     from .stats import mean_ci  # noqa: PLC0415
+    from .tables import paper_ratio  # noqa: PLC0415
 
     index = {str(r): i for i, r in enumerate(ds["run"].values)}
     missing = [r for r in runs if r not in index]
@@ -224,8 +225,8 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
         key = f"{num}/{den}"
         if key not in pairs:
             raise ValueError(f"the rung N = {n} has no paired ratio {key}")
-        a, b = ref_runs[num], ref_runs[den]
-        paper = a["p_cs_Pa"] / b["p_cs_Pa"] if a and b else None
+        paper, _ = paper_ratio(ref, ds, kind, num, den, "p_cs")
+        paper = paper if math.isfinite(paper) else None
         out.append(_record(n, "ratio_p_cs", key, kind, mean_ci(ds["ratio_p_cs"].values[pairs[key]]),
                            paper, effect=abs(paper - 1.0) if paper is not None else None))
     sel = [index[r] for r in runs]

@@ -33,7 +33,8 @@ from .reference import paper_run
 from .stats import verdict
 
 __all__ = ["Table", "fmt", "critical_state_table", "micro_table", "ratio_table", "csl_table",
-           "bm_table", "scale_table", "provenance_table", "all_tables", "NOT_GIVEN", "SINGLE_REALISATIONS"]
+           "bm_table", "scale_table", "provenance_table", "all_tables", "paper_ratio", "NOT_GIVEN",
+           "SINGLE_REALISATIONS"]
 
 NOT_GIVEN = "—"
 SINGLE_REALISATIONS = ("The paper's values are single realisations of its full-scale scene "
@@ -241,7 +242,7 @@ def micro_table(ds, labels, ref) -> Table:
 # --------------------------------------------------------------------------- #
 # paired ratios
 # --------------------------------------------------------------------------- #
-def _paper_ratio(ref, ds, kind, num, den, quantity):
+def paper_ratio(ref, ds, kind, num, den, quantity):
     """(the paper's ratio for this pair and quantity, source) or (nan, "")."""
     trends, crushing = ref.get("trends", {}), ref.get("crushing", {})
     if quantity == "p_eff_at_15pct":
@@ -282,7 +283,7 @@ def ratio_table(ds, labels, ref) -> Table:
                       else ["p_cs", "q_cs", "G_sec_initial"])
         for q in quantities:
             mean, lo, hi, k = _ens(ds, f"ratio_{q}", m)
-            paper, src = _paper_ratio(ref, ds, kind, num, den, q)
+            paper, src = paper_ratio(ref, ds, kind, num, den, q)
             v = (verdict(lo, hi, paper, "=", effect=abs(paper - 1.0))
                  if math.isfinite(paper) else NOT_GIVEN)
             rows.append([kind, label_of[num], label_of[den], pairs.QUANTITIES[q],
