@@ -1,11 +1,12 @@
 # Stability stress test: runs of the study below are sheared (2 % axial strain, the smoke
 # scene, 1000 particles) from one prepared sample with one knob moved from its default at a
-# time: the time-step fraction f, the servo gain, the BM cap, the strain rate, G and the
+# time: the time-step fraction f, the servo gain, the BM cap, the strain rate, the stiffness
+# step (safety, growth, cap), the inertial number and its rate's change per update, G and the
 # confining stress.  Runs that fix triax or LAMMPS stops are recorded with the cause; the
 # report gives per sweep and run the stable range, the first instability and the margin of
 # the default (demtriax/bench/stability.py).  Report: reports/bench-stability/.
 #   snakemake --cores 2 --configfile configs/bench-stability.yaml
-# (65 LAMMPS runs, about 6 CPU-minutes in all: about 3 minutes on two free cores)
+# (130 LAMMPS runs, about 7 CPU-minutes in all)
 study: bench-stability
 seed: 20200401
 material:
@@ -50,6 +51,9 @@ benchmark:
     confining_stresses: [1.5e5, 1.0e7, 3.0e7, 3.0e8, 1.0e9]
     timestep_safeties: [0.35, 0.7, 1.0, 1.4, 2.0, 2.8]
     inertial_numbers: [1.0e-4, 1.0e-3, 1.0e-2, 5.0e-2]
+    timestep_growths: [0.001, 0.01, 0.1, 0.5, 0.9]
+    timestep_max_fractions: [0.5, 1.0, 1.5, 2.0]
+    rate_changes: [0.0001, 0.0005, 0.002, 0.02, 0.2, 0.5, 0.9]
     # the study shears at a fixed rate: the inertial number's margin is that of the smoke
     # study's 9e-4 (configs/smoke.yaml)
     defaults: {inertial_numbers: 9.0e-4}
@@ -63,3 +67,6 @@ benchmark:
       confining_stresses: [cv-smooth-G1.46e9, constp-p1.5e5]
       timestep_safeties: [cv-smooth-G2.9e10, cv-smooth-G1.46e9, cv-rough-G2.9e10, bm-smooth-G2.9e10]
       inertial_numbers: [cv-smooth-G2.9e10, bm-smooth-G2.9e10]
+      timestep_growths: [cv-smooth-G2.9e10, cv-smooth-G1.46e9]
+      timestep_max_fractions: [cv-smooth-G2.9e10, cv-smooth-G1.46e9]
+      rate_changes: [cv-smooth-G2.9e10, bm-smooth-G2.9e10]

@@ -57,6 +57,31 @@ def test_cases_cover_every_sweep_and_its_runs():
     assert len(jobs) < len(cases)
 
 
+def test_the_stiffness_step_and_rate_knobs_run_in_the_mode_they_act_in():
+    """A study at a fixed rate and f dt_R: each knob of the stiffness step or of the rate
+    that holds I sets its mode, so that its value is what the case moves (never a
+    baseline), and the default is the schema's."""
+    cfg, runs = loaded(bench_raw())
+    run = runs["cv-smooth-G2.9e10"]
+    cases = bench.stability_cases(cfg, runs)
+    for knob, value, mode in [
+            ("timestep_growth", 0.5, {"timestep": "stiffness"}),
+            ("timestep_max_fraction", 1.5, {"timestep": "stiffness", "timestep_safety": 2.0}),
+            ("rate_change", 0.2, {"inertial_number": 9.0e-4, "strain_rate": 1.0,
+                                  "max_strain_rate": 1.0e5})]:
+        sh = bench.case_settings(cfg, run, knob, value)["shear"]
+        assert sh[bench.KNOBS[knob].keys[0].split(".")[1]] == value
+        assert {k: sh[k] for k in mode} == mode
+        # at its default the case still differs from the run's own settings (another mode)
+        default = bench.KNOBS[knob].default(stages.shear_settings(cfg, run))
+        assert default == {"timestep_growth": 0.01, "timestep_max_fraction": 1.0,
+                           "rate_change": 0.02}[knob]
+        cid = next(c for c, v in cases.items()
+                   if v["knob"] == knob and v["run"] == run["run_id"] and v["value"] == default)
+        assert cases[cid]["job"] == cid
+        assert cases[cid]["default"] == default
+
+
 def test_a_sweep_without_runs_shears_every_run_and_the_cap_every_bm_run():
     raw = bench_raw()
     raw["benchmark"]["stability"] = {"gains": [0.1, 0.2], "bm_dilatancy_rates": [0.1]}

@@ -315,6 +315,24 @@ properties:
             uniqueItems: true
             items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1}
             description: "the inertial number shear.inertial_number the rate holds, to sweep (rates between 1 and 1e5 /s for these cases)"
+          timestep_growths:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+            description: "the stiffness step's largest rise per update shear.timestep_growth to sweep (shear.timestep: stiffness for these cases)"
+          timestep_max_fractions:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, maximum: 2}
+            description: "the stiffness step's cap shear.timestep_max_fraction (x dt_Rayleigh) to sweep (shear.timestep: stiffness at timestep_safety 2 for these cases, so that the cap acts)"
+          rate_changes:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+            description: "the largest relative change per update shear.rate_change of the rate that holds the inertial number, to sweep (I = 9e-4, rates between 1 and 1e5 /s for these cases)"
           shear_moduli:
             type: array
             minItems: 1
@@ -340,6 +358,9 @@ properties:
               confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               timestep_safeties: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
               inertial_numbers: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              timestep_growths: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              timestep_max_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              rate_changes: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
           defaults:
             type: object
             additionalProperties: false

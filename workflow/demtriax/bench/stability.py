@@ -7,18 +7,26 @@ is a set of dotted-key overrides of the run's shear settings
 (demtriax.stages.shear_settings: the config restricted to what the shear stage
 reads, plus `run`), applied by demtriax.bench.cases:
 
-=================  ===========================  =====================================  =======
-knob               list in benchmark.stability  what it sets (shear settings)          worse
-=================  ===========================  =====================================  =======
-timestep_fraction  timestep_fractions           shear.timestep_fraction (dt = f dt_R)  larger
-gain               gains                        shear.gain (alpha of fix triax)        larger
-bm_dilatancy       bm_dilatancy_rates           bm.max_dilatancy_rate (BM runs)        larger
-strain_rate        strain_rates                 shear.strain_rate (inertial number)    larger
-shear_modulus      shear_moduli                 run.shear_modulus (the particles' G)   smaller
-confining_stress   confining_stresses           run.consolidation_stress and           larger
-                                                run.confining_stress (and run.target
-                                                where the run has a target)
-=================  ===========================  =====================================  =======
+=====================  ===========================  ===================================  =======
+knob                   list in benchmark.stability  what it sets (shear settings)        worse
+=====================  ===========================  ===================================  =======
+timestep_fraction      timestep_fractions           shear.timestep_fraction (f dt_R)     larger
+gain                   gains                        shear.gain (alpha of fix triax)      larger
+bm_dilatancy           bm_dilatancy_rates           bm.max_dilatancy_rate (BM runs)      larger
+strain_rate            strain_rates                 shear.strain_rate (inertial number)  larger
+timestep_safety        timestep_safeties            shear.timestep_safety (stiffness     larger
+                                                    step, cap 2 dt_R)
+timestep_growth        timestep_growths             shear.timestep_growth (stiffness     larger
+                                                    step)
+timestep_max_fraction  timestep_max_fractions       shear.timestep_max_fraction          larger
+                                                    (stiffness step at safety 2)
+inertial_number        inertial_numbers             shear.inertial_number (1-1e5 /s)     larger
+rate_change            rate_changes                 shear.rate_change (at I = 9e-4)      larger
+shear_modulus          shear_moduli                 run.shear_modulus (the particles' G) smaller
+confining_stress       confining_stresses           run.consolidation_stress and         larger
+                                                    run.confining_stress (and run.target
+                                                    where the run has a target)
+=====================  ===========================  ===================================  =======
 
 Each list shears every run of the study (every BM run for bm_dilatancy_rates) unless
 `benchmark.stability.runs.<list>` names the runs.  A case whose settings are the
@@ -114,6 +122,28 @@ KNOBS: dict[str, Knob] = {k.name: k for k in [
          "inertial number I held by the axial rate (shear.inertial_number)", "larger",
          ("shear.inertial_number",),
          fixed=(("shear.strain_rate", 1.0), ("shear.max_strain_rate", 1.0e5)),
+         reference="smallest"),
+    # the stiffness step's largest rise per update: how fast it may grow from its start
+    # (timestep_fraction dt_R) to min sqrt(m/K) and follow a softening packing
+    Knob("timestep_growth", "timestep_growths", "grow", "Stiffness time step: growth per update",
+         "largest relative rise of the step per update (shear.timestep_growth)", "larger",
+         ("shear.timestep_growth",), fixed=(("shear.timestep", "stiffness"),),
+         reference="smallest"),
+    # the stiffness step's cap, at the largest safety factor the schema accepts (2, one mass
+    # on one spring), so that the cap is what acts where the contacts are soft
+    Knob("timestep_max_fraction", "timestep_max_fractions", "cap",
+         "Stiffness time step: cap on dt / dt_R",
+         "cap of the stiffness step over dt_R (shear.timestep_max_fraction, safety 2)",
+         "larger", ("shear.timestep_max_fraction",),
+         fixed=(("shear.timestep", "stiffness"), ("shear.timestep_safety", 2.0)),
+         reference="smallest"),
+    # the largest relative change of the rate that holds the inertial number, per update,
+    # at the smoke study's I = 9e-4
+    Knob("rate_change", "rate_changes", "dr", "Inertial-number rate: change per update",
+         "largest relative change of the axial rate per update (shear.rate_change, I = 9e-4)",
+         "larger", ("shear.rate_change",),
+         fixed=(("shear.inertial_number", 9.0e-4), ("shear.strain_rate", 1.0),
+                ("shear.max_strain_rate", 1.0e5)),
          reference="smallest"),
     Knob("shear_modulus", "shear_moduli", "G", "Particle shear modulus G (default f)",
          "particle shear modulus G [Pa]", "smaller", ("run.shear_modulus",), numerical=False),
