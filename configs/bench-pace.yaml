@@ -1,7 +1,7 @@
 # Fewer steps at the same accuracy: how far the rate that holds an inertial number and the
 # time step from the contact stiffness move the critical state, on replicate ensembles.
 # The study below is the reference (variant `reference`): the smoke scene's undrained runs
-# (CV and BM, smooth, both G; 600 particles on 6 replicates) quasi-static throughout, the
+# (CV and BM, smooth, both G; 600 particles on 16 replicates) quasi-static throughout, the
 # axial rate holding I = 1e-4 from start to end, at the fixed step 0.2 dt_Rayleigh.  Each
 # variant runs it again with its overrides (benchmarks/bench_pace.py); its errors are
 # paired differences from the reference, replicate by replicate (the same samples).
@@ -22,7 +22,7 @@ sample:
   size_range_mm: [0.3, 1.0]
   n_particles: 600
   loose_solid_fraction: 0.30
-  replicates: 6
+  replicates: 16
 preparation:
   confining_stress: 1.5e5
   shear_modulus: 2.9e10
