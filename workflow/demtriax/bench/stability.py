@@ -100,6 +100,13 @@ class Knob:
         return math.nan if value is None else float(value)
 
 
+# the modes a knob may need that the study does not use: the stiffness step; the rate that
+# holds an inertial number, free between 1 and 1e5 /s, at the smoke study's I where the knob
+# is not I itself (configs/smoke.yaml)
+STIFFNESS_STEP = ("shear.timestep", "stiffness")
+RATE_LIMITS = (("shear.strain_rate", 1.0), ("shear.max_strain_rate", 1.0e5))
+SMOKE_INERTIAL_NUMBER = 9.0e-4
+
 KNOBS: dict[str, Knob] = {k.name: k for k in [
     Knob("timestep_fraction", "timestep_fractions", "f", "Time-step fraction f",
          "time-step fraction f of the Rayleigh step", "larger", ("shear.timestep_fraction",),
@@ -115,19 +122,17 @@ KNOBS: dict[str, Knob] = {k.name: k for k in [
     Knob("timestep_safety", "timestep_safeties", "s", "Stiffness time step: safety factor",
          "safety factor on min sqrt(m/K) (shear.timestep stiffness)", "larger",
          ("shear.timestep_safety",),
-         fixed=(("shear.timestep", "stiffness"), ("shear.timestep_max_fraction", 2.0)),
+         fixed=(STIFFNESS_STEP, ("shear.timestep_max_fraction", 2.0)),
          reference="smallest"),
     # the rate that holds an inertial number, from 1 /s up to 1e5 /s
     Knob("inertial_number", "inertial_numbers", "I", "Inertial number held",
          "inertial number I held by the axial rate (shear.inertial_number)", "larger",
-         ("shear.inertial_number",),
-         fixed=(("shear.strain_rate", 1.0), ("shear.max_strain_rate", 1.0e5)),
-         reference="smallest"),
+         ("shear.inertial_number",), fixed=RATE_LIMITS, reference="smallest"),
     # the stiffness step's largest rise per update: how fast it may grow from its start
     # (timestep_fraction dt_R) to min sqrt(m/K) and follow a softening packing
     Knob("timestep_growth", "timestep_growths", "grow", "Stiffness time step: growth per update",
          "largest relative rise of the step per update (shear.timestep_growth)", "larger",
-         ("shear.timestep_growth",), fixed=(("shear.timestep", "stiffness"),),
+         ("shear.timestep_growth",), fixed=(STIFFNESS_STEP,),
          reference="smallest"),
     # the stiffness step's cap, at the largest safety factor the schema accepts (2, one mass
     # on one spring), so that the cap is what acts where the contacts are soft
@@ -135,15 +140,14 @@ KNOBS: dict[str, Knob] = {k.name: k for k in [
          "Stiffness time step: cap on dt / dt_R",
          "cap of the stiffness step over dt_R (shear.timestep_max_fraction, safety 2)",
          "larger", ("shear.timestep_max_fraction",),
-         fixed=(("shear.timestep", "stiffness"), ("shear.timestep_safety", 2.0)),
+         fixed=(STIFFNESS_STEP, ("shear.timestep_safety", 2.0)),
          reference="smallest"),
     # the largest relative change of the rate that holds the inertial number, per update,
     # at the smoke study's I = 9e-4
     Knob("rate_change", "rate_changes", "dr", "Inertial-number rate: change per update",
          "largest relative change of the axial rate per update (shear.rate_change, I = 9e-4)",
          "larger", ("shear.rate_change",),
-         fixed=(("shear.inertial_number", 9.0e-4), ("shear.strain_rate", 1.0),
-                ("shear.max_strain_rate", 1.0e5)),
+         fixed=(("shear.inertial_number", SMOKE_INERTIAL_NUMBER), *RATE_LIMITS),
          reference="smallest"),
     Knob("shear_modulus", "shear_moduli", "G", "Particle shear modulus G (default f)",
          "particle shear modulus G [Pa]", "smaller", ("run.shear_modulus",), numerical=False),
