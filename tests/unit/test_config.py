@@ -3,7 +3,7 @@
 import pytest
 import yaml
 
-from demtriax import config, registry, study
+from demtriax import config, cost, registry, stages, study
 from demtriax.config import ConfigError
 from demtriax.paths import REPO
 
@@ -209,3 +209,41 @@ def test_undrained_runs_as_a_list_of_sets():
     with pytest.raises(ConfigError, match=r"runs.undrained: 'CV' is not valid under any of the "
                                           r"given schemas: it must be one set of runs"):
         study.load_config(cfg)
+
+
+def test_a_set_of_runs_holds_its_own_inertial_number():
+    """runs.<set>.inertial_number sets the I of that set's runs alone: their settings, their
+    fix triax words and their predicted steps; every other run and every preparation reads
+    exactly what it read without it (so nothing else reruns)."""
+    base = study.load_config(smoke())
+    raw = smoke()
+    raw["runs"]["undrained"]["inertial_number"] = 3.0e-3
+    cfg = study.load_config(raw)
+    runs, base_runs = study.run_table(cfg), study.run_table(base)
+    scene = {"strain_rate": 10.0, "timestep_max": 1e-8, "d50": 5e-4, "r_min": 5e-5}
+    for rid, run in runs.items():
+        s, s0 = stages.shear_settings(cfg, run), stages.shear_settings(base, base_runs[rid])
+        words = registry.triax_words(run, s, scene)
+        held = float(words[words.index("inertial") + 1])
+        if run["method"] in registry.undrained_paths() and not run["crushing"]:
+            assert s["shear"]["inertial_number"] == 3.0e-3 and held == 3.0e-3
+            assert (cost.predict_run(cfg, run)["shear_steps"]
+                    < cost.predict_run(base, base_runs[rid])["shear_steps"])
+        else:
+            assert config.canonical(s) == config.canonical(s0)
+            assert held == base["shear"]["inertial_number"]
+    for prep in study.preparations(cfg):
+        assert (config.canonical(stages.prepare_settings(cfg, prep))
+                == config.canonical(stages.prepare_settings(base, prep)))
+    assert "inertial number 0.003" in cost.table(cfg, runs)
+    # one run in two sets with different inertial numbers is refused, naming the field
+    raw["runs"]["undrained"] = [
+        {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [2.9e10]},
+        {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [2.9e10],
+         "inertial_number": 3.0e-3}]
+    with pytest.raises(ConfigError, match=r"runs.undrained.inertial_number: run "
+                                          r"cv-smooth-G2.9e10 is in two sets"):
+        study.load_config(raw)
+    raw["runs"]["drained"]["inertial_number"] = 0.5
+    with pytest.raises(ConfigError, match=r"runs.drained.inertial_number: 0.5"):
+        study.load_config(raw)

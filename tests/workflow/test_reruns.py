@@ -120,7 +120,9 @@ def other_value(key: str, value, node: dict):
                 "slurm.partition": ["debug"],
                 "slurm.account": ["demtriax"],
                 "sample.size_range_mm": [[0.45, 0.6]], "sample.cell_size": [],
-                "shear.distribution_strains": [[0.01]]}.get(key, [])
+                "shear.distribution_strains": [[0.01]],
+                **{f"runs.{k}.inertial_number": [1e-3]
+                   for k in ("undrained", "drained", "constant_p", "crushing")}}.get(key, [])
     if isinstance(value, str):
         # a number or the named default (bm.max_dilatancy_rate: paper_scene)
         return {"bm.max_dilatancy_rate": [0.1],

@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from . import registry
-from .study import run_timestep, sample_psd
+from .study import run_shear, run_timestep, sample_psd
 from .timestep import steps_for_strain
 
 PARALLEL_EFFICIENCY = 0.85
@@ -143,7 +143,7 @@ def shear_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: fl
 
 def predict_run(cfg: dict, run: dict) -> dict:
     """Predicted steps, wall time [s] and core-hours of one shear run."""
-    sh = cfg["shear"]
+    sh = run_shear(cfg, run)
     psd = sample_psd(cfg)
     g = float(run["shear_modulus"])
     dt_r = run_timestep(cfg, psd.d_min, g, bool(run["crushing"]), fraction=1.0)
@@ -214,9 +214,11 @@ def table(cfg: dict, runs: dict) -> str:
     lines.append(f"  {'total (all replicates)':<32} {'':>7} {'':>19} {'':>21} {'':>11} {'':>10} "
                  f"{total:>9.3g}")
     sh = cfg["shear"]
-    lines.append(f"  (rate: {'inertial number %g' % sh['inertial_number'] if sh['inertial_number'] else 'fixed'}"
-                 f"; time step: {sh['timestep']}; a shear line's steps follow the path's "
-                 "expected p'(eps), demtriax.cost)")
+    held = sorted({run_shear(cfg, r)["inertial_number"] for r in runs.values()},
+                  key=lambda i: -1.0 if i is None else i)
+    rates = ", ".join("fixed" if i is None else f"inertial number {i:g}" for i in held)
+    lines.append(f"  (rate: {rates}; time step: {sh['timestep']}; a shear line's steps follow "
+                 "the path's expected p'(eps), demtriax.cost)")
     if cfg["shear"]["stop_at_cs"]:
         lines.append("  (runs to final_strain; with shear.stop_at_cs a run ends earlier once it "
                      "reaches critical state)")

@@ -89,13 +89,14 @@ def shear_settings(cfg: dict, run: dict, replicate: int = 0) -> dict:
     path and contact law (registry: `reads`), crushing for a crushing run, the run (its
     preparation named in it) and its replicate.  What its preparation did comes in with the
     preparation's files (a run at another stress, law or G consolidates from it)."""
-    from .study import replicate_seed  # noqa: PLC0415
+    from .study import replicate_seed, run_shear  # noqa: PLC0415
 
     p, c = registry.path(run["method"]), registry.contact(run["contact"])
     fields = [*SHEAR_FIELDS, *p.reads, *c.reads]
     if run["crushing"]:
         fields.append("crushing")
     out = restrict(cfg, fields)
+    out["shear"] = copy.deepcopy(run_shear(cfg, run))   # with its set's inertial number
     out["run"] = copy.deepcopy(run)
     out["replicate"] = int(replicate)
     out["seed"] = replicate_seed(cfg, replicate)         # of its sample, for the record

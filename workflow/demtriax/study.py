@@ -112,7 +112,9 @@ def _check_semantics(cfg: dict) -> None:
                 f"particles (about {math.ceil(smp['n_particles'] * (4 * psd.d_max / side) ** 3)}) "
                 "or a narrower size range")
     sh = cfg["shear"]
-    if (sh["inertial_number"] is not None and sh["max_strain_rate"] is not None
+    runs = run_table(cfg)
+    held = sh["inertial_number"] is not None or any("inertial_number" in r for r in runs.values())
+    if (held and sh["max_strain_rate"] is not None
             and sh["max_strain_rate"] < sh["strain_rate"]):
         raise ConfigError(f"shear.max_strain_rate: {sh['max_strain_rate']} 1/s is below "
                           f"shear.strain_rate ({sh['strain_rate']} 1/s), the lowest rate the "
@@ -126,7 +128,6 @@ def _check_semantics(cfg: dict) -> None:
         raise ConfigError(f"shear.cs_min_strain: {sh['cs_min_strain']} is beyond shear.final_strain "
                           f"{sh['final_strain']}, so stop_at_cs could never stop a run; give a "
                           "smaller cs_min_strain or set stop_at_cs: false")
-    runs = run_table(cfg)
     if not runs:
         raise ConfigError("runs: the study has no runs; give at least one of runs.undrained, "
                           + ", ".join(f"runs.{p.runs_section}" for p in registry.targeted_paths())
@@ -157,8 +158,14 @@ def run_table(cfg: dict) -> dict[str, dict]:
     sigma0 = cfg["preparation"]["confining_stress"]
     spec = cfg["runs"]
 
-    def add(run_id, **kw):
+    def add(run_id, section, sec, **kw):
         kw.setdefault("crushing", 0)
+        # a set's own inertial number (null: the shear section's, and the run has none)
+        if sec.get("inertial_number") is not None:
+            kw["inertial_number"] = sec["inertial_number"]
+        if run_id in runs and runs[run_id].get("inertial_number") != kw.get("inertial_number"):
+            raise ConfigError(f"runs.{section}.inertial_number: run {run_id} is in two sets "
+                              "with different inertial numbers; give it one")
         runs[run_id] = {"run_id": run_id, **kw}
 
     und = spec.get("undrained")
@@ -167,24 +174,32 @@ def run_table(cfg: dict) -> dict[str, dict]:
             for contact in und["contacts"]:
                 for g in und["shear_moduli"]:
                     add(f"{registry.path(method).prefix}-{contact}-G{fmt_value(g)}",
-                        method=method, contact=contact, shear_modulus=g,
+                        "undrained", und, method=method, contact=contact, shear_modulus=g,
                         confining_stress=sigma0, consolidation_stress=sigma0, target=None)
     for p in registry.targeted_paths():
         sec = spec.get(p.runs_section)
         if sec:
             for target in sec[p.target_key]:
-                add(f"{p.prefix}-{p.target_tag}{fmt_value(target)}", method=p.name,
-                    contact=sec["contact"], shear_modulus=sec["shear_modulus"],
+                add(f"{p.prefix}-{p.target_tag}{fmt_value(target)}", p.runs_section, sec,
+                    method=p.name, contact=sec["contact"], shear_modulus=sec["shear_modulus"],
                     confining_stress=target, consolidation_stress=target, target=target)
     cr = spec.get("crushing")
     if cr:
         m = cr["method"]
         add(f"crush-{registry.path(m).prefix}-{cr['contact']}-G{fmt_value(cr['shear_modulus'])}",
-            method=m, contact=cr["contact"], shear_modulus=cr["shear_modulus"],
+            "crushing", cr, method=m, contact=cr["contact"], shear_modulus=cr["shear_modulus"],
             confining_stress=sigma0, consolidation_stress=sigma0, target=None, crushing=1)
     for run in runs.values():
         run["preparation"] = preparation_id(run["contact"], run["shear_modulus"])
     return runs
+
+
+def run_shear(cfg: dict, run: dict) -> dict:
+    """The shear section as one run reads it: the study's, with the inertial number of the
+    run's set if it has one (runs.<set>.inertial_number)."""
+    if run.get("inertial_number") is None:
+        return cfg["shear"]
+    return {**cfg["shear"], "inertial_number": run["inertial_number"]}
 
 
 def preparation_id(contact: str, shear_modulus: float) -> str:
