@@ -19,9 +19,14 @@ def fixed(cfg, rate=1.0):
                              "strain_rate": rate}}
 
 
+def no_own_rate(run):
+    """A run without its set's own inertial number (it follows the shear section)."""
+    return {k: v for k, v in run.items() if k != "inertial_number"}
+
+
 def test_full_scale_steps_as_in_the_physics_notes(paper):
     cfg, runs = paper
-    p = cost.predict_run(fixed(cfg), runs["cv-smooth-G2.9e10"])
+    p = cost.predict_run(fixed(cfg), no_own_rate(runs["cv-smooth-G2.9e10"]))
     # 25 % at 1 /s with f = 0.2 of the Rayleigh step of a 0.05 mm radius at 29 GPa
     assert p["timestep_s"] == pytest.approx(0.2 * 5.24703e-8, rel=1e-5)
     assert p["steps"] == pytest.approx(2.38e7, rel=0.01)
@@ -30,8 +35,8 @@ def test_full_scale_steps_as_in_the_physics_notes(paper):
 
 def test_reduced_g_takes_sqrt20_fewer_steps(paper):
     cfg, runs = paper
-    g29 = cost.predict_run(fixed(cfg), runs["cv-smooth-G2.9e10"])
-    g146 = cost.predict_run(fixed(cfg), runs["cv-smooth-G1.46e9"])
+    g29 = cost.predict_run(fixed(cfg), no_own_rate(runs["cv-smooth-G2.9e10"]))
+    g146 = cost.predict_run(fixed(cfg), no_own_rate(runs["cv-smooth-G1.46e9"]))
     assert g146["timestep_s"] / g29["timestep_s"] == pytest.approx(math.sqrt(2.9e10 / 1.46e9))
 
 
@@ -95,15 +100,18 @@ def test_inertial_number_and_stiffness_step_cut_the_steps_as_the_path_needs(pape
                             "max_strain_rate": 100.0, "timestep": "stiffness",
                             "timestep_safety": 0.7}}
     old = fixed(cfg)
-    cut = {r: cost.predict_run(old, runs[r])["steps"] / cost.predict_run(new, runs[r])["steps"]
+    cut = {r: cost.predict_run(old, no_own_rate(runs[r]))["steps"]
+           / cost.predict_run(new, runs[r])["steps"]
            for r in ("cv-smooth-G2.9e10", "drained-s3_1.5e5", "constp-p4e7")}
     # the rate rises with p' on the undrained and the constant-p' paths: an order of
     # magnitude fewer steps; drained runs stay near 150 kPa and gain from the step alone
     assert cut["cv-smooth-G2.9e10"] > 10 and cut["constp-p4e7"] > 10
     assert 2 < cut["drained-s3_1.5e5"] < 10
     p = cost.predict_run(new, runs["cv-smooth-G2.9e10"])
-    # I = 1e-4 near 150 kPa (the first strain interval, where p' has begun to rise)
-    assert 1.0 <= p["rate_start"] / (1e-4 * (1.5e5 / 2675) ** 0.5 / 5.16e-4) < 1.4
+    # the undrained runs' own I (2e-4) near 150 kPa (the first strain interval, where p'
+    # has begun to rise)
+    assert runs["cv-smooth-G2.9e10"]["inertial_number"] == 2e-4
+    assert 1.0 <= p["rate_start"] / (2e-4 * (1.5e5 / 2675) ** 0.5 / 5.16e-4) < 1.4
     assert p["rate_end"] > 10 * p["rate_start"]
 
 
@@ -158,3 +166,18 @@ def test_preparations_against_measured():
     # a stiffer and a larger packing take longer to settle
     assert cost.settle_time(2.9e10, 4200) > cost.settle_time(1.46e9, 4200)
     assert cost.settle_time(2.9e10, 8400) > cost.settle_time(2.9e10, 4200)
+
+
+def test_the_paper_studys_predicted_cost(paper):
+    """What `snakemake -n` prints for configs/paper.yaml: at most 150 core-hours for its 3
+    replicates with the undrained runs at I = 2e-4 and the rest at I = 1e-4, with the
+    stiffness step; the drained runs the largest share."""
+    cfg, runs = paper
+    k = cfg["sample"]["replicates"]
+    rows = {r: cost.predict_run(cfg, runs[r])["core_hours"] for r in runs}
+    preps = sum(cost.predict_preparation(cfg, p)["core_hours"] for p in study.preparations(cfg))
+    total = k * (sum(rows.values()) + preps)
+    assert k == 3 and 100 < total <= 150
+    assert f"{total:.3g}" in cost.table(cfg, runs)
+    drained = sum(v for r, v in rows.items() if r.startswith("drained"))
+    assert drained > 0.5 * sum(rows.values())
