@@ -58,12 +58,13 @@ benchmark:
       # the smoke study's defaults (configs/smoke.yaml): both devices at once
       smoke-defaults: {shear.inertial_number: 9.0e-4, shear.strain_rate: 5.0,
                        shear.timestep: stiffness, shear.timestep_safety: 1.0}
-      # twice and three times the reference's I, with the stiffness step: candidates for the
-      # paper study's undrained runs
+      # twice and three times the reference's I, with the stiffness step (2e-4: the paper
+      # study's undrained runs)
       I2e-4-stiffness: {shear.inertial_number: 2.0e-4, shear.strain_rate: 1.0,
                         shear.timestep: stiffness, shear.timestep_safety: 1.0}
       I3e-4-stiffness: {shear.inertial_number: 3.0e-4, shear.strain_rate: 1.5,
                         shear.timestep: stiffness, shear.timestep_safety: 1.0}
-      # each device alone; the stiffness step at I = 1e-4 is the paper study's defaults
+      # each device alone; the stiffness step at I = 1e-4 is the paper study's drained,
+      # constant-p' and crushing runs
       I9e-4: {shear.inertial_number: 9.0e-4, shear.strain_rate: 5.0}
       stiffness: {shear.timestep: stiffness, shear.timestep_safety: 1.0}
