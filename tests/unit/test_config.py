@@ -183,14 +183,17 @@ def test_reordered_config_is_the_same_config():
 
 
 def test_the_overlap_limit_reaches_fix_triax():
-    cfg = study.load_config(REPO / "configs" / "validation.yaml")
-    run = study.run_table(cfg)["cv-smooth-G2.9e10"]
+    raw = yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
     scene = {"strain_rate": 10.0, "timestep_max": 1e-8, "d50": 5e-4, "r_min": 5e-5}
-    words = registry.triax_words(run, cfg, scene)
-    assert words[words.index("overlap_limit") + 1] == "1.0"
-    smoke_cfg = study.load_config(REPO / "configs" / "smoke.yaml")
-    words = registry.triax_words(study.run_table(smoke_cfg)["cv-smooth-G2.9e10"], smoke_cfg, scene)
-    assert words[words.index("overlap_limit") + 1] == "0.3"
+
+    def limit(cfg):
+        words = registry.triax_words(study.run_table(cfg)["cv-smooth-G2.9e10"], cfg, scene)
+        return words[words.index("overlap_limit") + 1]
+
+    assert "overlap_limit" not in raw["shear"]
+    assert limit(study.load_config(raw)) == "1.0"          # the default: 100 % of the radius
+    raw["shear"]["overlap_limit"] = 0.3
+    assert limit(study.load_config(raw)) == "0.3"
 
 
 def test_undrained_runs_as_a_list_of_sets():
@@ -237,7 +240,7 @@ def test_a_set_of_runs_holds_its_own_inertial_number():
     for prep in study.preparations(cfg):
         assert (config.canonical(stages.prepare_settings(cfg, prep))
                 == config.canonical(stages.prepare_settings(base, prep)))
-    assert "inertial number 0.003" in cost.table(cfg, runs)
+    assert "rate: I = 0.003 (BM, CV), I = 0.0009 (constant p, crushing, drained);" in cost.table(cfg, runs)
     # one run in two sets with different inertial numbers is refused, naming the field
     raw["runs"]["undrained"] = [
         {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [2.9e10]},

@@ -178,6 +178,9 @@ def test_the_paper_studys_predicted_cost(paper):
     preps = sum(cost.predict_preparation(cfg, p)["core_hours"] for p in study.preparations(cfg))
     total = k * (sum(rows.values()) + preps)
     assert k == 3 and 100 < total <= 150
-    assert f"{total:.3g}" in cost.table(cfg, runs)
+    text = cost.table(cfg, runs)
+    assert f"{total:.3g}" in text
+    # the rate line names each inertial number once, with the kinds of run that hold it
+    assert "rate: I = 0.0002 (BM, CV), I = 0.0001 (constant p, crushing, drained);" in text
     drained = sum(v for r, v in rows.items() if r.startswith("drained"))
     assert drained > 0.5 * sum(rows.values())

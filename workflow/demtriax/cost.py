@@ -214,15 +214,27 @@ def table(cfg: dict, runs: dict) -> str:
     lines.append(f"  {'total (all replicates)':<32} {'':>7} {'':>19} {'':>21} {'':>11} {'':>10} "
                  f"{total:>9.3g}")
     sh = cfg["shear"]
-    held = sorted({run_shear(cfg, r)["inertial_number"] for r in runs.values()},
-                  key=lambda i: -1.0 if i is None else i)
-    rates = ", ".join("fixed" if i is None else f"inertial number {i:g}" for i in held)
+    rates = _rate_modes(cfg, runs)
     lines.append(f"  (rate: {rates}; time step: {sh['timestep']}; a shear line's steps follow "
                  "the path's expected p'(eps), demtriax.cost)")
     if cfg["shear"]["stop_at_cs"]:
         lines.append("  (runs to final_strain; with shear.stop_at_cs a run ends earlier once it "
                      "reaches critical state)")
     return "\n".join(lines)
+
+
+def _rate_modes(cfg: dict, runs: dict) -> str:
+    """How the runs' rates are set: 'I = 0.0002 (BM, CV), I = 0.0001 (crushing, drained)'
+    (the inertial number held, or 'fixed'); one mode alone is named without its runs."""
+    kinds: dict = {}
+    for r in runs.values():
+        kind = "crushing" if r["crushing"] else r["method"].replace("_", " ")
+        kinds.setdefault(run_shear(cfg, r)["inertial_number"], set()).add(kind)
+    held = sorted(kinds, key=lambda i: 1.0 if i is None else -i)
+    text = ["fixed" if i is None else f"I = {i:g}" for i in held]
+    if len(held) > 1:
+        text = [f"{x} ({', '.join(sorted(kinds[i]))})" for x, i in zip(text, held)]
+    return ", ".join(text)
 
 
 def _hms(seconds: float) -> str:
