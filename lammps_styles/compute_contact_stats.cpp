@@ -1,19 +1,22 @@
 /* ----------------------------------------------------------------------
    demtriax: compute contact/stats (see compute_contact_stats.h)
 
-   One pass over an occasional full neighbour list.  With a full list every
-   contact i-j is met twice: once from i and once from j, on the same rank
-   or, for a pair straddling a sub-domain boundary, once on each of the two
-   ranks owning i and j.  So per-particle contact counts come out directly
-   for owned particles, and every pair sum gets weight 1/2.  No reverse
-   communication is needed.
+   One pass over an occasional half neighbour list, so that it works with
+   `comm_modify ... reduce/multi` (which refuses full lists) and meets every
+   contact once.  With newton on (pair) a contact with a ghost j is stored on
+   one rank only: both particles' counts are added there and j's is sent to
+   its owner by reverse communication.  With newton off it is stored on the
+   ranks of both particles: each counts its own particle, and the contact's
+   sums get weight 1/2 on each.
 ------------------------------------------------------------------------- */
 
 #include "compute_contact_stats.h"
 
 #include "atom.h"
+#include "comm.h"
 #include "error.h"
 #include "force.h"
+#include "memory.h"
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "update.h"
@@ -63,7 +66,7 @@ void sym3_extreme_eigenvalues(const double *t, double &lmax, double &lmin)
 /* ---------------------------------------------------------------------- */
 
 ComputeContactStats::ComputeContactStats(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), list(nullptr)
+    Compute(lmp, narg, arg), list(nullptr), count(nullptr), nmax(0)
 {
   if (narg > 3)
     error->all(FLERR, 3, "Illegal compute contact/stats command: unexpected argument '{}' "
@@ -78,6 +81,7 @@ ComputeContactStats::ComputeContactStats(LAMMPS *lmp, int narg, char **arg) :
 
   vector = new double[NVALUES];
   for (int m = 0; m < NVALUES; m++) vector[m] = 0.0;
+  comm_reverse = 1;    // a ghost's contact count, to its owner
 }
 
 /* ---------------------------------------------------------------------- */
@@ -85,6 +89,7 @@ ComputeContactStats::ComputeContactStats(LAMMPS *lmp, int narg, char **arg) :
 ComputeContactStats::~ComputeContactStats()
 {
   delete[] vector;
+  memory->destroy(count);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -97,11 +102,9 @@ void ComputeContactStats::init()
   if (force->pair == nullptr)
     error->all(FLERR, "Compute contact/stats requires a pair style be defined");
 
-  // full list: each contact seen from both particles, so owned particles get
-  // complete contact counts without reverse communication
+  // half list: each contact once (twice across a rank boundary with newton off)
 
-  neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE |
-                                  NeighConst::REQ_OCCASIONAL);
+  neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_OCCASIONAL);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -119,6 +122,16 @@ void ComputeContactStats::compute_vector()
 
   neighbor->build_one(list);
 
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  if (atom->nmax > nmax) {
+    nmax = atom->nmax;
+    memory->destroy(count);
+    memory->create(count, nmax, "contact/stats:count");
+  }
+  for (int i = 0; i < nall; i++) count[i] = 0.0;
+
+  const int newton = force->newton_pair;
   const int inum = list->inum;
   const int *const ilist = list->ilist;
   const int *const numneigh = list->numneigh;
@@ -128,7 +141,7 @@ void ComputeContactStats::compute_vector()
   const double *const radius = atom->radius;
   const int *const mask = atom->mask;
 
-  // local sums; pair sums run over ordered pairs (i,j) and are halved below
+  // local sums; pair sums run over contacts (weight 1/2 for one stored on two ranks)
 
   double sum[NSUM] = {0.0};
   double ovlmax = 0.0;
@@ -141,7 +154,6 @@ void ComputeContactStats::compute_vector()
     const double radi = radius[i];
     const int *const jlist = firstneigh[i];
     const int jnum = numneigh[i];
-    int ncontact = 0;
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
@@ -154,14 +166,16 @@ void ComputeContactStats::compute_vector()
       const double rsq = dx * dx + dy * dy + dz * dz;
       if (rsq >= radsum * radsum) continue;
 
+      const double w = (newton || j < nlocal) ? 1.0 : 0.5;
       const double r = sqrt(rsq);
       const double overlap = radsum - r;
-      ncontact++;
-      sum[S_OVL] += overlap;
+      count[i] += 1.0;
+      if (newton || j < nlocal) count[j] += 1.0;
+      sum[S_OVL] += w * overlap;
       if (overlap > ovlmax) ovlmax = overlap;
 
       if (r > 0.0) {    // coincident centres have no contact normal
-        const double rinv2 = 1.0 / rsq;
+        const double rinv2 = w / rsq;
         sum[S_PHI + 0] += dx * dx * rinv2;
         sum[S_PHI + 1] += dy * dy * rinv2;
         sum[S_PHI + 2] += dz * dz * rinv2;
@@ -170,12 +184,17 @@ void ComputeContactStats::compute_vector()
         sum[S_PHI + 5] += dy * dz * rinv2;
       }
     }
+  }
+  if (newton) comm->reverse_comm(this);
 
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double ncontact = count[i];
     sum[S_N] += 1.0;
-    sum[S_RAD] += radi;
+    sum[S_RAD] += radius[i];
     sum[S_NC] += ncontact;
-    if (ncontact == 0) sum[S_N0] += 1.0;
-    else if (ncontact == 1) sum[S_N1] += 1.0;
+    if (ncontact == 0.0) sum[S_N0] += 1.0;
+    else if (ncontact == 1.0) sum[S_N1] += 1.0;
   }
 
   double all[NSUM];
@@ -201,18 +220,37 @@ void ComputeContactStats::compute_vector()
   vector[5] = (n0 + n1) / n;
   if (twoc == 0.0) return;
 
-  // ordered-pair sums over 2C entries: dividing by 2C gives per-contact means
+  // contact sums over C contacts: dividing by C gives per-contact means
 
+  const double c = 0.5 * twoc;
   double phi[6];
-  for (int k = 0; k < 6; k++) phi[k] = all[S_PHI + k] / twoc;
+  for (int k = 0; k < 6; k++) phi[k] = all[S_PHI + k] / c;
   double lmax, lmin;
   sym3_extreme_eigenvalues(phi, lmax, lmin);
   vector[2] = lmax - lmin;
 
   const double radmean = all[S_RAD] / n;
   if (radmean > 0.0) {
-    vector[3] = all[S_OVL] / twoc / radmean;
+    vector[3] = all[S_OVL] / c / radmean;
     vector[4] = allovlmax / radmean;
   }
   for (int k = 0; k < 6; k++) vector[8 + k] = phi[k];
+}
+
+/* ---------------------------------------------------------------------- */
+
+int ComputeContactStats::pack_reverse_comm(int n, int first, double *buf)
+{
+  for (int i = 0; i < n; i++) buf[i] = count[first + i];
+  return n;
+}
+
+void ComputeContactStats::unpack_reverse_comm(int n, int *list_, double *buf)
+{
+  for (int i = 0; i < n; i++) count[list_[i]] += buf[i];
+}
+
+double ComputeContactStats::memory_usage()
+{
+  return (double) nmax * sizeof(double);
 }

@@ -5,8 +5,8 @@
 
    Global vector of 14 intensive contact-network statistics of a sphere
    packing (atom style sphere), evaluated in one pass over an occasional
-   full, size-based neighbour list that is built only when the compute is
-   invoked.  A contact is a geometric overlap r_i + r_j - |x_i - x_j| > 0
+   half, size-based neighbour list that is built only when the compute is
+   invoked (so it works with comm_modify reduce/multi).  A contact is a geometric overlap r_i + r_j - |x_i - x_j| > 0
    between two particles of the group.
 
      1  Z     = 2C/N                         coordination number
@@ -48,9 +48,14 @@ class ComputeContactStats : public Compute {
   void init() override;
   void init_list(int, class NeighList *) override;
   void compute_vector() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
+  double memory_usage() override;
 
  private:
   class NeighList *list;
+  double *count;    // contacts per particle, owned and ghost
+  int nmax;
 };
 
 }    // namespace LAMMPS_NS

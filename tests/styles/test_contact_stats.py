@@ -4,7 +4,9 @@ Every value of the compute's 14-vector is checked against an independent
 numpy evaluation from positions and radii (minimum image), the coordination
 statistics against the per-atom counts of stock `compute contact/atom`, the
 fabric against stock `compute fabric ... radius contact`, a hand-made scene
-against values worked out by hand, and a 2-rank run against a 1-rank run.
+against values worked out by hand, and a 2-rank run against a 1-rank run, also with
+newton off and with `comm_modify reduce/multi` (the half list's two ways of storing a
+contact with a ghost).
 """
 import re
 
@@ -157,6 +159,55 @@ def test_matches_numpy_reference(lmp, triax_plugin):
     assert_stats_close(got, want)
     assert got[NCONTACT] == want[NCONTACT] and got[NPART] == 150
     assert np.isclose(got[PHI][:3].sum(), 1.0, rtol=1e-12)
+
+
+LAYOUTS = {
+    # newton off: a contact with a ghost is stored from both sides (weight 1/2)
+    "newton off": [("boundary p p p", "boundary p p p\nnewton off")],
+    # two size collections with their own ghost cutoffs (reduce/multi: half lists only)
+    "reduce/multi": [("comm_modify vel yes\n", ""),
+                     (f"neighbor {SKIN} bin", f"neighbor {SKIN} multi\n"
+                      "neigh_modify collection/interval 2 0.001 0.0013\n"
+                      "comm_modify mode multi reduce/multi vel yes")],
+}
+
+
+def layout_commands(commands, layout):
+    text = "\n".join(commands)
+    for old, new in LAYOUTS[layout]:
+        assert old in text
+        text = text.replace(old, new)
+    return text.split("\n")
+
+
+@pytest.mark.parametrize("layout", sorted(LAYOUTS))
+def test_matches_numpy_reference_in_every_communication_layout(lmp, triax_plugin, layout):
+    lmp.commands_list(layout_commands(box_commands(triax_plugin), layout) +
+                      random_sphere_commands(seed=1357) + ["compute s all contact/stats", "run 0"])
+    got = global_vector(lmp, "s")
+    _, x, radius = local_atoms(lmp)
+    want = reference_stats(x, radius, BOX)
+    assert want[NCONTACT] > 100 and 0.0 < want[RATTLERS] < 0.5
+    assert_stats_close(got, want)
+
+
+def test_two_ranks_match_one_in_every_communication_layout(lmp, triax_plugin, tmp_path):
+    """On 2 ranks a contact straddles the ranks' boundary: sent back to its owner
+    (reduce/multi, newton on) or met from both sides (newton off)."""
+    base = box_commands(triax_plugin) + random_sphere_commands(n=250, seed=97531)
+    lmp.commands_list(base + ["compute s all contact/stats", "run 0"])
+    one_rank = global_vector(lmp, "s")
+    values = " ".join(f"$(c_s[{k}])" for k in range(1, NVALUES + 1))
+    for layout in sorted(LAYOUTS):
+        cmds = layout_commands(base, layout) + ["compute s all contact/stats", "run 0"]
+        script = tmp_path / f"in.{layout.replace(' ', '_').replace('/', '_')}"
+        script.write_text("\n".join(["processors 2 1 1"] + cmds + [f'print "STATS {values}"']) + "\n")
+        out = run_lmp(script, nprocs=2, cwd=tmp_path)
+        lines = [ln for ln in out.splitlines() if ln.startswith("STATS ")]
+        assert len(lines) == 1, out[-2000:]
+        two_ranks = np.array([float(v) for v in lines[0].split()[1:]])
+        assert two_ranks[NCONTACT] == one_rank[NCONTACT], layout
+        assert_stats_close(two_ranks, one_rank, rtol=1e-12)
 
 
 def test_coordination_matches_stock_contact_atom(lmp, triax_plugin):
