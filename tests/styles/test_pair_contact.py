@@ -11,11 +11,13 @@ history store fix_triax_contact_history.cpp).
   independent numpy replica; G_sec at 0.01 % with the term on and off;
 - a compressed packing of 1000 spheres: per-atom forces and torques against stock
   pair granular (streaming term off), stress-strain curves over a 2000-step shear,
-  1 against 2 MPI ranks (no contact found without its history), restart;
+  1 against 2 MPI ranks, also with neighbor multi and reduce/multi (no contact found
+  without its history), restart;
 - single() / compute pair/local, compute contact/stats, re-issuing the pair style
   keeps the history, and the error messages.
 """
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -504,10 +506,20 @@ def test_threads_match_one_thread(triax_plugin, packing, capsys):
 
 # ------------------------------------------------------------ MPI and restart
 
-def mpi_script(plugin, data, curve, nprocs, perturb=False):
+# neighbor multi with two size collections and their own ghost cutoffs (reduce/multi), as
+# workflow/lammps/neighbor.lmp sets it: a large-small contact across the ranks' boundary
+# is computed only on the rank that owns the small particle
+REDUCE_MULTI = [f"neighbor {SKIN!r} multi", "neigh_modify collection/interval 2 0.0006 0.00085",
+                "comm_modify mode multi reduce/multi vel yes"]
+
+
+def mpi_script(plugin, data, curve, nprocs, perturb=False, reduce_multi=False):
+    base = base_commands(plugin, data)
+    if reduce_multi:
+        base = [c for c in base if not c.startswith(("neighbor ", "comm_modify "))] + REDUCE_MULTI
     return "\n".join([
         f"processors {nprocs} 1 1",
-        *base_commands(plugin, data), *ours(), *integrate(),
+        *base, *ours(), *integrate(),
         # a 1-2 ulp change of one coordinate: the chaos envelope of the 1-rank run
         *(['variable xp atom x*(1.0+2.0^-52)', "group one id 5", "set group one x v_xp"]
           if perturb else []),
@@ -534,32 +546,40 @@ def test_two_ranks_match_one_and_keep_every_history(triax_plugin, packing, tmp_p
     difference of a 2000-step shear is chaos seeded by rounding, so it is bounded by ten
     times the divergence of the 1-rank run from itself after a 1-2 ulp change of one
     coordinate (tests/workflow/test_ranks.py has the one-step comparison at 1e-12)."""
-    curves, stats = {}, {}
-    for n, tag, perturb in ((1, "np1", False), (2, "np2", False), (1, "ulp", True)):
+    curves, stats, ghosts = {}, {}, {}
+    for n, tag, perturb, reduce_multi in ((1, "np1", False, False), (2, "np2", False, False),
+                                          (1, "ulp", True, False), (2, "np2-reduce", False, True)):
         script = tmp_path / f"in.{tag}"
         curve = tmp_path / f"curve.{tag}"
-        script.write_text(mpi_script(triax_plugin, packing, curve, n, perturb))
+        script.write_text(mpi_script(triax_plugin, packing, curve, n, perturb, reduce_multi))
         out = run_lmp(script, n, tmp_path)
         assert f"{n} by 1 by 1 MPI processor grid" in out
         line = [ln for ln in out.splitlines() if ln.startswith("STATS ")][-1]
         stats[tag] = np.array([float(v) for v in line.split()[1:]])
         curves[tag] = np.loadtxt(curve)
-    one, two, ulp = curves["np1"], curves["np2"], curves["ulp"]
-    assert one.shape == two.shape == ulp.shape and one[-1, 0] > 0.02
-    dev = np.abs(one[:, 1:] - two[:, 1:]).max(axis=1) / one[:, 1]
+        ghosts[tag] = float(re.findall(r"Nghost:\s+(\S+) ave", out)[-1])
+    # the reduced ghost shell: the small particles' ghosts reach only as far as their contacts
+    assert ghosts["np2-reduce"] < 0.9 * ghosts["np2"], ghosts
+    one, ulp = curves["np1"], curves["ulp"]
     envelope = np.abs(one[:, 1:] - ulp[:, 1:]).max(axis=1) / one[:, 1]
     assert envelope.max() > 1e-14                     # the envelope grew above rounding
-    assert dev.max() <= 10 * envelope.max(), (dev.max(), envelope.max())
-    # contacts, found-without-history, migrated-with-history, rebuilds
-    stats = {1: stats["np1"], 2: stats["np2"]}
-    assert stats[2][1] == 0 and stats[1][1] == 0
-    assert stats[2][2] > 100           # atoms did migrate between the ranks with their history
-    assert stats[2][3] > 1
-    assert abs(stats[2][0] - stats[1][0]) <= 0.01 * stats[1][0]
-    figure(capsys, f"1 vs 2 ranks, 2000 steps: max |d sigma|/p' = {dev.max():.1e} (chaos "
-           f"envelope {envelope.max():.1e}); 2 ranks: "
-           f"{int(stats[2][1])} contacts lost, {int(stats[2][2])} atoms migrated with history, "
-           f"{int(stats[2][3])} rebuilds")
+    text = []
+    for tag in ("np2", "np2-reduce"):
+        two = curves[tag]
+        assert one.shape == two.shape == ulp.shape and one[-1, 0] > 0.02
+        dev = np.abs(one[:, 1:] - two[:, 1:]).max(axis=1) / one[:, 1]
+        assert dev.max() <= 10 * envelope.max(), (tag, dev.max(), envelope.max())
+        # contacts, found-without-history, migrated-with-history, rebuilds
+        s1, s2 = stats["np1"], stats[tag]
+        assert s2[1] == 0 and s1[1] == 0, tag
+        assert s2[2] > 100, tag        # atoms did migrate between the ranks with their history
+        assert s2[3] > 1
+        assert abs(s2[0] - s1[0]) <= 0.01 * s1[0]
+        text.append(f"{tag}: max |d sigma|/p' = {dev.max():.1e}, {ghosts[tag]:.0f} ghosts per "
+                    f"rank, {int(s2[1])} contacts lost, "
+                    f"{int(s2[2])} atoms migrated with history, {int(s2[3])} rebuilds")
+    figure(capsys, f"1 vs 2 ranks, 2000 steps (chaos envelope {envelope.max():.1e}); "
+           + "; ".join(text))
 
 
 def state(lmp):
