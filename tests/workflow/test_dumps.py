@@ -3,6 +3,7 @@ OVITO reads, with every particle and every touching pair, consistent with each o
 the contact histograms at the distribution strains (shear.distribution_strains), counted
 from dumps that are deleted unless asked for."""
 import numpy as np
+import pytest
 import xarray as xr
 
 import tiny_study as tiny
@@ -29,10 +30,16 @@ def read_dump(path):
     return step, box[:, 1] - box[:, 0], cols, rows
 
 
-def test_dumps_at_the_chosen_strains(tmp_path):
-    work = tiny.study_dir(tmp_path, CONFIG)
+@pytest.mark.parametrize("neighbor", ["bin", "multi"])
+def test_dumps_at_the_chosen_strains(tmp_path, neighbor):
+    """With neighbor multi the ghosts of each size collection reach only as far as its
+    contacts (reduce/multi): the dumps and the series still see every contact."""
+    work = tiny.study_dir(tmp_path, {**CONFIG, "lammps": {**CONFIG.get("lammps", {}),
+                                                          "neighbor": neighbor}})
     tiny.snakemake(work, "--cores", "1", f"results/dumps/runs/{RUN}/r0.nc")
     folder = work / "results" / "dumps" / "runs" / RUN / "r0.dumps"
+    log = (work / "results" / "dumps" / "logs" / "r0" / f"{RUN}.log").read_text()
+    assert ("comm_modify mode multi reduce/multi vel yes\n" in log) == (neighbor == "multi")
     check_distributions(work / "results" / "dumps" / "runs" / RUN / "r0.nc", folder)
     names = sorted(p.name for p in folder.iterdir())
     # the first output at or past each strain: the start, and the output at 0.003 (the
