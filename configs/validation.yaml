@@ -40,13 +40,11 @@ shear:
   timestep_fraction: 0.2
   output_strain: 0.0025
   cs_window: 0.05
-  # A fine of r = 0.05 mm pinched between the largest particles is squeezed far beyond
-  # the 30 % default (measured: 30 % of its radius at p' = 46 MPa in a CV run at 29 GPa,
-  # and 60 % at 5.3 MPa in a BM run at 1.46 GPa, at 24.75 % of strain, where the mean
-  # overlap was 5.1 % of the mean radius; the paper reports below 5 %).  Hertz is far
-  # outside its range there, in this study as in the paper's model; the check is kept only
-  # against an unstable step, which the kinetic-energy check catches too.
-  overlap_limit: 1.0
+  # shear.overlap_limit stays at its default (1.0): a fine of r = 0.05 mm pinched between
+  # the largest particles is squeezed to 30 % of its radius at p' = 46 MPa in a CV run at
+  # 29 GPa, and to 60 % at 5.3 MPa in a BM run at 1.46 GPa, at 24.75 % of strain, where the
+  # mean overlap was 5.1 % of the mean radius (the paper reports below 5 %).  Hertz is far
+  # outside its range there, in this study as in the paper's model.
 bm: {}        # the paper's constants and its air-volume criterion
 crushing: {}  # the paper's constants: sigma_0 = 760 MPa at d0 = 1.29 mm, r_lim = 50 um
 runs:

@@ -86,7 +86,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   poisson = 0.0;
   stiff_every = 20;
   creep_window = 0;
-  overlap_limit = 0.3;
+  overlap_limit = 1.0;
   ke_limit = 1.0;
   servo_limit = 0.5;
   servo_patience = 5000;
@@ -508,17 +508,22 @@ void FixTriax::estimate_stiffness()
   MPI_Allreduce(local, global, 8, MPI_DOUBLE, MPI_SUM, world);
   MPI_Allreduce(&ovl_local, &ovl_max, 1, MPI_DOUBLE, MPI_MAX, world);
   MPI_Allreduce(&step_local, &step_min, 1, MPI_DOUBLE, MPI_MIN, world);
+  // the kinetic energy in units of p' sum(d^3): an unstable step raises it, a fine pinched
+  // quasi-statically (or a stress too high for G) does not
+  const double ke_ref = stress_scale() * global[7];
+  const double ke_rel = ke_ref > 0.0 ? global[6] / ke_ref : HUGE_VAL;
   if (overlap_limit > 0.0 && ovl_max > overlap_limit)
     error->all(FLERR,
                "Fix triax: an overlap of {:.1f}% of the smaller radius exceeds the limit of {:.0f}% "
-               "at step {}: the run is unstable (time step too large) or the stress too high for G",
-               100.0 * ovl_max, 100.0 * overlap_limit, update->ntimestep);
-  const double ke_scale = ke_limit * stress_scale() * global[7];
-  if (ke_limit > 0.0 && global[6] > ke_scale)
+               "at step {}, with the kinetic energy at {:.2g} p' sum(d^3): the run is unstable "
+               "(time step too large), or, with a small kinetic energy, a fine is pinched or the "
+               "stress too high for G",
+               100.0 * ovl_max, 100.0 * overlap_limit, update->ntimestep, ke_rel);
+  if (ke_limit > 0.0 && global[6] > ke_limit * ke_ref)
     error->all(FLERR,
                "Fix triax: the kinetic energy {:.4g} J exceeds ke_limit x p' x sum(d^3) = {:.4g} J "
                "at step {}: the run is unstable (time step too large, or a servo too fast)",
-               global[6], ke_scale, update->ntimestep);
+               global[6], ke_limit * ke_ref, update->ntimestep);
   double vol = domain->xprd * domain->yprd * domain->zprd;
   for (int k = 0; k < 6; k++) global[k] /= vol;
   stiff[0][0] = global[0];

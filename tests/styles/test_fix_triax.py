@@ -518,6 +518,7 @@ def test_overlap_limit_names_the_overlap(triax_plugin, dense):
     msg, _ = failing_run(triax_plugin, dense[0], [
         f"fix tx all triax path cv erate {ERATE} {SERVO} overlap_limit 0.001", "run 100"])
     assert "an overlap of" in msg and "exceeds the limit of 0%" in msg
+    assert "with the kinetic energy at" in msg       # which tells a pinched fine from a bad step
 
 
 def test_a_servo_that_cannot_follow_is_reported(triax_plugin, dense):

@@ -7,7 +7,7 @@ import xarray as xr
 
 import tiny_study as tiny
 
-# p' = 500 MPa on G = 0.1 GPa particles: the overlaps pass 30 % of the radius
+# p' = 500 MPa on G = 0.1 GPa particles: the overlaps pass the radius (the default limit)
 CONFIG = tiny.config("failing", 3, {
     "undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]},
     "drained": {"sigma3": [1.0e5]},
@@ -29,7 +29,8 @@ def test_one_failed_run_does_not_stop_the_others(tmp_path):
         assert not (res / "runs" / FAILING / f"r0{suffix}").exists(), suffix
     cause = [ln for ln in (res / "logs" / "r0" / f"{FAILING}.log").read_text().splitlines()
              if ln.startswith("ERROR")]
-    assert len(cause) == 1 and "overlap" in cause[0] and "exceeds the limit of 30%" in cause[0]
+    assert len(cause) == 1 and "overlap" in cause[0] and "exceeds the limit of 100%" in cause[0]
+    assert "with the kinetic energy at" in cause[0]
 
     assert not (res / "study.nc").exists()
     with xr.open_dataset(res / "study.partial.nc") as ds:

@@ -35,8 +35,8 @@ shared by every sweep of that run.  A job's params are its settings, so a new
 sweep value reruns no other case.  Each job runs in its own process,
 `python -m demtriax.bench.stability case ...` (main), as a Snakemake shell job.
 
-A run that fix triax or LAMMPS stops (an overlap above 30 % of the smaller
-radius, kinetic energy above p' sum(d^3), a servo that cannot hold its target,
+A run that fix triax or LAMMPS stops (an overlap above shear.overlap_limit of the
+smaller radius, kinetic energy above p' sum(d^3), a servo that cannot hold its target,
 a non-finite stress, lost atoms, an isotropic stage that does not become stationary) is
 recorded as unstable with the cause it named: that is the measurement, not a
 failure of the workflow.  The report gives, per sweep and run, the largest
@@ -317,7 +317,7 @@ def run_stability_case(settings: dict, knob: str | None, value: float | None,
             "timestep_fraction": float(sh["timestep_fraction"]),
             "gain": float(sh["gain"]), "strain_rate": rate, "shear_modulus": g,
             "confining_stress": float(run["consolidation_stress"]),
-            "timestep_s": dt, "n_steps": None,
+            "timestep_s": dt, "n_steps": None, "overlap_limit": float(sh["overlap_limit"]),
             "d50": float(sample["d50"]), "density": density, "n_particles": int(sample["n"]),
             "inertial_number": inertial_number(rate, sample["d50"], density,
                                                run["consolidation_stress"]),
@@ -606,6 +606,12 @@ def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Pat
     return written
 
 
+def _limit_text(df) -> str:
+    """The overlap limit(s) of the cases, in per cent of the smaller radius."""
+    values = sorted(set(df.overlap_limit.dropna())) if "overlap_limit" in df else []
+    return " / ".join(f"{100 * v:g} %" for v in values) or "the overlap limit"
+
+
 def _index_md(df, summ, order) -> str:
     jobs = df.drop_duplicates("job")
     wall = float(jobs.wall_time_s.sum())
@@ -618,7 +624,8 @@ def _index_md(df, summ, order) -> str:
         f"{_g(float(df.n_steps.max()), '{:.0f}')} shear steps at most) from its preparation "
         "(the first replicate's sample, with the run's contact law and G) with one knob moved from its default, all else at the study's values (the "
         "sweeps: `benchmark.stability` of the study's config). A case is unstable when fix triax or LAMMPS stopped it, "
-        "with the cause it named: an overlap above 30 % of the smaller radius, kinetic energy "
+        f"with the cause it named: an overlap above {_limit_text(df)} of the smaller radius "
+        "(`shear.overlap_limit`), kinetic energy "
         "above p' sum(d^3) (both checked every 20 steps), a servo error above 50 % for 5000 "
         "steps in a row, a non-finite stress, lost atoms, or an isotropic stage that did not "
         "become stationary. *Stage* says whether it stopped while consolidating to the run's stress with "
@@ -694,7 +701,7 @@ def _index_md(df, summ, order) -> str:
                     lines.append(f"- {s.run}: {100 * s.q_end_dev_default_vs_reference:+.1f} % "
                                  f"(reference {s.reference_value:g})")
         lines += ["", "Per case: shear steps, the end of the shear, the largest overlap along the "
-                  "series (overlap_max, / mean radius; the 30 % check uses the smaller radius of "
+                  f"series (overlap_max, / mean radius; the {_limit_text(df)} check uses the smaller radius of "
                   "each contact) and the largest servo error"
                   + ("; I = rate d50 sqrt(density / p') with p' the consolidation stress "
                      "(quasi-static below about 1e-3) and the largest I along the series"

@@ -34,10 +34,11 @@ def variant_config(raw: dict, overrides: dict, where: str) -> dict:
 
 def code_digest() -> str:
     """A digest of the code the runs read (the plugin's sources, the LAMMPS scripts, the
-    package): a kept variant is reused only if it was run by the same code."""
+    package, the config schema with its defaults): a kept variant is reused only if it was
+    run by the same code."""
     h = hashlib.sha256()
     for folder, pattern in (("lammps_styles", "*"), ("workflow/lammps", "*"),
-                            ("workflow/demtriax", "*.py")):
+                            ("workflow/demtriax", "*.py"), ("workflow/schemas", "*")):
         for f in sorted((REPO / folder).rglob(pattern)):
             if f.is_file():
                 h.update(str(f.relative_to(REPO)).encode())
