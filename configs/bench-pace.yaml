@@ -65,6 +65,10 @@ benchmark:
       I3e-4-stiffness: {shear.inertial_number: 3.0e-4, shear.strain_rate: 1.5,
                         shear.timestep: stiffness, shear.timestep_safety: 1.0}
       # each device alone; the stiffness step at I = 1e-4 is the paper study's drained,
-      # constant-p' and crushing runs
+      # constant-p' and crushing runs.  Its report's realisation ran with the overlap limit
+      # at 1.0, now the default (the other variants ran at the earlier 0.3, which stopped none
+      # of their runs): at 0.3 one of its runs stopped at eps_a = 0.23 on a fine pinched
+      # quasi-statically to 30 % of its radius (docs/performance.md)
       I9e-4: {shear.inertial_number: 9.0e-4, shear.strain_rate: 5.0}
-      stiffness: {shear.timestep: stiffness, shear.timestep_safety: 1.0}
+      stiffness: {shear.timestep: stiffness, shear.timestep_safety: 1.0,
+                  shear.overlap_limit: 1.0}
