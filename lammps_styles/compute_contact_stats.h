@@ -6,8 +6,9 @@
    Global vector of 14 intensive contact-network statistics of a sphere
    packing (atom style sphere), evaluated in one pass over an occasional
    half, size-based neighbour list that is built only when the compute is
-   invoked (so it works with comm_modify reduce/multi).  A contact is a geometric overlap r_i + r_j - |x_i - x_j| > 0
-   between two particles of the group.
+   invoked (so it works with comm_modify reduce/multi).  A contact is a
+   geometric overlap r_i + r_j - |x_i - x_j| > 0 between two particles of
+   the group.
 
      1  Z     = 2C/N                         coordination number
      2  Z_m   = (2C - N1)/(N - N0 - N1)      mechanical coordination

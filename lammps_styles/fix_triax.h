@@ -27,9 +27,9 @@
                    (output 27; sampled every `every` steps; default 0 = off)
    failure detection (each ends the run with an ERROR line naming the cause):
      overlap_limit X  largest overlap / smaller radius allowed (1.0; 0 = off), checked
-                   at every stiffness estimate (an unstable step overlaps by 300 % and
-                   more within 20 steps; a fine pinched between large particles reaches
-                   30-60 % quasi-statically at the paper's stresses)
+                   at every stiffness estimate (an unstable step overlaps by 125-345 %
+                   at the first estimate that sees it; a fine pinched between large
+                   particles reaches 30-60 % quasi-statically at the paper's stresses)
      ke_limit X    kinetic energy allowed, in units of p' sum(d^3) (1.0; 0 = off)
      servo_limit E N  relative servo error above E for N steps running (0.5 5000; not on iso)
    a non-finite stress always ends the run.
