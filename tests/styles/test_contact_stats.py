@@ -191,25 +191,6 @@ def test_matches_numpy_reference_in_every_communication_layout(lmp, triax_plugin
     assert_stats_close(got, want)
 
 
-def test_two_ranks_match_one_in_every_communication_layout(lmp, triax_plugin, tmp_path):
-    """On 2 ranks a contact straddles the ranks' boundary: sent back to its owner
-    (reduce/multi, newton on) or met from both sides (newton off)."""
-    base = box_commands(triax_plugin) + random_sphere_commands(n=250, seed=97531)
-    lmp.commands_list(base + ["compute s all contact/stats", "run 0"])
-    one_rank = global_vector(lmp, "s")
-    values = " ".join(f"$(c_s[{k}])" for k in range(1, NVALUES + 1))
-    for layout in sorted(LAYOUTS):
-        cmds = layout_commands(base, layout) + ["compute s all contact/stats", "run 0"]
-        script = tmp_path / f"in.{layout.replace(' ', '_').replace('/', '_')}"
-        script.write_text("\n".join(["processors 2 1 1"] + cmds + [f'print "STATS {values}"']) + "\n")
-        out = run_lmp(script, nprocs=2, cwd=tmp_path)
-        lines = [ln for ln in out.splitlines() if ln.startswith("STATS ")]
-        assert len(lines) == 1, out[-2000:]
-        two_ranks = np.array([float(v) for v in lines[0].split()[1:]])
-        assert two_ranks[NCONTACT] == one_rank[NCONTACT], layout
-        assert_stats_close(two_ranks, one_rank, rtol=1e-12)
-
-
 def test_coordination_matches_stock_contact_atom(lmp, triax_plugin):
     lmp.commands_list(box_commands(triax_plugin) + random_sphere_commands(seed=777) +
                       ["compute s all contact/stats", "compute c all contact/atom", "run 0"])
@@ -372,7 +353,10 @@ def test_follows_particles_during_a_run(lmp, triax_plugin):
     assert_stats_close(after, reference_stats(x, radius, BOX))
 
 
-def test_two_ranks_match_one(lmp, triax_plugin, tmp_path):
+@pytest.mark.parametrize("layout", [None, *sorted(LAYOUTS)])
+def test_two_ranks_match_one(lmp, triax_plugin, tmp_path, layout):
+    """On 2 ranks a contact straddles the ranks' boundary: sent back to its owner (newton
+    on, also with reduce/multi) or met from both sides (newton off)."""
     cmds = box_commands(triax_plugin) + random_sphere_commands(n=250, seed=8642)
     cmds += ["compute s all contact/stats", "run 0"]
     lmp.commands_list(cmds)
@@ -380,7 +364,9 @@ def test_two_ranks_match_one(lmp, triax_plugin, tmp_path):
 
     values = " ".join(f"$(c_s[{k}])" for k in range(1, NVALUES + 1))
     script = tmp_path / "in.contact_stats"
-    script.write_text("\n".join(["processors 2 1 1"] + cmds + [f'print "STATS {values}"']) + "\n")
+    two_cmds = layout_commands(cmds, layout) if layout else cmds
+    script.write_text("\n".join(["processors 2 1 1"] + two_cmds + [f'print "STATS {values}"'])
+                      + "\n")
     out = run_lmp(script, nprocs=2, cwd=tmp_path)
 
     assert "2 by 1 by 1 MPI processor grid" in out

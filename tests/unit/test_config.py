@@ -240,7 +240,8 @@ def test_a_set_of_runs_holds_its_own_inertial_number():
     for prep in study.preparations(cfg):
         assert (config.canonical(stages.prepare_settings(cfg, prep))
                 == config.canonical(stages.prepare_settings(base, prep)))
-    assert "rate: I = 0.003 (BM, CV), I = 0.0009 (constant p, crushing, drained);" in cost.table(cfg, runs)
+    assert ("rate: I = 0.003 (BM, CV), I = 0.0009 (constant p, crushing, drained);"
+            in cost.table(cfg, runs))
     # one run in two sets with different inertial numbers is refused, naming the field
     raw["runs"]["undrained"] = [
         {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [2.9e10]},

@@ -173,7 +173,8 @@ properties:
           sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}}
           shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
           contact: {enum: [smooth, rough], default: smooth}
-          inertial_number: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
+          # one set's own inertial number: the same field in every set of runs (YAML alias)
+          inertial_number: &set_inertial_number {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
       constant_p:
         type: object
         additionalProperties: false
@@ -182,7 +183,7 @@ properties:
           p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e10}}
           shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
           contact: {enum: [smooth, rough], default: smooth}
-          inertial_number: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
+          inertial_number: *set_inertial_number
       crushing:
         type: object
         additionalProperties: false
@@ -191,7 +192,7 @@ properties:
           method: {enum: [CV, BM]}
           contact: {enum: [smooth, rough]}
           shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
-          inertial_number: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
+          inertial_number: *set_inertial_number
   bm:
     type: object
     additionalProperties: false
@@ -464,4 +465,4 @@ $defs:
       methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}}
       contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}}
       shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}}
-      inertial_number: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
+      inertial_number: *set_inertial_number
