@@ -14,7 +14,10 @@ layout, in one run of this script on one machine.  A layout RxT is R MPI ranks o
 OpenMP threads each (lammps.threads: the pair style's force loop runs on T threads;
 the rest of the step on one thread per rank).  It prints, for each layout, the wall time
 of the LAMMPS loop ("Loop time"), the speed-up against 1x1 and the per-particle-step
-cost, and the speed-up of each section of LAMMPS's timing breakdown.
+cost, and the speed-up of each section of LAMMPS's timing breakdown.  Each repeat also
+starts two 1x1 runs together: their loop time against one 1x1 alone is the machine's own
+2-core ceiling (what two cores give work that communicates nothing), and each layout's
+speed-up is given per repeat and as a share of that ceiling.
 With ranks, the whole loop also holds the ghost-atom communication, which on 2 ranks of
 a periodic cell falls only to about 2/3 per rank (each rank's ghost shell is 2/3 of the
 one rank's); threads share one rank's atoms and need no ghost exchange between them.
@@ -95,21 +98,47 @@ def prepared_scene(cfg: dict) -> tuple[Path, dict]:
     return dense, json.loads(dense_info.read_text())
 
 
-def loop_time(ranks: int, threads: int, variables: dict) -> dict:
-    """The timed run's loop time and its LAMMPS timing breakdown (section -> avg seconds)
-    on `ranks` ranks of `threads` threads, started as the workflow's runner starts them."""
+def start(ranks: int, threads: int, variables: dict, log: Path) -> subprocess.Popen:
+    """The timed run on `ranks` ranks of `threads` threads, started as the workflow's runner
+    starts them, writing its LAMMPS log to `log`."""
     script = WORK / "shear_bench.lmp"
     script.write_text(SCRIPT)
-    log = WORK / f"bench_{ranks}x{threads}.log"
     cmd = [env.lmp_executable(), "-in", str(script), "-log", str(log), "-screen", "none",
            *runner.lammps_vars(variables)]
     cmd = [*env.mpi_launcher(ranks, threads=threads), *cmd]
-    subprocess.run(cmd, check=True, env={**env.runtime_env(), "OMP_NUM_THREADS": str(threads)})
+    return subprocess.Popen(cmd, env={**env.runtime_env(), "OMP_NUM_THREADS": str(threads)})
+
+
+def loop_time(ranks: int, threads: int, variables: dict) -> dict:
+    """The timed run's loop time and its LAMMPS timing breakdown (section -> avg seconds)
+    on `ranks` ranks of `threads` threads."""
+    log = WORK / f"bench_{ranks}x{threads}.log"
+    proc = start(ranks, threads, variables, log)
+    if proc.wait() != 0:
+        raise SystemExit(f"the {ranks}x{threads} run failed (exit {proc.returncode}): see {log}")
+    return parse_log(log, ranks, threads, variables["steps"])
+
+
+def two_at_once(variables: dict) -> float:
+    """The mean loop time of two 1-rank runs started together: each has one core while the
+    other core is busy, as each rank of a 2-rank run has.  Two independent runs exchange
+    nothing, so 2 x (1x1 alone) / (this) is the speed-up on 2 cores of a code with no
+    communication and no serial part: what the machine itself allows (shared caches and
+    memory bandwidth, the virtual machine's second core)."""
+    logs = [WORK / f"bench_1x1_together{k}.log" for k in (1, 2)]
+    procs = [start(1, 1, variables, log) for log in logs]
+    for proc, log in zip(procs, logs):
+        if proc.wait() != 0:
+            raise SystemExit(f"a 1-rank run started with another failed: see {log}")
+    return statistics.mean(parse_log(log, 1, 1, variables["steps"])["loop"] for log in logs)
+
+
+def parse_log(log: Path, ranks: int, threads: int, nsteps: int) -> dict:
     text = log.read_text()
     times = re.findall(r"Loop time of (\S+) on (\d+) procs for (\d+) steps", text)
     t, procs, steps = times[-1]
     # (LAMMPS counts ranks x threads as its procs)
-    assert int(procs) == ranks * threads and int(steps) == variables["steps"], times
+    assert int(procs) == ranks * threads and int(steps) == nsteps, times
     assert f"MPI tasks x {threads} OpenMP threads" in text, f"not {ranks}x{threads}"
     last = text[text.rindex("MPI task timing breakdown"):]
     # section | min | avg | max | ... (Other has only avg)
@@ -148,15 +177,26 @@ def main(argv=None) -> int:
                  "pair_words": registry.pair_words("smooth", cfg),
                  **runner.multi_collections(info["d_min"], info["d_max"])}
     t = {lay: [] for lay in todo}
+    together = []
     for _ in range(a.repeats):          # interleaved: drifts of the machine hit every layout
         for lay in todo:
             t[lay].append(loop_time(*lay, variables))
+        together.append(two_at_once(variables))
 
     def med(lay, key):
         return statistics.median(r.get(key, float("nan")) for r in t[lay])
 
+    def per_repeat(lay):
+        """1x1 / lay within each repeat: the machine's speed drifts between repeats (the
+        same 1-rank loop has taken 13-17 s here within minutes), less within one."""
+        return [b["loop"] / x["loop"] for b, x in zip(t[base], t[lay])]
+
+    def spread(v):
+        return f"{statistics.median(v):.3f} ({min(v):.2f}-{max(v):.2f})"
+
     n = info["n"]
     base = (1, 1)
+    ceiling = [2.0 * b["loop"] / tt for b, tt in zip(t[base], together)]
     print(f"scene: {n} spheres, d {info['d_min']*1e3:.3f}-{info['d_max']*1e3:.3f} mm, "
           f"dt {dt:.3g} s, {a.steps} steps, neighbor {a.neighbor}, {a.repeats} repeats "
           "(medians)")
@@ -168,13 +208,18 @@ def main(argv=None) -> int:
                                                           "Other"))
         print(f"  {lay[0]}x{lay[1]:<6d} {tl:9.2f} {med(base, 'loop') / tl:8.3f} "
               f"{tl / (n * a.steps) * 1e9:17.1f}   {secs}")
+    print(f"  two 1x1 runs at once: {statistics.median(together):.2f} s each; the machine's "
+          f"2-core ceiling 2 x 1x1 / that = {spread(ceiling)} (median, range over repeats)")
     for lay in todo[1:]:
+        ups = per_repeat(lay)
+        share = [u / c for u, c in zip(ups, ceiling)]
         print(f"  {lay[0]}x{lay[1]}: section speed-ups "
               + ", ".join(f"{k} {med(base, k) / med(lay, k):.2f}"
                           for k in ("Pair", "Neigh", "Comm", "Modify") if med(lay, k) > 0)
-              + f"; whole loop {med(base, 'loop') / med(lay, 'loop'):.3f} (target >= 1.8 on "
-              "2 cores)")
-    print(f"  all loop times: { {f'{r}x{th}': [round(x['loop'], 2) for x in v] for (r, th), v in t.items()} }")
+              + f"; whole loop {spread(ups)} per repeat (target >= 1.8 on 2 cores), "
+              f"{spread(share)} of the ceiling")
+    print(f"  all loop times: { {f'{r}x{th}': [round(x['loop'], 2) for x in v] for (r, th), v in t.items()} }"
+          f", two at once: {[round(x, 2) for x in together]}")
     return 0
 
 
