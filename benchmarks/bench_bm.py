@@ -35,6 +35,7 @@ sys.path.insert(0, str(REPO / "workflow"))
 
 from demtriax import stats, study  # noqa: E402
 from demtriax.bench import variants as variants_mod  # noqa: E402
+from demtriax.paths import shown  # noqa: E402
 
 DEFAULT = "default"
 QUANTITIES = {
@@ -193,7 +194,8 @@ def figure(rows: list[dict], out: Path) -> None:
     plt.close(fig)
 
 
-def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: list[str]) -> None:
+def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: list[str],
+                 source: str) -> None:
     import pandas as pd  # noqa: PLC0415
 
     out.mkdir(parents=True, exist_ok=True)
@@ -203,7 +205,7 @@ def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: lis
     k = raw["sample"].get("replicates", 1)
     lines = [
         "# BM sensitivity benchmark", "",
-        f"`benchmarks/bench_bm.py --config configs/bench-bm.yaml`: the study `{raw['study']}` "
+        f"`benchmarks/bench_bm.py --config {source}`: the study `{raw['study']}` "
         f"({raw['sample']['n_particles']} particles, {k} replicates, "
         f"{raw['shear']['strain_rate']} /s to {raw['shear']['final_strain']}, f = "
         f"{raw['shear']['timestep_fraction']}) with each variant's overrides. Means over the "
@@ -247,7 +249,7 @@ def main(argv=None) -> int:
             continue
         rows += summarise(name, overrides, nc)
     runs = sorted(study.run_table(study.load_config(variant_config(raw, {}))))
-    write_report(rows, runs, raw, a.out, failed)
+    write_report(rows, runs, raw, a.out, failed, shown(a.config))
     print(f"report: {a.out / 'index.md'}")
     return 0
 

@@ -3,7 +3,7 @@
 import pytest
 import yaml
 
-from demtriax import config, cost, registry, stages, study
+from demtriax import config, cost, ladder, paths, registry, stages, study
 from demtriax.config import ConfigError
 from demtriax.paths import REPO
 
@@ -253,3 +253,22 @@ def test_a_set_of_runs_holds_its_own_inertial_number():
     raw["runs"]["drained"]["inertial_number"] = 0.5
     with pytest.raises(ConfigError, match=r"runs.drained.inertial_number: 0.5"):
         study.load_config(raw)
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "configs").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_config_and_each_benchmark_variant_loads(path):
+    from demtriax.bench import variants  # noqa: PLC0415
+
+    if path.name == "validation-ladder.yaml":    # a ladder of studies, not a study
+        assert ladder.rung_configs(ladder.read_ladder(path))
+        return
+    raw = config.read_yaml(path)
+    assert study.run_table(study.load_config(raw))
+    for section in ("pace", "bm"):
+        for name, overrides in ((raw.get("benchmark") or {}).get(section, {})
+                                .get("variants", {}).items()):
+            where = f"{path.name}: benchmark.{section}.variants.{name}"
+            assert study.run_table(study.load_config(
+                variants.variant_config(raw, overrides, where))), where
+    # a report names the config as its command line does, inside the checkout
+    assert paths.shown(path) == f"configs/{path.name}"

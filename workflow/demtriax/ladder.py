@@ -29,7 +29,7 @@ import yaml
 from . import config as dtx_config
 from . import stages, study
 from .config import ConfigError
-from .paths import REPO
+from .paths import REPO, shown
 
 __all__ = ["read_ladder", "rung_configs", "rung_is_current", "summarise", "write_report",
            "main"]
@@ -114,27 +114,19 @@ def study_nc(rung: dict) -> Path:
     return REPO / "results" / rung["study"] / "study.nc"
 
 
-def _shown(path: Path) -> str:
-    """A path as messages and reports show it: relative to the checkout."""
-    try:
-        return str(Path(path).relative_to(REPO))
-    except ValueError:
-        return str(path)
-
-
 def rung_is_current(rung: dict) -> tuple[bool, str]:
     """(whether the rung's study.nc is complete and from this config, why not)."""
     import xarray as xr  # noqa: PLC0415
 
     nc = study_nc(rung)
     if not nc.exists():
-        nc = _shown(nc)
+        nc = shown(nc)
         return False, f"{nc} does not exist"
     with xr.open_dataset(nc) as ds:
         attrs = dict(ds.attrs)
         have = {str(r) for r in ds["run"].values}
     want = dtx_config.digest(stages.gather_settings(rung["cfg"]))
-    nc = _shown(nc)
+    nc = shown(nc)
     if attrs.get("config_hash") != want:
         return False, f"{nc} was gathered from another config (hash {attrs.get('config_hash')})"
     if "incomplete" in attrs:
@@ -164,7 +156,7 @@ def run_rung(ladder: dict, rung: dict, cores: int, dry_run: bool = False) -> Non
             cfg_path.write_text(text)
     cmd = [str(Path(sys.executable).parent / "snakemake"), "--cores", str(cores),
            "--keep-going", "--configfile", str(cfg_path)] + (["-n"] if dry_run else [])
-    print("ladder: " + " ".join(_shown(c) if c.startswith(str(REPO)) else c for c in cmd),
+    print("ladder: " + " ".join(shown(c) if c.startswith(str(REPO)) else c for c in cmd),
           flush=True)
     done = subprocess.run(cmd, check=False, cwd=REPO)
     if done.returncode != 0 and not dry_run:
@@ -427,7 +419,7 @@ def main(argv=None) -> int:
         return 1
     out = REPO / "reports" / ladder["ladder"]
     for path in write_report(ladder, usable, out, load_reference(), left_out=stale):
-        print(f"ladder: wrote {_shown(path)}")
+        print(f"ladder: wrote {shown(path)}")
     return 0
 
 

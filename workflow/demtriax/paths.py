@@ -8,3 +8,11 @@ LMPDIR = REPO / "workflow" / "lammps"
 STYLES_SOURCE = REPO / "lammps_styles"
 REFERENCE_VALUES = REPO / "configs" / "reference" / "keishing2020.yaml"
 CHECKOUT_PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"
+
+
+def shown(path) -> str:
+    """A path as messages and reports show it: relative to the checkout if inside it."""
+    try:
+        return Path(path).relative_to(REPO).as_posix()
+    except ValueError:
+        return str(path)
