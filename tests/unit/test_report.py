@@ -286,6 +286,29 @@ def test_missing_variable_and_no_runs(full, tmp_path):
     assert all(reasons[k].startswith("no run") for k in KEYS if k != "fig01"), reasons
 
 
+def test_fig1_draws_the_law_from_the_plugin_it_is_given(full, monkeypatch, tmp_path):
+    """The workflow's report passes the study's own plugin build; the checkout's may not
+    exist (a fresh clone's `make smoke` builds only the study's)."""
+    from demtriax import plugin_lib  # noqa: PLC0415
+
+    built = plugin_lib.plugin_path()
+    monkeypatch.delenv("TRIAX_PLUGIN", raising=False)
+    monkeypatch.setattr(plugin_lib, "DEFAULT_PLUGIN", tmp_path / "absent" / "triaxstyles.so")
+    plugin_lib.load.cache_clear()
+    try:
+        nc, _, _ = full
+        with xr.open_dataset(nc) as ds:
+            ds = ds.load()
+        [fig1] = [s for s in report.FIGURES if s.key == "fig01"]
+        ctx, _ = report.build_context(ds)
+        with pytest.raises(figures.Skip, match="absent/triaxstyles.so is not built"):
+            figures.build(fig1, ctx)
+        ctx, _ = report.build_context(ds, plugin=built)
+        figures.build(fig1, ctx)                             # drawn
+    finally:
+        plugin_lib.load.cache_clear()
+
+
 def test_old_study_file_gets_the_fit_at_report_time(full):
     nc, _, _ = full
     with xr.open_dataset(nc) as ds:

@@ -32,8 +32,8 @@ PAPER_SCENE = "paper_scene"
 STATE_FIELDS = ("u", "p_abs", "kf", "stored", "capped", "air_bound", "bound")
 
 
-def _lib():
-    lib = plugin_lib.load()
+def _lib(plugin=None):
+    lib = plugin_lib.load(str(plugin) if plugin else None)
     lib.triax_bm_fluid_bulk_modulus.restype = ctypes.c_double
     lib.triax_bm_fluid_bulk_modulus.argtypes = [ctypes.c_double] * 3
     lib.triax_bm_air_volume.restype = ctypes.c_double
@@ -43,9 +43,10 @@ def _lib():
     return lib
 
 
-def fluid_bulk_modulus(p_abs, s_r, k_w):
-    """K_f [Pa] from 1/K_f = 1/K_w + (1 - S_r)/P_a (Eq. 7); vectorised over p_abs."""
-    f = _lib().triax_bm_fluid_bulk_modulus
+def fluid_bulk_modulus(p_abs, s_r, k_w, plugin=None):
+    """K_f [Pa] from 1/K_f = 1/K_w + (1 - S_r)/P_a (Eq. 7); vectorised over p_abs.
+    `plugin`: the library to take the law from (default: plugin_lib.plugin_path())."""
+    f = _lib(plugin).triax_bm_fluid_bulk_modulus
     p = np.asarray(p_abs, dtype=float)
     out = np.array([f(float(x), float(s_r), float(k_w)) for x in p.ravel()]).reshape(p.shape)
     return float(out) if out.ndim == 0 else out

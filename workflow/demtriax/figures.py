@@ -63,6 +63,7 @@ class Context:
     bm: dict = field(default_factory=dict)   # K_w_Pa, S_r, P_atm_Pa, ... (reference.bm_constants)
     band: dict = field(default_factory=dict)  # series name -> (low, high) 95 % interval of the mean
     full: object = None        # the study file itself (every replicate)
+    plugin: object = None      # the plugin whose laws the figures draw (None: plugin_lib's)
 
 
 @dataclass(frozen=True)
@@ -226,7 +227,7 @@ def fig_fluid_bulk_modulus(ctx):
         k_w = float(ctx.bm["K_w_Pa"])
         p_atm = float(ctx.bm.get("P_atm_Pa", 1e5))
         s_r_study = float(ctx.bm["S_r"])
-        probe = fluid_bulk_modulus(np.array([p_atm]), s_r_study, k_w)
+        probe = fluid_bulk_modulus(np.array([p_atm]), s_r_study, k_w, plugin=ctx.plugin)
     except (ImportError, OSError, AttributeError) as exc:
         raise Skip(f"the K_f law of the plugin is not available ({exc})") from None
     except KeyError as exc:
@@ -240,7 +241,7 @@ def fig_fluid_bulk_modulus(ctx):
     s_values = sorted({0.90, 0.92, 0.94, 0.96, 0.98, 1.00, round(s_r_study, 6)})
     cmap = _colormap("viridis")
     for k, s_r in enumerate(s_values):
-        kf = np.asarray(fluid_bulk_modulus(p_abs, s_r, k_w), dtype=float)
+        kf = np.asarray(fluid_bulk_modulus(p_abs, s_r, k_w, plugin=ctx.plugin), dtype=float)
         bold = math.isclose(s_r, s_r_study, rel_tol=1e-9)
         shade = 0.85 * k / max(1, len(s_values) - 1)
         ax.plot(p_abs / MPA, kf / 1e9, color="k" if bold else cmap(shade),

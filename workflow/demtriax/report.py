@@ -282,15 +282,16 @@ def ensemble_view(ds: xr.Dataset) -> tuple[xr.Dataset, dict]:
     return out, band
 
 
-def build_context(ds: xr.Dataset, reference=None) -> tuple[figs.Context, str]:
-    """(the figures' Context for a loaded study dataset, where its CSL fit came from)."""
+def build_context(ds: xr.Dataset, reference=None, plugin=None) -> tuple[figs.Context, str]:
+    """(the figures' Context for a loaded study dataset, where its CSL fit came from);
+    `plugin`: the library whose laws the figures draw (the study's own build)."""
     ref = reference if isinstance(reference, dict) else load_reference(reference)
     labels = run_labels(ds)
     csl, csl_source = study_csl_attrs(ds)
     mean, band = ensemble_view(ds) if "replicate" in ds.dims else (ds, {})
     ctx = figs.Context(ds=mean, labels=labels, styles=figs.run_styles(ds) if labels else [],
                        csl=csl, ref=ref, bm=bm_constants(dict(ds.attrs), ref), band=band,
-                       full=ds)
+                       full=ds, plugin=plugin)
     return ctx, csl_source
 
 
@@ -299,11 +300,14 @@ def _save(fig, target: Path, fmt: str):
         fig.savefig(tmp, format=fmt, dpi=DPI, metadata={"Date": None} if fmt == "svg" else None)
 
 
-def make_report(study_nc, out_dir, reference=None, svg: bool = True) -> list[Path]:
+def make_report(study_nc, out_dir, reference=None, svg: bool = True,
+                plugin=None) -> list[Path]:
     """Write the report of ``study_nc`` into ``out_dir``; return the files written
     (``output_names()`` order: figures, tables, report.html, report.md, index.html).
 
     ``reference``: the paper's values (default configs/reference/keishing2020.yaml);
+    ``plugin``: the plugin whose laws Fig. 1 draws, the study's own build in the workflow
+    (default: $TRIAX_PLUGIN or the checkout's build/styles/triaxstyles.so);
     ``svg=False`` writes the PNG figures only (quicker; the workflow wants both).
     """
     import matplotlib  # noqa: PLC0415
@@ -312,7 +316,7 @@ def make_report(study_nc, out_dir, reference=None, svg: bool = True) -> list[Pat
 
     study_nc, out_dir = Path(study_nc), Path(out_dir)
     ds = _load_study(study_nc)
-    ctx, csl_source = build_context(ds, reference)
+    ctx, csl_source = build_context(ds, reference, plugin=plugin)
     ref, labels, csl = ctx.ref, ctx.labels, ctx.csl
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -418,9 +422,12 @@ def main(argv=None) -> int:
     parser.add_argument("--reference", default=None, metavar="YAML",
                         help="the paper's values (default configs/reference/keishing2020.yaml)")
     parser.add_argument("--no-svg", action="store_true", help="PNG figures only")
+    parser.add_argument("--plugin", default=None, metavar="SO",
+                        help="the plugin whose laws Fig. 1 draws (default $TRIAX_PLUGIN or "
+                             "build/styles/triaxstyles.so)")
     args = parser.parse_args(argv)
     for path in make_report(args.study_nc, args.out_dir, reference=args.reference,
-                            svg=not args.no_svg):
+                            svg=not args.no_svg, plugin=args.plugin):
         print(path)
     return 0
 

@@ -31,6 +31,8 @@ rule report:
         nc=STUDY_NC,
         reference=REFERENCE_VALUES,
         code=REPORT_CODE,
+        # Fig. 1 draws the K_f law from the study's own plugin build
+        plugin=PLUGIN,
     output:
         **_FIGURE_OUTPUTS,
         **_TABLE_OUTPUTS,
@@ -40,4 +42,4 @@ rule report:
         index=REPORT_INDEX,
     run:
         dtx_report.make_report(Path(input.nc), Path(output.index).parent,
-                               reference=Path(input.reference))
+                               reference=Path(input.reference), plugin=Path(input.plugin))
