@@ -1,8 +1,9 @@
 """The report rule through Snakemake, its `--report`, and report.html in headless Chromium.
 
 A synthetic study file (every kind of run, so every figure is drawn) is put where the
-workflow expects it; the `report` rule alone builds the report from it (--allowed-rules
-report: no simulation runs), `snakemake --report` collects it, and headless Chromium opens
+workflow expects it; the `report` rule builds the report from it, with the study's plugin
+for Fig. 1 (--allowed-rules report build_styles: no simulation runs; the plugin is a copy of
+the checkout's cached build), `snakemake --report` collects it, and headless Chromium opens
 report.html: a screenshot that is not blank, every figure in the DOM with its image
 decoded and data in each of its panels, the crushing ratio with a value, no console
 errors.  Chromium is a system dependency (`make system-deps`, which
@@ -51,7 +52,7 @@ def chromium() -> str:
 def snakemake(work, *args):
     cmd = [str(Path(sys.executable).parent / "snakemake"), "--snakefile", str(REPO / "Snakefile"),
            "--directory", str(work), "--configfile", str(work / "cfg.yaml"),
-           "--allowed-rules", "report", *args]
+           "--allowed-rules", "report", "build_styles", *args]
     return subprocess.run(cmd, capture_output=True, text=True, env=env.runtime_env(), timeout=300)
 
 
