@@ -6,7 +6,8 @@
 # 0.2 dt_Rayleigh.  [choice] At G = 1.46 GPa, not the paper's 29 GPa: its Rayleigh step is
 # 4.5x longer, so the cost model predicts 1.6 million steps per reference run instead of
 # 7.0 million (about 16 CPU-min per run at 29 GPa, 2 CPU-h for 8 replicates), which this
-# benchmark's budget does not hold.  Its variant is the paper study's drained mode:
+# benchmark's budget does not hold (configs/bench-pace-drained-g29.yaml runs it at 29 GPa on 4
+# replicates).  Its variant is the paper study's drained mode:
 # the stiffness step.
 #   .venv/bin/python benchmarks/bench_pace.py --config configs/bench-pace-drained.yaml \
 #       --out reports/bench-pace-drained

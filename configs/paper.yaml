@@ -48,7 +48,7 @@ runs:
     # [choice] twice the reference's I on the undrained runs, which the rate benchmark
     # covers (CV and BM at both G: harmless on p'_cs, q_cs, M_cs, e_cs; reports/bench-pace/);
     # the drained, constant-p' and crushing runs, on whose paths no faster I is benchmarked,
-    # stay at shear.inertial_number (the stiffness step there: reports/bench-pace-drained/)
+    # stay at shear.inertial_number (the stiffness step there: reports/bench-pace-drained*/)
     inertial_number: 2.0e-4
   drained:
     sigma3: [1.5e5, 3.0e5, 5.0e5]

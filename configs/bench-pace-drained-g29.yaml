@@ -1,0 +1,59 @@
+# The rate benchmark on the drained path at the paper's G (benchmarks/bench_pace.py --config
+# this file): configs/bench-pace-drained.yaml at G = 29 GPa, the G of the paper study's drained
+# runs, on 4 replicates (its reference costs about 6.4 million steps, 15 CPU-min, per run;
+# 12 replicates would take about 2 h on 2 cores).  With 4 replicates the intervals are about
+# 2.5x as wide as with the 12 at 1.46 GPa (Student t; at that scatter, half-widths of about
+# 2 % on p'_cs, 1.4 % on e_cs, 6 % on M_cs and 8.5 % on q_cs), and it measures the saving at
+# this G.  The reference holds I = 1e-4 at the fixed step 0.2 dt_Rayleigh; its
+# variant is the paper study's drained mode, the stiffness step.
+#   .venv/bin/python benchmarks/bench_pace.py --config configs/bench-pace-drained-g29.yaml \
+#       --out reports/bench-pace-drained-g29
+study: bench-pace-drained-g29
+seed: 20200401
+lammps:
+  ranks: 1
+  neighbor: bin
+material:
+  density: 2675
+  poisson_ratio: 0.2
+  friction_prep: 0.0
+  friction_shear: 0.25
+  local_damping: 0.2
+sample:
+  psd_mm: [[0.1, 0], [0.2264, 10], [0.297, 30], [0.516, 50], [0.680, 60], [1.0, 100]]
+  size_range_mm: [0.3, 1.0]
+  n_particles: 600
+  loose_solid_fraction: 0.30
+  replicates: 4
+preparation:
+  confining_stress: 1.5e5
+  shear_modulus: 2.9e10
+  max_rate: 500.0
+  tolerance: 0.005
+  # every variant shears from the same prepared states: stationary as the smoke study's
+  # (the rate that holds I = 9e-4 at 150 kPa in these samples, 9.5 /s)
+  stationary_rate: 9.5
+shear:
+  inertial_number: 1.0e-4
+  strain_rate: 0.5
+  max_strain_rate: 1000.0
+  timestep: rayleigh
+  timestep_fraction: 0.2
+  final_strain: 0.25
+  output_strain: 0.0025
+  cs_window: 0.10
+  cs_rate_tol: 0.05
+  cs_e_tol: 0.002
+  stop_at_cs: false
+bm: {}
+runs:
+  drained:
+    sigma3: [1.5e5]
+benchmark:
+  pace:
+    # a knob is harmless when the 95 % interval of its paired error contains zero and its
+    # half-width is at most this (relative to the reference's mean)
+    tolerance: 0.05
+    variants:
+      # the paper study's drained runs
+      stiffness: {shear.timestep: stiffness, shear.timestep_safety: 1.0}
