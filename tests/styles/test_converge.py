@@ -64,6 +64,7 @@ def test_stationarity_counts_the_kinetic_energy_of_the_network(scene, ke_of):
     lmp.command("velocity all set 0.0 0.0 0.0")
     lmp.command("set atom 1 diameter 1.0e-4")            # touches nothing: a rattler
     lmp.command(f"set atom 1 vx {V_RATTLER}")
+    lmp.command(f"variable conv_stress equal {v['sigma_iso']}")
     lmp.command(f"include {v['lmpdir']}/converge.lmp")
     counted = lmp.extract_compute("conv_ke", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
     total = lmp.get_thermo("ke")

@@ -154,8 +154,9 @@ def test_preparations_against_measured():
     cfg0 = study.load_config(REPO / "configs" / "validation.yaml")
     ratios = []
     for n, g, measured in MEASURED_PREPARATIONS:
+        # (these were measured without a preload)
         cfg = {**cfg0, "sample": {**cfg0["sample"], "n_particles": n},
-               "preparation": {**cfg0["preparation"], "shear_modulus": g}}
+               "preparation": {**cfg0["preparation"], "shear_modulus": g, "preload_ratio": 1.0}}
         prep = next(p for p, v in study.preparations(cfg).items()
                     if v["contact"] == "smooth" and v["shear_modulus"] == g)
         pred = cost.predict_preparation(cfg, prep)

@@ -21,7 +21,8 @@ come from measured runs (docs/performance.md "Cost model").
 
 A preparation is its compression from the loose to a dense solid fraction at the servo's
 rate cap, then the physical time its packing creeps before it is stationary (`settle_time`,
-fitted to measured preparations), at PREPARATION_COST_FACTOR of a shear step's cost.
+fitted to measured preparations; with a preload, at the preload's stress and then at
+sigma'_0), at PREPARATION_COST_FACTOR of a shear step's cost.
 
 N is the configured particle count (a crushing run's growth in N is not predicted).
 c_law is the measured cost of one particle-step of a contact law on one rank of this
@@ -55,6 +56,12 @@ SETTLE_G_REF = 2.9e10
 SETTLE_G_EXPONENT = 0.16
 SETTLE_N_REF = 4200
 SETTLE_N_EXPONENT = 0.85
+# with a preload (preparation.preload_ratio k > 1) the packing settles first at k sigma'_0,
+# for the settling time above times k^-PRELOAD_EXPONENT (the creep runs faster at the higher
+# stress), then, unloaded, at sigma'_0 for UNLOADED_SETTLE_FRACTION of it
+# (docs/performance.md "Cost model": fitted to the preparation benchmark, reports/bench-prep/)
+PRELOAD_EXPONENT = 0.5
+UNLOADED_SETTLE_FRACTION = 0.15
 # a preparation's particle-step costs this fraction of a shear run's (Z ~ 4 at sigma'_0,
 # no outputs; measured 0.43-0.79 of the shear's 2.5e-7 CPU-s on the reference machine)
 PREPARATION_COST_FACTOR = 0.6
@@ -166,10 +173,14 @@ def settle_time(shear_modulus: float, n_particles: int) -> float:
 
 def settle_steps(cfg: dict, shear_modulus: float, dt: float) -> int:
     """The steps a compressed packing takes to become stationary (whole checks of
-    preparation.check_every)."""
+    preparation.check_every): with a preload, at the preload's stress and then unloaded."""
     t = settle_time(shear_modulus, particles(cfg))
     every = int(cfg["preparation"]["check_every"])
-    return every * max(1, math.ceil(t / dt / every))
+    ratio = float(cfg["preparation"]["preload_ratio"])
+    if ratio <= 1.0:
+        return every * max(1, math.ceil(t / dt / every))
+    stages = (t * ratio ** -PRELOAD_EXPONENT, t * UNLOADED_SETTLE_FRACTION)
+    return sum(every * max(1, math.ceil(ts / dt / every)) for ts in stages)
 
 
 def predict_preparation(cfg: dict, prep_id: str) -> dict:

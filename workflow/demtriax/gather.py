@@ -53,6 +53,14 @@ RUN_RECORD = {
     "consolidation_steps": ("consolidation_steps", "1",
                             "time steps of compression to the start state (preparation and "
                             "the run's own consolidation)"),
+    "preparation_steps": ("preparation_steps", "1",
+                          "time steps of the preparation the run starts from (its preload "
+                          "included)"),
+    "preparation_cpu_time_s": ("preparation_cpu_time_s", "s",
+                               "CPU time (user + system, all ranks) of the preparation the run "
+                               "starts from (shared by the runs of its contact law and G)"),
+    "preload_ratio": ("preload_ratio", "1", "preparation.preload_ratio of the preparation the "
+                                            "run starts from (1: no preload)"),
     "wall_time_s": ("wall_time_s", "s", "wall-clock time of the LAMMPS run"),
     "n_steps": ("n_steps", "1", "number of LAMMPS time steps of shearing"),
     "timestep_s": ("timestep_s", "s", "DEM time step"),
@@ -98,7 +106,7 @@ DEFAULT_GRID_POINTS = 1001
 # counts: on the grid the value of the last output at or before the strain (a count is
 # not interpolated into fractions), stored as integers with FILL_COUNT where absent
 COUNT_SERIES = ("n_particles",)
-COUNT_SCALARS = ("sample_n_particles", "n_steps", "consolidation_steps")
+COUNT_SCALARS = ("sample_n_particles", "n_steps", "consolidation_steps", "preparation_steps")
 FILL_COUNT = -1
 # the contact histograms' counts (demtriax.distributions), stored the same way
 DIST_COUNTS = ("dist_n_contacts", "overlap_count", "overlap_count_below", "overlap_count_above",

@@ -236,18 +236,28 @@ def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_rest
     g = prep["shear_modulus"]
     dt = run_timestep(s, sample["d_min"], g, fraction=s["preparation"]["timestep_fraction"])
     with atomic_output(out_restart) as tmp_restart, atomic_output(out_data) as tmp_data:
+        ratio = float(s["preparation"]["preload_ratio"])
         variables = {**_common_vars(s, loose_data, plugin, sample, g, prep["contact"], dt),
-                     **stationary_vars(s, sample, prep["stress"]),
+                     **stationary_vars(s, sample, prep["stress"]), "preload_ratio": ratio,
                      "out_restart": str(tmp_restart), "out_data": str(tmp_data)}
         wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, s["lammps"], ranks, slurm)
         done = _last_line(log, r"PREPARED e=(?P<e>\S+) p=(?P<p>\S+) Z=(?P<z>\S+) V=(?P<v>\S+) "
                                r"steps=(?P<steps>\d+)", "prepare.lmp")
+        preload = (_last_line(log, r"PRELOADED e=(?P<e>\S+) p=(?P<p>\S+) Z=(?P<z>\S+) "
+                                   r"steps=(?P<steps>\d+)", "preload.lmp")
+                   if ratio > 1.0 else None)
     info = {**sample, "preparation": prep["id"], "contact": prep["contact"],
             "shear_modulus": g, "stress": prep["stress"], "e0": float(done["e"]),
             "p_eff": float(done["p"]), "Z0": float(done["z"]), "volume": float(done["v"]),
             "preparation_steps": int(done["steps"]), "timestep_s": dt, "wall_time_s": wall,
-            "cpu_time_s": cpu, "lammps_version": lammps_version(log),
-            "settings_digest": digest(s)}
+            "cpu_time_s": cpu, "preload_ratio": ratio,
+            # the preload stage (preload_ratio > 1): its stress, and its state and steps at
+            # its end, before the unloading to the preparation's stress
+            "preload_stress": ratio * prep["stress"] if preload else None,
+            "preload_e": float(preload["e"]) if preload else None,
+            "preload_Z": float(preload["z"]) if preload else None,
+            "preload_steps": int(preload["steps"]) if preload else 0,
+            "lammps_version": lammps_version(log), "settings_digest": digest(s)}
     write_json(out_json, info)
     return info
 
@@ -438,6 +448,10 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "e0": float(start["e"]), "Z0": float(start["z"]),
         "consolidation_steps": int(prep["preparation_steps"]) + int(start["steps"]),
         "preparation_e0": prep["e0"],
+        # what the preparation this run starts from cost (shared by the runs of its law and G)
+        "preparation_steps": int(prep["preparation_steps"]),
+        "preparation_cpu_time_s": float(prep["cpu_time_s"]),
+        "preload_ratio": float(prep.get("preload_ratio", 1.0)),
         "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
         # beside the measured CPU time (docs/performance.md "Cost model")
         "predicted_cpu_time_s": cost.run_cpu_seconds(

@@ -38,8 +38,9 @@ STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
 # the stationarity criteria are scaled by the shear (its rate where it starts, unless
 # preparation.stationary_rate is given, and its duration)
 SHEAR_RATE_FIELDS = ("shear.strain_rate", "shear.inertial_number", "shear.max_strain_rate")
-PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, *SHEAR_RATE_FIELDS, "shear.final_strain",
-                  *LAMMPS_FIELDS)
+# the preload of a preparation (consolidations of drained and constant-p' runs have none)
+PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, "preparation.preload_ratio",
+                  *SHEAR_RATE_FIELDS, "shear.final_strain", *LAMMPS_FIELDS)
 SHEAR_FIELDS = ("study", "material", "shear", *STATIONARY_FIELDS, *LAMMPS_FIELDS)
 PLUGIN_FIELDS = ("lammps.prefix", "lammps.executable")
 # not part of any stage's results

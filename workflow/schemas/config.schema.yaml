@@ -115,7 +115,8 @@ properties:
       creep_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4, description: "stationary: the creep of the void ratio, |de/dt| over the creep window, would move e by less than this over the whole shear (final_strain / strain_rate)"}
       creep_checks: {type: integer, minimum: 1, default: 5, description: "the creep window, in checks (check_every steps each)"}
       check_every: {type: integer, minimum: 1, default: 2000, description: "time steps between the checks of stationarity"}
-      max_steps: {type: integer, minimum: 1, default: 2000000, description: "step budget of a compression; beyond it the stage fails"}
+      max_steps: {type: integer, minimum: 1, default: 2000000, description: "step budget of a compression (of each of its stages); beyond it the stage fails"}
+      preload_ratio: {type: number, minimum: 1, maximum: 1000, default: 10.0, description: "the preparation first compresses the loose packing to preload_ratio x confining_stress and makes it stationary there (the same criteria), then unloads it to confining_stress and makes it stationary again: an overconsolidation of the frictionless packing, whose creep toward a static state runs faster at the higher stress (docs/physics.md, Preparation; reports/bench-prep/). 1 = compression to confining_stress alone. The drained and constant-p' runs' own consolidations have no preload"}
   shear:
     type: object
     additionalProperties: false
@@ -418,6 +419,31 @@ properties:
             propertyNames:
               pattern: "^[A-Za-z0-9_.-]+$"
               not: {const: default}
+            additionalProperties:
+              type: object
+              minProperties: 1
+              propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"}
+      prep:
+        type: object
+        additionalProperties: false
+        required: [variants]
+        description: >
+          Preparation against its start state on ensembles (configs/bench-prep.yaml,
+          benchmarks/bench_prep.py): the study itself is the reference preparation (variant
+          'reference'); each variant runs it with its overrides (preparation.* keys) on the
+          same replicate samples, and its start state, its shear runs' critical-state values
+          and its cost are paired differences from the reference.
+        properties:
+          tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: "a variant is harmless on a stress, M, Z or overlap when the 95 % interval of its paired relative difference contains zero and lies within +-this"}
+          e0_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 0.005, description: "the same for the void ratio e0, as an absolute difference"}
+          fabric_tolerance: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.01, description: "the same for the deviatoric fabric at the start (about 0 for an isotropic packing), as an absolute difference"}
+          variants:
+            type: object
+            minProperties: 1
+            description: variant name -> overrides
+            propertyNames:
+              pattern: "^[A-Za-z0-9_.-]+$"
+              not: {const: reference}
             additionalProperties:
               type: object
               minProperties: 1

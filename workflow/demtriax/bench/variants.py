@@ -47,8 +47,10 @@ def code_digest() -> str:
 
 
 def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path,
-                where: str) -> Path | None:
-    """The variant's study.nc (kept under results/<study>/variants/), or None if it failed."""
+                where: str, reuse: bool = False) -> Path | None:
+    """The variant's study.nc (kept under results/<study>/variants/), or None if it failed.
+    With `reuse`, a kept one with the same config is taken even if the code has changed
+    since it ran (`kept_code` tells which code that was)."""
     res = REPO / "results" / raw["study"]
     kept = res / "variants" / f"{name}.nc"
     record = kept.with_suffix(".json")
@@ -57,9 +59,13 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path,
     # overrides alone, and the code
     what = {"overrides": overrides, "config": hashlib.sha256(text.encode()).hexdigest()[:16],
             "code": code_digest()}
-    if kept.exists() and record.exists() and json.loads(record.read_text()) == what:
-        print(f"[{name}] up to date: {kept.relative_to(REPO)}")
-        return kept
+    if kept.exists() and record.exists():
+        was = json.loads(record.read_text())
+        if was == what or (reuse and {k: was.get(k) for k in ("overrides", "config")}
+                           == {k: what[k] for k in ("overrides", "config")}):
+            print(f"[{name}] up to date: {kept.relative_to(REPO)}"
+                  + ("" if was == what else f" (reused: run by code {was.get('code')})"))
+            return kept
     work.mkdir(parents=True, exist_ok=True)
     cfg_path = work / f"{name}.yaml"
     cfg_path.write_text(text)
@@ -77,6 +83,24 @@ def run_variant(raw: dict, name: str, overrides: dict, cores: int, work: Path,
     shutil.copyfile(res / "study.nc", kept)
     record.write_text(json.dumps(what, sort_keys=True))
     return kept
+
+
+def kept_code(raw: dict, names) -> str:
+    """The code digests that ran the kept variants `names` of a study, and whether that is
+    the code of this checkout."""
+    res = REPO / "results" / raw["study"] / "variants"
+    now = code_digest()
+    ran = {}
+    for name in names:
+        record = res / f"{name}.json"
+        if record.exists():
+            ran[name] = json.loads(record.read_text()).get("code")
+    digests = sorted(set(ran.values()))
+    if digests == [now]:
+        return f"every variant ran with this checkout's code ({now})"
+    return ("kept variants ran with code " + ", ".join(
+        f"{d} ({', '.join(n for n in ran if ran[n] == d)})" for d in digests)
+        + f"; this checkout's code is {now}")
 
 
 def command_line(doc: str, section: str, argv=None):
