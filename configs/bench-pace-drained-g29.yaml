@@ -5,7 +5,8 @@
 # 2.5x as wide as with the 12 at 1.46 GPa (Student t; at that scatter, half-widths of about
 # 2 % on p'_cs, 1.4 % on e_cs, 6 % on M_cs and 8.5 % on q_cs), and it measures the saving at
 # this G.  The reference holds I = 1e-4 at the fixed step 0.2 dt_Rayleigh; its
-# variant is the paper study's drained mode, the stiffness step.
+# variants are the paper study's drained mode, the stiffness step, alone and at I = 2e-4 and
+# 4e-4.
 #   .venv/bin/python benchmarks/bench_pace.py --config configs/bench-pace-drained-g29.yaml \
 #       --out reports/bench-pace-drained-g29
 study: bench-pace-drained-g29
@@ -57,3 +58,7 @@ benchmark:
     variants:
       # the paper study's drained runs
       stiffness: {shear.timestep: stiffness, shear.timestep_safety: 1.0}
+      # the same at a faster rate: I = 2e-4 and 4e-4 (the undrained runs' benchmark found
+      # 2e-4 harmless; the drained paths had none above 1e-4)
+      stiffness-i2e-4: {shear.timestep: stiffness, shear.timestep_safety: 1.0, shear.inertial_number: 2.0e-4}
+      stiffness-i4e-4: {shear.timestep: stiffness, shear.timestep_safety: 1.0, shear.inertial_number: 4.0e-4}

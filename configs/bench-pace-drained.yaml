@@ -7,8 +7,8 @@
 # 4.5x longer, so the cost model predicts 1.6 million steps per reference run instead of
 # 7.0 million (about 16 CPU-min per run at 29 GPa, 2 CPU-h for 8 replicates), which this
 # benchmark's budget does not hold (configs/bench-pace-drained-g29.yaml runs it at 29 GPa on 4
-# replicates).  Its variant is the paper study's drained mode:
-# the stiffness step.
+# replicates).  Its variants are the paper study's drained mode, the stiffness step, alone
+# and at I = 2e-4 and 4e-4 (the preparations are stationary for 9.5 /s in every variant).
 #   .venv/bin/python benchmarks/bench_pace.py --config configs/bench-pace-drained.yaml \
 #       --out reports/bench-pace-drained
 study: bench-pace-drained
@@ -61,3 +61,7 @@ benchmark:
     variants:
       # the paper study's drained runs
       stiffness: {shear.timestep: stiffness, shear.timestep_safety: 1.0}
+      # the same at a faster rate: I = 2e-4 and 4e-4 (the undrained runs' benchmark found
+      # 2e-4 harmless; the drained paths had none above 1e-4)
+      stiffness-i2e-4: {shear.timestep: stiffness, shear.timestep_safety: 1.0, shear.inertial_number: 2.0e-4}
+      stiffness-i4e-4: {shear.timestep: stiffness, shear.timestep_safety: 1.0, shear.inertial_number: 4.0e-4}
