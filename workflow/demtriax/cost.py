@@ -39,6 +39,7 @@ import math
 import numpy as np
 
 from . import registry
+from .preparation import preload_ratio
 from .study import run_shear, run_timestep, sample_psd
 from .timestep import steps_for_strain
 
@@ -171,12 +172,13 @@ def settle_time(shear_modulus: float, n_particles: int) -> float:
             * (float(n_particles) / SETTLE_N_REF) ** SETTLE_N_EXPONENT)
 
 
-def settle_steps(cfg: dict, shear_modulus: float, dt: float) -> int:
+def settle_steps(cfg: dict, shear_modulus: float, stress: float, dt: float) -> int:
     """The steps a compressed packing takes to become stationary (whole checks of
     preparation.check_every): with a preload, at the preload's stress and then unloaded."""
     t = settle_time(shear_modulus, particles(cfg))
     every = int(cfg["preparation"]["check_every"])
-    ratio = float(cfg["preparation"]["preload_ratio"])
+    ratio = preload_ratio(cfg["preparation"]["preload_ratio"], shear_modulus,
+                          cfg["material"]["poisson_ratio"], stress)
     if ratio <= 1.0:
         return every * max(1, math.ceil(t / dt / every))
     stages = (t * ratio ** -PRELOAD_EXPONENT, t * UNLOADED_SETTLE_FRACTION)
@@ -197,7 +199,7 @@ def predict_preparation(cfg: dict, prep_id: str) -> dict:
     strain = max(0.0, math.log(DENSE_SOLID_FRACTION / cfg["sample"]["loose_solid_fraction"])
                  / 3.0)
     steps = (steps_for_strain(strain, st["max_rate"], dt)
-             + settle_steps(cfg, prep["shear_modulus"], dt))
+             + settle_steps(cfg, prep["shear_modulus"], prep["stress"], dt))
     n = particles(cfg)
     sec = PREPARATION_COST_FACTOR * _wall_seconds(cfg, n, steps, prep["contact"])
     return {"run": f"prepare {prep_id}", "particles": n, "timestep_s": dt, "steps": steps,

@@ -28,6 +28,7 @@ from . import (__version__, bm, cost, crushing, distributions, env, gather, regi
 from .config import digest
 from .files import atomic_output, write_json
 from .paths import LMPDIR, REPO
+from .preparation import preload_ratio
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
 from .study import r_min, run_timestep, sample_psd
@@ -236,7 +237,8 @@ def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_rest
     g = prep["shear_modulus"]
     dt = run_timestep(s, sample["d_min"], g, fraction=s["preparation"]["timestep_fraction"])
     with atomic_output(out_restart) as tmp_restart, atomic_output(out_data) as tmp_data:
-        ratio = float(s["preparation"]["preload_ratio"])
+        ratio = preload_ratio(s["preparation"]["preload_ratio"], g,
+                              s["material"]["poisson_ratio"], prep["stress"])
         variables = {**_common_vars(s, loose_data, plugin, sample, g, prep["contact"], dt),
                      **stationary_vars(s, sample, prep["stress"]), "preload_ratio": ratio,
                      "out_restart": str(tmp_restart), "out_data": str(tmp_data)}

@@ -116,7 +116,19 @@ properties:
       creep_checks: {type: integer, minimum: 1, default: 5, description: "the creep window, in checks (check_every steps each)"}
       check_every: {type: integer, minimum: 1, default: 2000, description: "time steps between the checks of stationarity"}
       max_steps: {type: integer, minimum: 1, default: 2000000, description: "step budget of a compression (of each of its stages); beyond it the stage fails"}
-      preload_ratio: {type: number, minimum: 1, maximum: 1000, default: 10.0, description: "the preparation first compresses the loose packing to preload_ratio x confining_stress and makes it stationary there (the same criteria), then unloads it to confining_stress and makes it stationary again: an overconsolidation of the frictionless packing, whose creep toward a static state runs faster at the higher stress (docs/physics.md, Preparation; reports/bench-prep/). 1 = compression to confining_stress alone. The drained and constant-p' runs' own consolidations have no preload"}
+      preload_ratio:
+        oneOf: [{type: number, minimum: 1, maximum: 1000}, {const: auto}]
+        default: auto
+        description: >
+          the preparation first compresses the loose packing to k x confining_stress and makes
+          it stationary there (the same criteria), then unloads it to confining_stress and
+          makes it stationary again: an overconsolidation of the frictionless packing, whose
+          creep toward a static state runs faster at the higher stress (docs/physics.md,
+          Preparation; reports/bench-prep/). A number k >= 1 (1 = compression to
+          confining_stress alone), or auto: k = max(1, 4.14e-5 E*/confining_stress), E* =
+          G/(1-nu), i.e. k = 10 at 29 GPa and 150 kPa and no preload at 1.46 GPa
+          (demtriax/preparation.py). The drained and constant-p' runs' own consolidations have
+          no preload
   shear:
     type: object
     additionalProperties: false
