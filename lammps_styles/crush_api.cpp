@@ -1,28 +1,40 @@
 /* C entry points of the crushing law (crush_law.h), for tests and figures (ctypes). */
 #include "crush_law.h"
 
-// law: m sigma0 d0 s0
+// law: m sigma0 d0 a b (the survival line P_s = a sigma/sigma_0,d + b)
 static TriaxCrush::Law law_of(const double *law)
 {
   TriaxCrush::Law l;
   l.m = law[0];
   l.sigma0 = law[1];
   l.d0 = law[2];
-  l.s0 = law[3];
+  l.a = law[3];
+  l.b = law[4];
   return l;
 }
 
 extern "C" {
 
-/* law: m sigma0 d0 s0 (4 values); out: a b xmin xmax (4 values) */
-void triax_crush_line(const double *law, double *out)
+/* the line fitted to the Weibull curve through (1, s0) for modulus m (fit_line);
+   out: a b xmin xmax (4 values) */
+void triax_crush_fit_line(double m, double s0, double *out)
 {
-  TriaxCrush::Law l = law_of(law);
+  TriaxCrush::Law l;
+  l.m = m;
+  l.s0 = s0;
   TriaxCrush::fit_line(l);
   out[0] = l.a;
   out[1] = l.b;
   out[2] = TriaxCrush::xmin(l);
   out[3] = TriaxCrush::xmax(l);
+}
+
+/* the range [xmin, xmax] of sigma_f / sigma_0,d of a law (out: 2 values) */
+void triax_crush_range(const double *law, double *out)
+{
+  TriaxCrush::Law l = law_of(law);
+  out[0] = TriaxCrush::xmin(l);
+  out[1] = TriaxCrush::xmax(l);
 }
 
 double triax_crush_sigma0_d(const double *law, double d)
@@ -37,7 +49,6 @@ double triax_crush_strength(const double *law, double d, unsigned long long seed
                             long long k, double f_old)
 {
   TriaxCrush::Law l = law_of(law);
-  TriaxCrush::fit_line(l);
   const double u = TriaxCrush::uniform(seed, TriaxCrush::STRENGTH, (uint64_t) tag, (uint64_t) k);
   return TriaxCrush::strength(l, d, u, f_old);
 }
@@ -46,7 +57,23 @@ double triax_crush_strength(const double *law, double d, unsigned long long seed
 int triax_crush_force_capped(const double *law, double d, double f_old)
 {
   TriaxCrush::Law l = law_of(law);
-  TriaxCrush::fit_line(l);
   return TriaxCrush::force_capped(l, d, f_old) ? 1 : 0;
+}
+
+/* Christensen's criterion: K(nu), the compressive strength C [Pa] from a crushing force,
+   and the failure function of a stress (xx yy zz xy xz yz, compression positive) */
+double triax_crush_rmw_factor(double nu)
+{
+  return TriaxCrush::rmw_factor(nu);
+}
+
+double triax_crush_compressive_strength(double f_f, double d, double e, double nu, double alpha)
+{
+  return TriaxCrush::compressive_strength(f_f, d, e, nu, alpha);
+}
+
+double triax_crush_christensen(const double *stress, double c, double chi)
+{
+  return TriaxCrush::christensen_value(stress, c, chi);
 }
 }

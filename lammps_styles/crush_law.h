@@ -7,19 +7,44 @@
    Size effect: sigma_0,d = sigma_0 (d/d_0)^(-3/m).
    Survival: the linear trendline P_s = a (sigma/sigma_0,d) + b.
 
-   [choice] a, b: least-squares fit of the line to the Weibull survival
-   curve W(x) = exp(-x^m), x = sigma/sigma_0,d, over the x range in which
-   W runs from 0.95 down to 0.05, subject to the line passing through
-   (1, s0) with s0 = survival_at_sigma0 (a + b = s0).  Writing the line as
-   s0 + a (x - 1), the constrained least-squares slope is
+   a, b: given (the default, the Aio sand line of the authors' code family,
+   a = -0.5882, b = 1.0: sigma_f uniform on [0, 1.70] sigma_0,d), or
+   [choice, the earlier default] the least-squares fit of the line to the
+   Weibull survival curve W(x) = exp(-x^m), x = sigma/sigma_0,d, over the x
+   range in which W runs from 0.95 down to 0.05, subject to the line passing
+   through (1, s0) with s0 = survival_at_sigma0 (a + b = s0).  Writing the
+   line as s0 + a (x - 1), the constrained least-squares slope is
        a = int (W(x) - s0)(x - 1) dx / int (x - 1)^2 dx,   b = s0 - a,
    evaluated by composite Simpson's rule (2000 intervals).  For m = 4.2,
-   s0 = 0.37: a = -1.29919, b = 1.66919, sigma_f/sigma_0,d in [0.5151, 1.2848]
-   (printed by the fix at start-up).
+   s0 = 0.37: a = -1.29919, b = 1.66919, sigma_f/sigma_0,d in [0.5151, 1.2848].
    A linear survival function means sigma_f is uniform between the
    strengths at which the line gives P_s = 1 and P_s = 0:
        x in [(b - 1)/(-a), b/(-a)]   (clipped below at X_FLOOR > 0).
    Draw U ~ U(0,1), solve P_s = U:  x = (U - b)/a;  F_f = sigma_f d^2.
+
+   Failure criteria (fix crush keyword criterion):
+   - max_force (the paper's text): a particle fails when its largest normal
+     contact force reaches F_f; the criterion's value is F_max / F_f.
+   - christensen (the authors' code family): Christensen's (2000)
+     two-parameter criterion for brittle isotropic materials on the grain's
+     average stress tensor sigma_ij = (1/V_p) sum_c f_i l_j (symmetrised;
+     here tension positive, as the criterion is written),
+         chi I1 / C + 3 (chi + 1) J2 / C^2 >= 1,
+     I1 = sigma_kk, J2 = s_ij s_ij / 2, with C the uniaxial compressive and
+     T = C / (chi + 1) the tensile strength (chi = C/T - 1); the value is the
+     left side.  In the invariants kappa = (chi + 1) C / sqrt(3) of the code
+     family it reads (chi) kappa I1 / sqrt(3) + (chi + 1)^2 J2 >=
+     kappa^2 / (chi + 1).  C follows from the particle's crushing force F_f
+     (the survival line above) as Russell & Muir Wood (2009) relate a point
+     load to the strength: the contact pressure of F_f on a rigid flat,
+         C = alpha K(nu) F_f / A,  A = pi (3 F_f r / (4 E'))^(2/3),
+         E' = E / (1 - nu^2),  E = 2 G (1 + nu),
+         K(nu) = 3 (3/32 + sqrt2/24 + nu (sqrt2/12 - 1/4)
+                     + nu^2 (1/2 - sqrt2/3)) / ((2 - sqrt2)(1 + nu)),
+     times a factor alpha (the code family's example: 0.001, "because the
+     particles tend to be far too strong").  [choice] K takes Poisson's
+     ratio, as the elastic solution it comes from; the code family passes
+     its friction coefficient there (K(0.2) = 0.544, K(0.25) = 0.497).
 
    Redraw after a failure (physics.md section 5; the paper: "its crushing
    force is increased"): the new sigma_f is drawn from the new diameter's
@@ -30,7 +55,7 @@
    [choice] Where even the strongest particle of the new size, hi d_new^2,
    cannot exceed F_old (hi d^2 falls as d^(2 - 3/m) when d shrinks), the
    rejection sampling would never end: the particle gets sigma_f = hi, the
-   largest force its size allows (`force_capped`).
+   largest force its size allows (`force_capped`).  Both criteria redraw so.
 
    Random numbers: counter-based (splitmix64 of seed, atom tag, draw
    number), so a particle's strengths do not depend on the rank count, the
@@ -46,12 +71,16 @@ namespace TriaxCrush {
 
 constexpr double X_FLOOR = 1.0e-6;    // smallest sigma_f/sigma_0,d drawn
 
+// the Aio sand line of the authors' code family (physics.md section 5)
+constexpr double AIO_SLOPE = -0.5882;
+constexpr double AIO_INTERCEPT = 1.0;
+
 struct Law {
   double m = 4.2;          // Weibull modulus
   double sigma0 = 7.6e8;   // Pa, characteristic strength at d0
   double d0 = 1.29e-3;     // m
-  double s0 = 0.37;        // survival at sigma = sigma_0,d
-  double a = 0.0, b = 0.0; // the trendline (fit_line)
+  double s0 = 0.37;        // survival at sigma = sigma_0,d (fit_line only)
+  double a = AIO_SLOPE, b = AIO_INTERCEPT;    // the trendline (given, or fit_line)
 };
 
 /* constrained least-squares line through (1, s0) fitted to exp(-x^m)
@@ -114,6 +143,36 @@ inline double strength(const Law &law, double d, double u, double f_old = 0.0)
   const double s_min = f_old / (d * d);
   if (s_min > lo) lo = s_min < hi ? s_min : hi;
   return lo + u * (hi - lo);
+}
+
+/* ---- Christensen's criterion (the authors' code family) ---- */
+
+inline double rmw_factor(double nu)
+{
+  const double r2 = 1.41421356237309504880;
+  return 3.0 * (3.0 / 32.0 + r2 / 24.0 + nu * (r2 / 12.0 - 0.25) + nu * nu * (0.5 - r2 / 3.0)) /
+      ((2.0 - r2) * (1.0 + nu));
+}
+
+/* the uniaxial compressive strength C [Pa] of a particle of diameter d [m] whose crushing
+   force is f_f [N], with Young's modulus e [Pa], Poisson's ratio nu and the factor alpha */
+inline double compressive_strength(double f_f, double d, double e, double nu, double alpha)
+{
+  const double PI = 3.14159265358979323846;
+  const double eflat = e / (1.0 - nu * nu);
+  const double area = PI * pow(0.75 * f_f * 0.5 * d / eflat, 2.0 / 3.0);
+  return alpha * rmw_factor(nu) * f_f / area;
+}
+
+/* Christensen's failure function chi I1/C + 3 (chi+1) J2/C^2 (>= 1: failure) of the stress
+   s = xx yy zz xy xz yz [Pa], compression positive (as the cell's stresses) */
+inline double christensen_value(const double *s, double c, double chi)
+{
+  const double i1 = -(s[0] + s[1] + s[2]);    // tension positive
+  const double d01 = s[0] - s[1], d12 = s[1] - s[2], d20 = s[2] - s[0];
+  const double j2 = (d01 * d01 + d12 * d12 + d20 * d20) / 6.0 + s[3] * s[3] + s[4] * s[4] +
+      s[5] * s[5];
+  return chi * i1 / c + 3.0 * (chi + 1.0) * j2 / (c * c);
 }
 
 /* ---- counter-based random numbers ---- */

@@ -31,7 +31,8 @@ using namespace FixConst;
 namespace {
 constexpr double PI = 3.14159265358979323846;
 constexpr double FOUR_THIRDS_PI = 4.0 * PI / 3.0;
-constexpr int NVEC = 11;
+constexpr int NVEC = 12;
+constexpr int NCOL = 3;       // per atom: sigma_f, draws, the criterion's value
 constexpr int NGLOBAL = 9;    // restart: pool events inserted checks insert_calls density seed_hi seed_lo capped
 
 double positive(Error *error, const char *key, const char *val, bool allow_zero = false)
@@ -53,24 +54,44 @@ double positive(Error *error, const char *key, const char *val, bool allow_zero 
 
 FixCrush::FixCrush(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), rlim(5.0e-5), eps(0.01), density(0.0), fine_type(1), density_auto(1),
-    seed(0), strength(nullptr), fmax(nullptr), dmax(nullptr), nmax_comm(0), pool(0.0),
-    events(0.0), inserted(0.0), last_events(0.0), checks(0.0), insert_calls(0.0), capped(0.0)
+    seed(0), criterion(MAX_FORCE), chi(100.0), alpha(1.0), young(0.0), poisson(0.0),
+    triax(nullptr), strength(nullptr), fmax(nullptr), dmax(nullptr), gstress(nullptr),
+    nmax_comm(0), pool(0.0), events(0.0), inserted(0.0), last_events(0.0), checks(0.0),
+    insert_calls(0.0), capped(0.0), value_max(0.0)
 {
   if (!atom->radius_flag || !atom->rmass_flag)
     error->all(FLERR, "Fix crush needs atom style sphere (per-atom radius and mass)");
 
   nevery = 1;
-  bool have_seed = false;
+  bool have_seed = false, have_line = false, have_survival = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
     const std::string key = arg[iarg];
     if (iarg + 1 >= narg) error->all(FLERR, "Fix crush: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
-    if (key == "weibull") law.m = positive(error, "weibull (Weibull modulus m)", val);
+    if (key == "line") {
+      if (iarg + 2 >= narg) error->all(FLERR, "Fix crush: keyword line needs two values (A B)");
+      law.a = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      law.b = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      if (!(law.a < 0.0) || !(law.b > 0.0) || !std::isfinite(law.a) || !std::isfinite(law.b))
+        error->all(FLERR, "Fix crush: line A B needs a slope A < 0 and an intercept B > 0 "
+                   "(P_s = A sigma/sigma_0,d + B), got {} {}", arg[iarg + 1], arg[iarg + 2]);
+      have_line = true;
+      iarg++;
+    } else if (key == "criterion") {
+      if (strcmp(val, "max_force") == 0) criterion = MAX_FORCE;
+      else if (strcmp(val, "christensen") == 0) criterion = CHRISTENSEN;
+      else
+        error->all(FLERR, "Fix crush: criterion must be max_force or christensen, got '{}'", val);
+    } else if (key == "chi") chi = positive(error, "chi (C/T - 1 of christensen)", val);
+    else if (key == "alpha") alpha = positive(error, "alpha (factor on the compressive strength)", val);
+    else if (key == "events") events_path = val;
+    else if (key == "weibull") law.m = positive(error, "weibull (Weibull modulus m)", val);
     else if (key == "sigma0") law.sigma0 = positive(error, "sigma0 [Pa]", val);
     else if (key == "d0") law.d0 = positive(error, "d0 [m]", val);
     else if (key == "survival") {
       law.s0 = positive(error, "survival (P_s at sigma_0,d)", val);
       if (law.s0 >= 1.0) error->all(FLERR, "Fix crush: survival must lie in (0, 1), got {}", val);
+      have_survival = true;
     } else if (key == "rlim") rlim = positive(error, "rlim (comminution radius) [m]", val);
     else if (key == "every") {
       nevery = utils::inumeric(FLERR, val, false, lmp);
@@ -92,29 +113,34 @@ FixCrush::FixCrush(LAMMPS *lmp, int narg, char **arg) :
       if (fine_type < 1 || fine_type > atom->ntypes)
         error->all(FLERR, "Fix crush: type must be an atom type 1..{}, got {}", atom->ntypes, val);
     } else
-      error->all(FLERR, "Fix crush: unknown keyword '{}' (valid: weibull sigma0 d0 survival rlim "
-                 "every eps seed density type)", key);
+      error->all(FLERR, "Fix crush: unknown keyword '{}' (valid: weibull sigma0 d0 line "
+                 "survival criterion chi alpha rlim every eps seed density type events)", key);
   }
   if (!have_seed) error->all(FLERR, "Fix crush: keyword seed is required (an integer > 0)");
+  if (have_line && have_survival)
+    error->all(FLERR, "Fix crush: give the survival line (line A B) or the survival at "
+               "sigma_0,d to fit it to (survival S0), not both");
 
-  TriaxCrush::fit_line(law);
-  if (!(law.a < 0.0))
-    error->all(FLERR, "Fix crush: the survival line has slope {} >= 0 for weibull {} survival {}",
-               law.a, law.m, law.s0);
+  if (have_survival) {
+    TriaxCrush::fit_line(law);
+    if (!(law.a < 0.0))
+      error->all(FLERR, "Fix crush: the survival line has slope {} >= 0 for weibull {} "
+                 "survival {}", law.a, law.m, law.s0);
+  }
 
   vector_flag = 1;
   size_vector = NVEC;
   global_freq = 1;
   extvector = 0;
   peratom_flag = 1;
-  size_peratom_cols = 2;
+  size_peratom_cols = NCOL;
   peratom_freq = 1;
   restart_global = 1;
   restart_peratom = 1;
   create_attribute = 1;
   comm_forward = 2;
-  comm_reverse = 2;
-  maxexchange = 2;
+  comm_reverse = criterion == CHRISTENSEN ? 8 : 2;
+  maxexchange = NCOL;
 
   FixCrush::grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -130,17 +156,18 @@ FixCrush::FixCrush(LAMMPS *lmp, int narg, char **arg) :
   if (density_auto) density = tot[1] > 0.0 ? tot[0] / tot[1] : 0.0;
 
   for (int i = 0; i < atom->nlocal; i++) {
-    strength[i][0] = -1.0;
-    strength[i][1] = 0.0;
+    FixCrush::set_arrays(i);
     assign_strength(i);
   }
 
   if (comm->me == 0)
     utils::logmesg(lmp, "Fix crush: survival line P_s = {:.6g} sigma/sigma_0,d + {:.6g}; "
-                   "sigma_f/sigma_0,d uniform in [{:.6g}, {:.6g}]; seed {}; fines r = {} "
-                   "rho = {:.6g}; check every {} steps\n",
-                   law.a, law.b, TriaxCrush::xmin(law), TriaxCrush::xmax(law), seed, rlim,
-                   density, nevery);
+                   "sigma_f/sigma_0,d uniform in [{:.6g}, {:.6g}]; criterion {}{}; seed {}; "
+                   "fines r = {} rho = {:.6g}; check every {} steps\n",
+                   law.a, law.b, TriaxCrush::xmin(law), TriaxCrush::xmax(law),
+                   criterion == CHRISTENSEN ? "christensen" : "max_force",
+                   criterion == CHRISTENSEN ? fmt::format(" (chi {}, alpha {})", chi, alpha) : "",
+                   seed, rlim, density, nevery);
 }
 
 FixCrush::~FixCrush()
@@ -150,6 +177,7 @@ FixCrush::~FixCrush()
   memory->destroy(strength);
   memory->destroy(fmax);
   memory->destroy(dmax);
+  memory->destroy(gstress);
 }
 
 int FixCrush::setmask()
@@ -165,6 +193,20 @@ void FixCrush::init()
   if (density <= 0.0)
     error->all(FLERR, "Fix crush: the density of the fines is unknown (no atoms when the fix "
                "was defined): give density RHO");
+  if (criterion == CHRISTENSEN) {
+    // the grain stress needs the tangential forces, and C the elastic constants: the
+    // project's pair style has both
+    Pair *pair = force->pair_match("triax/contact", 1);
+    if (!pair)
+      error->all(FLERR, "Fix crush: criterion christensen needs pair style triax/contact (its "
+                 "tangential forces and G, nu)");
+    int dim;
+    const double g = *(double *) pair->extract("G", dim);
+    poisson = *(double *) pair->extract("nu", dim);
+    young = 2.0 * g * (1.0 + poisson);
+  }
+  triax = nullptr;
+  for (auto &f : modify->get_fix_by_style("^triax$")) triax = f;
 }
 
 void FixCrush::setup(int)
@@ -193,6 +235,7 @@ void FixCrush::crush_check()
   Pair *pair = force->pair;
   NeighList *list = pair->list;
   if (!list) error->all(FLERR, "Fix crush: the pair style has no neighbour list");
+  const bool chris = criterion == CHRISTENSEN;
 
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
@@ -200,10 +243,14 @@ void FixCrush::crush_check()
     nmax_comm = atom->nmax > nall ? atom->nmax : nall;
     memory->destroy(fmax);
     memory->destroy(dmax);
+    memory->destroy(gstress);
     memory->create(fmax, nmax_comm, "crush:fmax");
     memory->create(dmax, nmax_comm, "crush:dmax");
+    if (chris) memory->create(gstress, 6 * nmax_comm, "crush:gstress");
   }
   for (int i = 0; i < nall; i++) fmax[i] = dmax[i] = 0.0;
+  if (chris)
+    for (int q = 0; q < 6 * nall; q++) gstress[q] = 0.0;
 
   double **x = atom->x;
   double *radius = atom->radius;
@@ -228,41 +275,112 @@ void FixCrush::crush_check()
       fmax[j] = std::max(fmax[j], fn);
       dmax[i] = std::max(dmax[i], delta);
       dmax[j] = std::max(dmax[j], delta);
+      if (chris) {
+        // the force on i, F_n n + F_t (n from j to i; F_t the pair's stored tangential
+        // force of the pair (i, j): single()'s svector 3-5), on j its opposite; the
+        // branch vectors from each centre to the contact point are -(r_i - delta/2) n and
+        // +(r_j - delta/2) n.  sum f_a l_b, symmetrised, compression positive:
+        // -(sum f l) for i, +(r_j - delta/2)(f n) for j with f the force on i
+        const double n[3] = {dx / r, dy / r, dz / r};
+        const double *ft = pair->svector + 3;
+        const double f[3] = {fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]};
+        const double li = radius[i] - 0.5 * delta, lj = radius[j] - 0.5 * delta;
+        static const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+        for (int q = 0; q < 6; q++) {
+          const int a = ab[q][0], b = ab[q][1];
+          const double fl = 0.5 * (f[a] * n[b] + f[b] * n[a]);
+          gstress[6 * i + q] += li * fl;
+          gstress[6 * j + q] += lj * fl;
+        }
+      }
     }
   }
   comm->reverse_comm(this);
 
-  double lost = 0.0, nev = 0.0, ncap = 0.0;
+  double lost = 0.0, nev = 0.0, ncap = 0.0, vmax = 0.0;
+  std::vector<double> happened;    // per event: step eps_a tag d_old d_new value volume
+  const double eps_a = triax ? triax->compute_vector(8) : std::nan("");
   const double rcut = rlim * (1.0 + 1.0e-12);
   for (int i = 0; i < nlocal; i++) {
+    strength[i][2] = 0.0;
     if (!(atom->mask[i] & groupbit) || radius[i] <= rcut || fmax[i] <= 0.0) continue;
     if (strength[i][0] < 0.0) assign_strength(i);
+    const double value = criterion_value(i);
+    strength[i][2] = value;
+    vmax = std::max(vmax, value);
+    if (value < 1.0) continue;
     const double d = 2.0 * radius[i];
     const double f_old = strength[i][0] * d * d;    // its crushing force
-    if (fmax[i] < f_old) continue;
     const double r = radius[i];
     double rnew = r - (1.0 + eps) * dmax[i];
     if (rnew < rlim) rnew = rlim;
     const double s = rnew / r;
-    lost += FOUR_THIRDS_PI * (r * r * r - rnew * rnew * rnew);
+    const double dv = FOUR_THIRDS_PI * (r * r * r - rnew * rnew * rnew);
+    lost += dv;
     radius[i] = rnew;
     rmass[i] *= s * s * s;
     // a new strength whose crushing force exceeds the old one (crush_law.h)
     if (TriaxCrush::force_capped(law, 2.0 * rnew, f_old)) ncap += 1.0;
     assign_strength(i, f_old);
     nev += 1.0;
+    if (!events_path.empty())
+      happened.insert(happened.end(), {(double) update->ntimestep, eps_a,
+                                       (double) atom->tag[i], d, 2.0 * rnew, value, dv});
   }
   double loc[3] = {lost, nev, ncap}, tot[3];
   MPI_Allreduce(loc, tot, 3, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&vmax, &value_max, 1, MPI_DOUBLE, MPI_MAX, world);
   pool += tot[0];
   events += tot[1];
   capped += tot[2];
   last_events = tot[1];
   checks += 1.0;
   if (tot[1] > 0.0) {
+    if (!events_path.empty()) write_events(happened);
     comm->forward_comm(this);    // ghosts get the new radii and masses now
     notify_volume_change();
   }
+}
+
+/* the criterion's value for local atom i (>= 1: it fails): F_max / F_f, or Christensen's
+   failure function of its average stress (crush_law.h) */
+
+double FixCrush::criterion_value(int i) const
+{
+  const double d = 2.0 * atom->radius[i];
+  const double f_f = strength[i][0] * d * d;
+  if (criterion == MAX_FORCE) return fmax[i] / f_f;
+  const double vp = FOUR_THIRDS_PI * pow(atom->radius[i], 3);
+  double sig[6];
+  for (int q = 0; q < 6; q++) sig[q] = gstress[6 * i + q] / vp;
+  const double c = TriaxCrush::compressive_strength(f_f, d, young, poisson, alpha);
+  return TriaxCrush::christensen_value(sig, c, chi);
+}
+
+/* rank 0 appends every rank's events of this check to the events file */
+
+void FixCrush::write_events(const std::vector<double> &local)
+{
+  const int nprocs = comm->nprocs;
+  const int n = (int) local.size();
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, world);
+  int total = 0;
+  if (comm->me == 0)
+    for (int p = 0; p < nprocs; p++) {
+      displs[p] = total;
+      total += counts[p];
+    }
+  std::vector<double> all(comm->me == 0 ? std::max(total, 1) : 1);
+  MPI_Gatherv(local.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
+              0, world);
+  if (comm->me != 0) return;
+  FILE *fp = fopen(events_path.c_str(), "a");
+  if (!fp) error->one(FLERR, "Fix crush: cannot append to the events file {}", events_path);
+  for (int k = 0; k + 6 < total; k += 7)
+    fmt::print(fp, "{:.0f} {:.10g} {:.0f} {:.10g} {:.10g} {:.6g} {:.10g}\n", all[k], all[k + 1],
+               all[k + 2], all[k + 3], all[k + 4], all[k + 5], all[k + 6]);
+  fclose(fp);
 }
 
 void FixCrush::notify_volume_change()
@@ -305,6 +423,7 @@ double FixCrush::compute_vector(int n)
     case 8: return last_events;
     case 9: return checks;
     case 10: return capped;
+    case 11: return value_max;
     default: return 0.0;
   }
 }
@@ -313,34 +432,32 @@ double FixCrush::compute_vector(int n)
 
 void FixCrush::grow_arrays(int nmax)
 {
-  memory->grow(strength, nmax, 2, "crush:strength");
+  memory->grow(strength, nmax, NCOL, "crush:strength");
   array_atom = strength;
 }
 
 void FixCrush::copy_arrays(int i, int j, int)
 {
-  strength[j][0] = strength[i][0];
-  strength[j][1] = strength[i][1];
+  for (int c = 0; c < NCOL; c++) strength[j][c] = strength[i][c];
 }
 
 void FixCrush::set_arrays(int i)
 {
   strength[i][0] = -1.0;    // drawn when first needed
   strength[i][1] = 0.0;
+  strength[i][2] = 0.0;
 }
 
 int FixCrush::pack_exchange(int i, double *buf)
 {
-  buf[0] = strength[i][0];
-  buf[1] = strength[i][1];
-  return 2;
+  for (int c = 0; c < NCOL; c++) buf[c] = strength[i][c];
+  return NCOL;
 }
 
 int FixCrush::unpack_exchange(int nlocal, double *buf)
 {
-  strength[nlocal][0] = buf[0];
-  strength[nlocal][1] = buf[1];
-  return 2;
+  for (int c = 0; c < NCOL; c++) strength[nlocal][c] = buf[c];
+  return NCOL;
 }
 
 int FixCrush::pack_restart(int i, double *buf)
@@ -359,6 +476,7 @@ void FixCrush::unpack_restart(int nlocal, int nth)
   m++;
   strength[nlocal][0] = extra[nlocal][m++];
   strength[nlocal][1] = extra[nlocal][m++];
+  strength[nlocal][2] = 0.0;
 }
 
 int FixCrush::size_restart(int)
@@ -425,6 +543,8 @@ int FixCrush::pack_reverse_comm(int n, int first, double *buf)
   for (int i = first; i < first + n; i++) {
     buf[m++] = fmax[i];
     buf[m++] = dmax[i];
+    if (criterion == CHRISTENSEN)
+      for (int q = 0; q < 6; q++) buf[m++] = gstress[6 * i + q];
   }
   return m;
 }
@@ -436,12 +556,15 @@ void FixCrush::unpack_reverse_comm(int n, int *list, double *buf)
     const int j = list[k];
     fmax[j] = std::max(fmax[j], buf[m++]);
     dmax[j] = std::max(dmax[j], buf[m++]);
+    if (criterion == CHRISTENSEN)
+      for (int q = 0; q < 6; q++) gstress[6 * j + q] += buf[m++];
   }
 }
 
 double FixCrush::memory_usage()
 {
-  return (double) atom->nmax * 2 * sizeof(double) + (double) nmax_comm * 2 * sizeof(double);
+  return (double) atom->nmax * NCOL * sizeof(double) +
+      (double) nmax_comm * (criterion == CHRISTENSEN ? 8 : 2) * sizeof(double);
 }
 
 /* ----------------------------------------------------------------------

@@ -41,12 +41,13 @@ def vector(lmp, fix_id="crush"):
                      for i in range(10)])
 
 
-def per_atom(lmp):
-    """tag-sorted dict of x, radius, rmass, sigma_f, draws (single rank)."""
+def per_atom(lmp, fix_id="crush"):
+    """tag-sorted dict of x, radius, rmass, sigma_f, draws, the criterion's value (single
+    rank)."""
     n = lmp.extract_global("nlocal")
     tag = np.array(lmp.numpy.extract_atom("id"))[:n].copy()
     order = np.argsort(tag)
-    st = np.array(lmp.numpy.extract_fix("crush", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))[:n].copy()
+    st = np.array(lmp.numpy.extract_fix(fix_id, LMP_STYLE_ATOM, LMP_TYPE_ARRAY))[:n].copy()
     return {
         "tag": tag[order],
         "x": np.array(lmp.numpy.extract_atom("x"))[:n].copy()[order],
@@ -54,6 +55,7 @@ def per_atom(lmp):
         "rmass": np.array(lmp.numpy.extract_atom("rmass"))[:n].copy()[order],
         "sigma": st[order, 0],
         "draws": st[order, 1],
+        "value": st[order, 2],
         "box": box_lengths(lmp),
     }
 
@@ -64,13 +66,28 @@ def box_lengths(lmp):
 
 
 # ---------------------------------------------------------------- the law
-# the paper's law (the config schema's defaults of the crushing section): m, sigma_0, d_0, P_s
+# the paper's law (the config schema's defaults of the crushing section): m, sigma_0, d_0;
+# the survival lines: the default (the Aio sand line) and the Weibull fit through P_s = 0.37
 PAPER = fill_defaults({}, schema()["properties"]["crushing"])
-LAW = (PAPER["weibull_modulus"], PAPER["sigma0_Pa"], PAPER["d0_m"], PAPER["survival_at_sigma0"])
-SIZE = LAW[:3]
+SIZE = (PAPER["weibull_modulus"], PAPER["sigma0_Pa"], PAPER["d0_m"])
+AIO = (PAPER["survival_slope"], PAPER["survival_intercept"])
+FIT = crushing.fitted_line(PAPER["weibull_modulus"], PAPER["survival_at_sigma0"])[:2]
+LAW = (*SIZE, FIT)
+
+
+def test_the_default_line_is_the_aio_sand_line():
+    assert AIO == crushing.AIO_LINE == (-0.5882, 1.0)
+    assert crushing.line_of(PAPER) == AIO
+    xmin, xmax = crushing.strength_range(AIO)
+    # sigma_f uniform on [0, 1/0.5882] sigma_0,d: P_s = 0.41 at sigma_0,d
+    assert xmin == pytest.approx(1e-6) and xmax == pytest.approx(1.0 / 0.5882)
+    assert AIO[0] * 1.0 + AIO[1] == pytest.approx(0.4118)
+    fit = {**PAPER, "survival_slope": "weibull_fit", "survival_intercept": "weibull_fit"}
+    assert crushing.line_of(fit) == pytest.approx(FIT)
+
 
 def test_survival_line_is_the_constrained_least_squares_fit():
-    a, b, xmin, xmax = crushing.survival_line(4.2, 0.37)
+    a, b, xmin, xmax = crushing.fitted_line(4.2, 0.37)
     assert a + b == pytest.approx(0.37, abs=1e-14)
     # independent check: constrained least squares on a fine grid over W in [0.05, 0.95]
     x = np.linspace((-np.log(0.95)) ** (1 / 4.2), (-np.log(0.05)) ** (1 / 4.2), 200001)
@@ -81,6 +98,7 @@ def test_survival_line_is_the_constrained_least_squares_fit():
     assert a == pytest.approx(a_ref, rel=1e-6)
     assert a == pytest.approx(-1.29919, abs=1e-5) and b == pytest.approx(1.66919, abs=1e-5)
     assert xmin == pytest.approx((1 - b) / a) and xmax == pytest.approx(-b / a)
+    assert crushing.strength_range((a, b)) == pytest.approx((xmin, xmax))
     # size effect
     assert crushing.sigma0_d(1.29e-3, *SIZE) == pytest.approx(7.6e8)
     assert crushing.sigma0_d(2 * 1.29e-3, *SIZE) == pytest.approx(7.6e8 * 2 ** (-3 / 4.2))
@@ -130,8 +148,9 @@ def block(triax_plugin):
         "set atom 1*1000 diameter 1e-3", "set atom 1001*2000 diameter 2e-3",
         "set atom * density 2650", *PAIR,
         "fix crush all crush sigma0 7.6e8 d0 1.29e-3 seed 99",
+        "fix fitted all crush sigma0 7.6e8 d0 1.29e-3 survival 0.37 seed 99",
     ])
-    data = per_atom(lmp)
+    data = {"aio": per_atom(lmp), "fit": per_atom(lmp, "fitted")}
     lmp.close()
     return data
 
@@ -143,27 +162,33 @@ def ks_uniform(u):
     return max(np.max(i / n - u), np.max(u - (i - 1) / n))
 
 
-def test_strengths_follow_the_linear_survival_law(block):
-    a, b, xmin, xmax = crushing.survival_line(LAW[0], LAW[3])
+@pytest.mark.parametrize("line", ["aio", "fit"])
+def test_strengths_follow_the_linear_survival_law(block, line):
+    a, b = AIO if line == "aio" else FIT
+    xmin, xmax = crushing.strength_range((a, b))
+    data = block[line]
     for lo, hi in ((0, 1000), (1000, 2000)):
-        d = 2 * block["radius"][lo]
-        x = block["sigma"][lo:hi] / crushing.sigma0_d(d, *SIZE)
+        d = 2 * data["radius"][lo]
+        x = data["sigma"][lo:hi] / crushing.sigma0_d(d, *SIZE)
         assert x.min() >= xmin and x.max() <= xmax
         # P_s linear in sigma <=> sigma_f uniform on [xmin, xmax] sigma_0,d:
         # Kolmogorov-Smirnov statistic below its 1 % critical value 1.63/sqrt(n)
         dks = ks_uniform((x - xmin) / (xmax - xmin))
         assert dks < 1.63 / math.sqrt(len(x)), dks
-        # survival at sigma_0,d is a + b = 0.37 (3 binomial standard deviations)
+        # survival at sigma_0,d is a + b (0.41 for Aio, 0.37 for the fit; 3 binomial sd)
         frac = np.mean(x > 1.0)
-        assert abs(frac - 0.37) < 3 * math.sqrt(0.37 * 0.63 / len(x)), frac
-    assert np.all(block["draws"] == 1)
+        assert abs(frac - (a + b)) < 3 * math.sqrt((a + b) * (1 - a - b) / len(x)), frac
+    assert np.all(data["draws"] == 1)
 
 
-def test_strengths_are_keyed_by_seed_and_tag(block):
+@pytest.mark.parametrize("line", ["aio", "fit"])
+def test_strengths_are_keyed_by_seed_and_tag(block, line):
+    data = block[line]
     for k in (0, 17, 1500, 1999):
-        d = 2 * block["radius"][k]
-        ref = crushing.strength(d, 99, int(block["tag"][k]), *LAW)
-        assert block["sigma"][k] == ref
+        d = 2 * data["radius"][k]
+        ref = crushing.strength(d, 99, int(data["tag"][k]), *SIZE,
+                                AIO if line == "aio" else FIT)
+        assert data["sigma"][k] == ref
 
 
 def test_bad_arguments_are_named(triax_plugin):
@@ -172,7 +197,11 @@ def test_bad_arguments_are_named(triax_plugin):
                        "region box block 0 1 0 1 0 1", "create_box 1 box"])
     for args, word in (("sigma0 -1 seed 1", "sigma0"), ("seed 1 survival 1.5", "survival"),
                        ("sigma0 1e8", "seed"), ("seed 1 every 0", "every"),
-                       ("seed 1 bogus 3", "unknown keyword 'bogus'")):
+                       ("seed 1 bogus 3", "unknown keyword 'bogus'"),
+                       ("seed 1 line 0.5 1.0", "slope A < 0"),
+                       ("seed 1 line -0.5 1.0 survival 0.37", "not both"),
+                       ("seed 1 criterion most", "max_force or christensen"),
+                       ("seed 1 chi -1", "chi")):
         with pytest.raises(Exception, match=word):
             lmp.command(f"fix c all crush {args}")
     with pytest.raises(Exception, match="not the ID of a fix crush"):
@@ -433,3 +462,157 @@ def test_two_ranks(triax_plugin, loose_data, tmp_path, scene):
         # fines inserted before the last segment may have been pushed into contact
         # since; the last insertion's are checked exactly in the serial test
         assert gap.min() > -0.2 * RLIM
+
+
+# ---------------------------------------------------------------- the criteria by hand
+# a grain of d = 1 mm with 2 to 6 neighbours of d = 0.6 mm pressed into it along given
+# directions (static: no integrator, so no tangential force), pair triax/contact
+
+def _grain(plugin, directions, overlaps, fix_args, events=None):
+    lmp = new_lammps()
+    r0, r1 = 0.5e-3, 0.3e-3
+    c = np.array([2e-3, 2e-3, 2e-3])
+    cmds = [f"plugin load {plugin}", "units si", "atom_style sphere", "boundary p p p",
+            "comm_modify vel yes", "region box block 0 4e-3 0 4e-3 0 4e-3", "create_box 1 box",
+            f"create_atoms 1 single {c[0]} {c[1]} {c[2]} units box"]
+    for n, dlt in zip(directions, overlaps):
+        p = c + (r0 + r1 - dlt) * np.asarray(n) / np.linalg.norm(n)
+        cmds.append(f"create_atoms 1 single {p[0]:.17g} {p[1]:.17g} {p[2]:.17g} units box")
+    cmds += ["set atom 1 diameter 1e-3", f"set atom 2*{len(directions) + 1} diameter 0.6e-3",
+             f"set type 1 density {RHO}", "neighbor 1e-4 bin",
+             f"pair_style triax/contact {G} {NU} 0.3 0.0", "pair_coeff * *",
+             f"fix crush all crush {fix_args}" + (f" events {events}" if events else ""),
+             "timestep 1e-9", "run 1 post no"]
+    lmp.commands_list(cmds)
+    return lmp
+
+
+def _hand(directions, overlaps):
+    """The grain's average stress by hand: (1/V) sum (r - delta/2) F_n n n (compression
+    positive) and its largest normal force."""
+    r0, r1 = 0.5e-3, 0.3e-3
+    sig = np.zeros((3, 3))
+    fmax = 0.0
+    for n, dlt in zip(directions, overlaps):
+        n = np.asarray(n, float) / np.linalg.norm(n)
+        fn = float(contact_law.normal_force(dlt, r0 * r1 / (r0 + r1), G, NU, 0.0))
+        sig += (r0 - 0.5 * dlt) * fn * np.outer(n, n)
+        fmax = max(fmax, fn)
+    sig /= FOUR_THIRDS_PI * r0**3
+    return np.array([sig[0, 0], sig[1, 1], sig[2, 2], sig[0, 1], sig[0, 2], sig[1, 2]]), fmax
+
+
+GRAINS = {
+    2: ([(0, 0, 1), (0, 0, -1)], [2e-6, 3e-6]),
+    3: ([(1, 0, 0), (-0.5, 0.8, 0.1), (-0.4, -0.7, 0.5)], [2e-6, 1e-6, 3e-6]),
+    4: ([(0, 0, 1), (0, 0, -1), (1, 0, 0), (-1, 0, 0)], [4e-6, 4e-6, 1e-6, 1e-6]),
+    5: ([(0, 0, 1), (0.1, 0.2, -1), (1, 0, 0), (-1, 0.2, 0), (0, 1, 0.1)],
+        [3e-6, 2.5e-6, 1e-6, 1.5e-6, 0.5e-6]),
+    6: ([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)],
+        [1e-6, 1e-6, 2e-6, 2e-6, 5e-6, 5e-6]),
+}
+
+
+@pytest.mark.parametrize("n", sorted(GRAINS))
+def test_max_force_criterion_by_hand(triax_plugin, n):
+    directions, overlaps = GRAINS[n]
+    lmp = _grain(triax_plugin, directions, overlaps, "sigma0 1e12 seed 3 every 1")
+    atoms = per_atom(lmp)
+    lmp.close()
+    _, fmax = _hand(directions, overlaps)
+    f_f = atoms["sigma"][0] * 1e-6                      # sigma_f d^2, d = 1 mm
+    assert atoms["value"][0] == pytest.approx(fmax / f_f, rel=1e-9)
+    assert atoms["value"][0] < 1.0 and np.all(atoms["draws"] == 1)
+
+
+@pytest.mark.parametrize("n", sorted(GRAINS))
+def test_christensen_criterion_by_hand(triax_plugin, n):
+    directions, overlaps = GRAINS[n]
+    chi, alpha = 5.0, 1e-3
+    lmp = _grain(triax_plugin, directions, overlaps,
+                 f"sigma0 1e12 seed 3 every 1 criterion christensen chi {chi} alpha {alpha}")
+    atoms = per_atom(lmp)
+    lmp.close()
+    sig, _ = _hand(directions, overlaps)
+    e = 2 * G * (1 + NU)
+    f_f = atoms["sigma"][0] * 1e-6
+    # C by hand: alpha K(nu) F_f / A, A = pi (3 F_f r / (4 E/(1 - nu^2)))^(2/3)
+    k = 3 * (3 / 32 + 2**0.5 / 24 + NU * (2**0.5 / 12 - 0.25) + NU**2 * (0.5 - 2**0.5 / 3)) \
+        / ((2 - 2**0.5) * (1 + NU))
+    area = math.pi * (0.75 * f_f * 0.5e-3 * (1 - NU**2) / e) ** (2 / 3)
+    c = alpha * k * f_f / area
+    assert crushing.rmw_factor(NU) == pytest.approx(k, rel=1e-14)
+    assert crushing.compressive_strength(f_f, 1e-3, e, NU, alpha) == pytest.approx(c, rel=1e-12)
+    # Christensen by hand, tension positive: chi I1/C + 3 (chi + 1) J2 / C^2
+    s = -np.array([[sig[0], sig[3], sig[4]], [sig[3], sig[1], sig[5]], [sig[4], sig[5], sig[2]]])
+    i1 = np.trace(s)
+    dev = s - i1 / 3 * np.eye(3)
+    j2 = 0.5 * np.sum(dev * dev)
+    value = chi * i1 / c + 3 * (chi + 1) * j2 / c**2
+    assert crushing.christensen(sig, c, chi) == pytest.approx(value, rel=1e-12)
+    assert atoms["value"][0] == pytest.approx(value, rel=1e-8)
+
+
+def test_christensen_at_its_uniaxial_strengths():
+    c, chi = 2.0e7, 9.0
+    # uniaxial compression at C and tension at T = C / (chi + 1) are on the surface;
+    # hydrostatic compression never fails
+    assert crushing.christensen([c, 0, 0, 0, 0, 0], c, chi) == pytest.approx(1.0)
+    assert crushing.christensen([0, 0, -c / (chi + 1), 0, 0, 0], c, chi) == pytest.approx(1.0)
+    assert crushing.christensen([1e9, 1e9, 1e9, 0, 0, 0], c, chi) < 0
+    # pure shear tau fails at C / sqrt(3 (chi + 1))
+    tau = c / math.sqrt(3 * (chi + 1))
+    assert crushing.christensen([0, 0, 0, tau, 0, 0], c, chi) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("criterion", ["max_force", "christensen"])
+def test_a_failure_is_an_event_with_its_criterion_value(triax_plugin, tmp_path, criterion):
+    directions, overlaps = GRAINS[4]
+    events = tmp_path / "events.txt"
+    extra = " criterion christensen chi 5 alpha 1e-3" if criterion == "christensen" else ""
+    # sigma_0 low enough that the grain fails at its first check
+    lmp = _grain(triax_plugin, directions, overlaps, f"sigma0 1e3 seed 3 every 1{extra}",
+                 events=events)
+    after = per_atom(lmp)
+    lmp.close()
+    rows = np.loadtxt(events, ndmin=2)
+    assert len(rows) >= 1
+    grain = rows[rows[:, 2] == 1][0]
+    step, eps_a, tag, d_before, d_after, value, dv = grain
+    assert step == 1 and math.isnan(eps_a) and d_before == 1e-3       # no fix triax here
+    assert d_after == pytest.approx(2 * (0.5e-3 - 1.01 * max(overlaps)), rel=1e-9)
+    assert d_after == pytest.approx(2 * after["radius"][0])
+    assert value >= 1.0
+    assert dv == pytest.approx(FOUR_THIRDS_PI * ((d_before / 2) ** 3 - (d_after / 2) ** 3))
+
+
+@pytest.mark.parametrize("criterion", ["max_force", "christensen"])
+def test_criterion_values_on_two_ranks(triax_plugin, tmp_path, criterion):
+    """The grain with 6 neighbours on the boundary between two ranks (its contacts with
+    ghosts): every particle's value equals the serial one."""
+    directions, overlaps = GRAINS[6]
+    extra = " criterion christensen chi 5 alpha 1e-3" if criterion == "christensen" else ""
+    r0, r1 = 0.5e-3, 0.3e-3
+    c = np.array([2e-3, 2e-3, 2e-3])
+    lines = [f"plugin load {triax_plugin}", "units si", "atom_style sphere", "boundary p p p",
+             "comm_modify vel yes", "region box block 0 4e-3 0 4e-3 0 4e-3", "create_box 1 box",
+             f"create_atoms 1 single {c[0]} {c[1]} {c[2]} units box"]
+    for n, dlt in zip(directions, overlaps):
+        p = c + (r0 + r1 - dlt) * np.asarray(n) / np.linalg.norm(n)
+        lines.append(f"create_atoms 1 single {p[0]:.17g} {p[1]:.17g} {p[2]:.17g} units box")
+    lines += ["set atom 1 diameter 1e-3", "set atom 2*7 diameter 0.6e-3",
+              f"set type 1 density {RHO}", "neighbor 1e-4 bin",
+              f"pair_style triax/contact {G} {NU} 0.3 0.0", "pair_coeff * *",
+              f"fix crush all crush sigma0 1e12 seed 3 every 1{extra}",
+              "timestep 1e-9", "run 1 post no",
+              "write_dump all custom values.dump id f_crush[3] modify sort id format float %.17g"]
+    values = []
+    for ranks in (1, 2):
+        work = tmp_path / f"r{ranks}"
+        work.mkdir()
+        script = work / "in.grain"
+        script.write_text("\n".join(lines) + "\n")
+        run_lmp(script, ranks, work)
+        values.append(np.loadtxt(work / "values.dump", skiprows=9))
+    assert np.all(values[0][:, 1] != 0.0)           # every particle has a contact
+    assert values[1][:, 1] == pytest.approx(values[0][:, 1], rel=1e-12)

@@ -320,6 +320,12 @@ def fig_crushing(ctx):
     return fig, notes
 
 
+# the line of a PSD stage: before shearing, at 15 % and at the end (any other strain dotted)
+_PSD_STAGE_STYLE = ({"linestyle": "-", "linewidth": 1.8},
+                    {"linestyle": "--", "linewidth": 1.4},
+                    {"linestyle": ":", "linewidth": 1.8})
+
+
 def fig_psd(ctx):
     ds = ctx.ds
     if ds.sizes.get("run", 0) == 0:
@@ -329,28 +335,35 @@ def fig_psd(ctx):
             raise Skip(f"no particle-size distributions in the study file (variable '{name}' "
                        f"absent: the runs recorded no PSD)")
     d = _values(ctx, "psd_diameter")
-    passing = _values(ctx, "psd_passing")
     stage = _values(ctx, "psd_stage_strain")
-    idx = [i for i in range(ds.sizes["run"]) if np.isfinite(passing[i]).any()]
+    panels = [("psd_passing", "by number")]
+    if "psd_passing_mass" in ds and np.isfinite(_values(ctx, "psd_passing_mass")).any():
+        panels.append(("psd_passing_mass", "by mass"))
+    passing = {name: _values(ctx, name) for name, _ in panels}
+    idx = [i for i in range(ds.sizes["run"]) if np.isfinite(passing["psd_passing"][i]).any()]
     if not idx:
         raise Skip("the study's PSD variables hold no values")
-    fig, (ax,) = _new_figure(1, width=5.0, height=3.8)
-    n_lines = 0
-    for i in idx:
-        for k in range(stage.shape[1]):
-            ok = np.isfinite(d[i]) & np.isfinite(passing[i, k])
-            if not ok.any() or not np.isfinite(stage[i, k]):
-                continue
-            before = stage[i, k] == 0
-            ax.plot(d[i][ok] * 1e3, passing[i, k][ok], color=ctx.styles[i]["color"],
-                    linestyle="-" if before else "--", gid=DATA_GID,
-                    label=f"{ctx.labels[i]}, " + ("before shearing" if before
-                                                   else f"ε_a = {stage[i, k] * 100:.3g} %"))
-            n_lines += 1
-    ax.set(xscale="log", xlabel="particle diameter [mm]", ylabel="percentage passing by number [%]",
-           ylim=(0, 100))
-    _legend(ax, n_lines)
-    return fig, []
+    notes = [] if len(panels) == 2 else ["the run files hold the PSD by number only"]
+    fig, axes = _new_figure(len(panels), width=4.2, height=3.6)
+    for ax, (name, how) in zip(axes, panels):
+        n_lines = 0
+        for i in idx:
+            for k in range(stage.shape[1]):
+                ok = np.isfinite(d[i]) & np.isfinite(passing[name][i, k])
+                if not ok.any() or not np.isfinite(stage[i, k]):
+                    continue
+                at = stage[i, k]
+                style = _PSD_STAGE_STYLE[0 if at == 0 else 1 if math.isclose(at, 0.15, abs_tol=5e-3)
+                                         else 2]
+                ax.plot(d[i][ok] * 1e3, passing[name][i, k][ok], color=ctx.styles[i]["color"],
+                        gid=DATA_GID, **style,
+                        label=f"{ctx.labels[i]}, " + ("before shearing" if at == 0
+                                                       else f"ε_a = {at * 100:.3g} %"))
+                n_lines += 1
+        ax.set(xscale="log", xlabel="particle diameter [mm]",
+               ylabel=f"percentage passing {how} [%]", ylim=(0, 100), title=how)
+        _legend(ax, n_lines, loc="upper left", fontsize=7)
+    return fig, notes
 
 
 def fig_stress_ratio(ctx):
@@ -727,7 +740,9 @@ FIGURES: list[FigureSpec] = [
                "with it) and, for scale, the laboratory value of Kuwano (1999).",
                "Crushing", fig_crushing),
     FigureSpec("fig06", "6", "fig06_psd", "Particle-size distribution before and after shearing",
-               "PSD by number before shearing and at later strains, for the runs that recorded it.",
+               "PSD (a) by number and (b) by mass (solid volume) before shearing (solid), at "
+               "15 % (dashed) and at the end (dotted), for the runs that recorded it, means over "
+               "the replicates.",
                "Crushing", fig_psd),
     FigureSpec("fig07", "7", "fig07_stress_ratio", "Stress ratio",
                "q/p' against axial strain, with the fitted critical-state M and the paper's 0.72.",

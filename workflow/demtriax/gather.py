@@ -61,6 +61,15 @@ RUN_RECORD = {
                                "starts from (shared by the runs of its contact law and G)"),
     "preload_ratio": ("preload_ratio", "1", "preparation.preload_ratio of the preparation the "
                                             "run starts from (1: no preload)"),
+    "crush_events_total": ("crush_events_total", "1", "crushing runs: crushing events in all"),
+    "crush_fines_total": ("crush_fines_total", "1", "crushing runs: fines inserted in all"),
+    "crush_n_ratio_15pct": ("crush_n_ratio_15pct", "1", "crushing runs: particle count at 15 % "
+                                                        "axial strain over the count at the start"),
+    "crush_n_ratio_end": ("crush_n_ratio_end", "1", "crushing runs: particle count at the end "
+                                                    "over the count at the start"),
+    "crush_solid_volume_error": ("crush_solid_volume_error", "1",
+                                 "crushing runs: largest relative error of the solid volume "
+                                 "V_s + pool along the run (conserved; the mass's is the same)"),
     "wall_time_s": ("wall_time_s", "s", "wall-clock time of the LAMMPS run"),
     "n_steps": ("n_steps", "1", "number of LAMMPS time steps of shearing"),
     "timestep_s": ("timestep_s", "s", "DEM time step"),
@@ -90,7 +99,8 @@ ENSEMBLE = ("p_cs", "q_cs", "M_cs", "e_cs", "cs_reached", "e0", "Z0", "consolida
             "overlap_max_peak", "vol_strain_cs", "p_eff_at_15pct", "strain_end",
             "inertial_number_max", "cpu_time_s", "n_steps", "vol_strain_end",
             "vol_strain_max_abs", "bm_air_fraction", "bm_air_used", "bm_beyond_air",
-            "bm_bound_active_fraction", "bm_air_bound_fraction")
+            "bm_bound_active_fraction", "bm_air_bound_fraction", "crush_n_ratio_15pct",
+            "crush_n_ratio_end", "crush_events_total", "crush_solid_volume_error")
 STAT_SUFFIXES = {"mean": "ensemble mean of", "se": "standard error of the mean of",
                  "ci_low": "lower end of the 95 % Student-t interval of the mean of",
                  "ci_high": "upper end of the 95 % Student-t interval of the mean of",
@@ -162,14 +172,24 @@ def _at_strain(ds: xr.Dataset, name: str, strain: float) -> float:
     return float(np.interp(strain, x[ok], y[ok]))
 
 
+# the PSD of a crushing run file (runfile.PSD_VARIABLES): the passing by mass is in run
+# files from the events' format on; an older one has NaN there
+PSD_REQUIRED = ("psd_diameter", "psd_passing", "psd_stage_strain")
+
+
 def _psd_of(ds, path):
-    present = [name for name in PSD_VARIABLES if name in ds.variables]
+    """(diameters, passing by number, passing by mass, stage strains) of a run file, or
+    None for a run without crushing."""
+    present = [name for name in PSD_REQUIRED if name in ds.variables]
     if not present:
         return None
-    if len(present) < len(PSD_VARIABLES):
-        missing = sorted(set(PSD_VARIABLES) - set(present))
+    if len(present) < len(PSD_REQUIRED):
+        missing = sorted(set(PSD_REQUIRED) - set(present))
         raise ValueError(f"{path}: PSD variables incomplete: missing {', '.join(missing)}")
-    return tuple(ds[name].to_numpy().astype(float) for name in PSD_VARIABLES)
+    d, pp, st = (ds[name].to_numpy().astype(float) for name in PSD_REQUIRED)
+    pm = (ds["psd_passing_mass"].to_numpy().astype(float) if "psd_passing_mass" in ds.variables
+          else np.full_like(pp, np.nan))
+    return d, pp, pm, st
 
 
 def _unique(values) -> str:
@@ -353,18 +373,22 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     psds = {r: _psd_of(first[r], first_path[r]) for r in order}
     if any(v is not None for v in psds.values()):
         n_pt = max(v[0].size for v in psds.values() if v is not None)
-        n_st = max(v[2].size for v in psds.values() if v is not None)
+        n_st = max(v[3].size for v in psds.values() if v is not None)
         diam, stage = np.full((n, nk, n_pt), np.nan), np.full((n, nk, n_st), np.nan)
         passing = np.full((n, nk, n_st, n_pt), np.nan)
+        by_mass = np.full((n, nk, n_st, n_pt), np.nan)
         for i, r in enumerate(order):
             for j, k in enumerate(reps):
                 psd = _psd_of(files[(r, k)][1], files[(r, k)][0]) if (r, k) in files else None
                 if psd is not None:
-                    d, pp, st = psd
+                    d, pp, pm, st = psd
                     diam[i, j, :d.size], stage[i, j, :st.size] = d, st
                     passing[i, j, :st.size, :d.size] = pp
+                    by_mass[i, j, :st.size, :d.size] = pm
         data_vars["psd_diameter"] = (("run", "replicate", "psd_point"), diam)
         data_vars["psd_passing"] = (("run", "replicate", "psd_stage", "psd_point"), passing)
+        data_vars["psd_passing_mass"] = (("run", "replicate", "psd_stage", "psd_point"),
+                                         by_mass)
         data_vars["psd_stage_strain"] = (("run", "replicate", "psd_stage"), stage)
     dist_vars, dist_coords = _distributions(files, order, reps)
     data_vars.update(dist_vars)

@@ -41,6 +41,7 @@ INERTIAL_NUMBER = ("1", "inertial number I = strain_rate * d50 * sqrt(density / 
 PSD_VARIABLES = {
     "psd_diameter": ("m", "particle diameter of the PSD points"),
     "psd_passing": ("%", "percentage passing by number at psd_diameter"),
+    "psd_passing_mass": ("%", "percentage passing by mass (solid volume) at psd_diameter"),
     "psd_stage_strain": ("1", "axial strain at which the PSD was taken (0: before shearing)"),
 }
 
@@ -105,10 +106,26 @@ def attr_value(value):
     return json.dumps(value, sort_keys=True)
 
 
-def _crush_variables(workdir: Path, crush_series: Path, psd_strains) -> dict:
-    """The crush series (crush_* on crush_row) and the PSDs at the checkpoints nearest to
-    `psd_strains` (0: before shearing) of a crushing run's work folder."""
-    from .crushing import psd_by_number, read_radius_dump  # noqa: PLC0415
+# the crushing events of a crushing run (dimension crush_event; demtriax.crushing)
+EVENT_VARIABLES = {
+    "step": ("1", "time step of the crushing event"),
+    "axial_strain": ("1", "axial strain of the crushing event"),
+    "id": ("1", "atom id of the particle that crushed"),
+    "diameter_before": ("m", "diameter of the particle before it crushed"),
+    "diameter_after": ("m", "diameter of the particle after it crushed"),
+    "criterion_value": ("1", "the failure criterion's value when the particle crushed "
+                             "(F_max / F_f, or Christensen's function; >= 1)"),
+    "volume_to_pool": ("m3", "solid volume the event sent to the pool of fines"),
+    "fines_equivalent": ("1", "the event's volume in fines of the comminution radius (the "
+                              "fines are inserted from the pool, not per event)"),
+}
+
+
+def _crush_variables(workdir: Path, crush_series: Path, psd_strains, rlim: float) -> dict:
+    """The crush series (crush_* on crush_row), the crushing events (crush_event_* on
+    crush_event) and the PSDs at the checkpoints nearest to `psd_strains` (0: before
+    shearing) and at the end, by number and by mass, of a crushing run's work folder."""
+    from .crushing import EVENTS_FILE, psd_stages, read_events, read_radius_dump  # noqa: PLC0415
 
     cs = series.read(crush_series, required=tuple(series.CRUSH_COLUMNS))
     dumps = {}
@@ -122,24 +139,51 @@ def _crush_variables(workdir: Path, crush_series: Path, psd_strains) -> dict:
     # the axial strain of each dump, from the crush series (step -> strain)
     strain_of = np.interp(steps, cs["step"], cs["axial_strain"])
     strain_of[steps == 0] = 0.0
-    chosen = sorted({int(np.argmin(np.abs(strain_of - t))) for t in psd_strains})
-    points, passing = psd_by_number([2.0 * read_radius_dump(dumps[steps[k]]) for k in chosen])
+    # the stages asked for, and the end (the last checkpoint, at the run's end)
+    chosen = sorted({int(np.argmin(np.abs(strain_of - t))) for t in psd_strains}
+                    | {len(steps) - 1})
+    points, by_number, by_mass = psd_stages(
+        [2.0 * read_radius_dump(dumps[steps[k]]) for k in chosen])
     out = {
         "psd_diameter": (("psd_point",), points),
-        "psd_passing": (("psd_stage", "psd_point"), passing),
+        "psd_passing": (("psd_stage", "psd_point"), by_number),
+        "psd_passing_mass": (("psd_stage", "psd_point"), by_mass),
         "psd_stage_strain": (("psd_stage",), strain_of[chosen]),
     }
     for name, values in cs.items():
         out[f"crush_{name}"] = (("crush_row",), values)
-    return out
+    events = read_events(Path(workdir) / EVENTS_FILE)
+    events["fines_equivalent"] = events["volume_to_pool"] / (4.0 / 3.0 * np.pi * rlim ** 3)
+    for name, values in events.items():
+        out[f"crush_event_{name}"] = (("crush_event",), values)
+    return out, crush_summary(cs, events)
+
+
+def crush_summary(cs: dict, events: dict) -> dict:
+    """Per-run measures of a crushing run from its crush series and events: the events and
+    fines in all, N at 15 % and at the end over N at the start, and the largest relative
+    error of the solid volume V_s + pool (conserved: the crushed-off volume waits in the
+    pool until it is inserted as fines; one density, so the mass's error is the same)."""
+    eps = np.asarray(cs["axial_strain"], dtype=float)
+    n = np.asarray(cs["n_particles"], dtype=float)
+    total = np.asarray(cs["solid_volume"], dtype=float) + np.asarray(cs["pool_volume"], dtype=float)
+    at15 = float(np.interp(0.15, eps, n)) / n[0] if eps[-1] >= 0.15 else math.nan
+    return {
+        "crush_events_total": int(len(events["step"])),
+        "crush_fines_total": int(round(float(cs["fines_inserted"][-1]))),
+        "crush_n_ratio_15pct": at15,
+        "crush_n_ratio_end": float(n[-1] / n[0]),
+        "crush_solid_volume_error": float(np.max(np.abs(total / total[0] - 1.0))),
+    }
 
 
 def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, e_tol: float,
               crushing: dict | None = None, distributions: tuple | None = None) -> dict:
     """Write the run's netCDF file; return its measures.
 
-    `crushing`: for a crushing run, {"workdir", "series", "psd_strains"} (its work
-    folder with the PSD dumps, its crush series, the strains of the PSDs kept).
+    `crushing`: for a crushing run, {"workdir", "series", "psd_strains", "rlim"} (its
+    work folder with the PSD dumps and the events file, its crush series, the strains of
+    the PSDs kept, the fines' radius).
     `distributions`: (data variables, coordinates) of the contact histograms at the
     distribution strains (demtriax.distributions.run_variables).
     """
@@ -158,9 +202,12 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
     data_vars["inertial_number"] = (
         "step", np.asarray(inertial_number(cols["axial_strain_rate"], meta["d50"], meta["density"], p),
                            dtype=float))
+    crush_measures = {}
     if crushing:
-        data_vars.update(_crush_variables(Path(crushing["workdir"]), Path(crushing["series"]),
-                                          crushing["psd_strains"]))
+        crush_vars, crush_measures = _crush_variables(
+            Path(crushing["workdir"]), Path(crushing["series"]), crushing["psd_strains"],
+            crushing["rlim"])
+        data_vars.update(crush_vars)
     coords = {"step": cols["step"], "axial_strain": ("step", cols["axial_strain"])}
     if distributions:
         data_vars.update(distributions[0])
@@ -173,6 +220,8 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
             units, long = INERTIAL_NUMBER
         elif name in PSD_VARIABLES:
             units, long = PSD_VARIABLES[name]
+        elif name.startswith("crush_event_"):
+            units, long = EVENT_VARIABLES[name[len("crush_event_"):]]
         elif name.startswith("crush_"):
             units, long = (series.units(name[6:]), series.long_name(name[6:]))
         else:
@@ -184,7 +233,7 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
              "cs_e_tol": float(e_tol)}
     for key, value in meta.items():
         attrs[key] = attr_value(value)
-    for key, value in measures.items():
+    for key, value in {**measures, **crush_measures}.items():
         attrs[key] = attr_value(value)
     ds.attrs = attrs
     with atomic_output(out_path) as tmp:

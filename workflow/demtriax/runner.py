@@ -357,6 +357,7 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
     if crush:
         variables.update(crushing.lammps_values(s["crushing"]))
         variables["crush_series"] = str(workdir / "crush.txt")
+        variables["crush_events"] = str(workdir / crushing.EVENTS_FILE)
     return variables
 
 
@@ -409,6 +410,7 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
             series.clean(series_path, up_to_step=step)
             if crush:
                 series.clean(workdir / "crush.txt", up_to_step=step)
+                crushing.clean_events(workdir / crushing.EVENTS_FILE, up_to_step=step)
             wall, cpu = run_lammps(LMPDIR / "shear.lmp",
                                    {**variables, "restart": str(ckpt), "fresh": 0},
                                    log, s["lammps"], ranks, slurm)
@@ -477,7 +479,8 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         meta["bm_dilatancy_bound"] = values["dilatancy"]
     if crush:
         meta["crushing_constants"] = json.dumps(
-            {k: variables[k] for k in variables if k.startswith("crush_") and k != "crush_series"},
+            {k: variables[k] for k in variables
+             if k.startswith("crush_") and k not in ("crush_series", "crush_events")},
             sort_keys=True)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
@@ -493,7 +496,9 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
     runfile.write_run(series_path, meta_path, out_nc, window=sh["cs_window"],
                       rate_tol=sh["cs_rate_tol"], e_tol=sh["cs_e_tol"],
                       crushing={"workdir": workdir, "series": workdir / "crush.txt",
-                                "psd_strains": s["crushing"]["psd_strains"]} if crush else None,
+                                "psd_strains": s["crushing"]["psd_strains"],
+                                "rlim": s["crushing"]["comminution_radius_m"]}
+                      if crush else None,
                       distributions=dist_vars)
     kept = {float(e) for e in sh["dump_strains"]}
     for target, (_, particles, contacts) in snaps.items():

@@ -128,6 +128,12 @@ def _check_semantics(cfg: dict) -> None:
         raise ConfigError(f"shear.cs_min_strain: {sh['cs_min_strain']} is beyond shear.final_strain "
                           f"{sh['final_strain']}, so stop_at_cs could never stop a run; give a "
                           "smaller cs_min_strain or set stop_at_cs: false")
+    line = [cfg["crushing"][k] == "weibull_fit" for k in ("survival_slope", "survival_intercept")]
+    if line[0] != line[1]:
+        raise ConfigError("crushing.survival_slope, crushing.survival_intercept: give both as "
+                          "numbers (the line P_s = a sigma/sigma_0,d + b) or both as weibull_fit "
+                          f"(got {cfg['crushing']['survival_slope']!r} and "
+                          f"{cfg['crushing']['survival_intercept']!r})")
     if not runs:
         raise ConfigError("runs: the study has no runs; give at least one of runs.undrained, "
                           + ", ".join(f"runs.{p.runs_section}" for p in registry.targeted_paths())

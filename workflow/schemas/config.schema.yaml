@@ -263,7 +263,31 @@ properties:
       weibull_modulus: {type: number, exclusiveMinimum: 0, default: 4.2, description: "Weibull modulus m (paper 4.2)"}
       sigma0_Pa: {type: number, exclusiveMinimum: 0, default: 7.6e8, description: "characteristic strength at d0 [Pa] (paper 7.6e8)"}
       d0_m: {type: number, exclusiveMinimum: 0, default: 1.29e-3, description: "reference diameter [m] (paper 1.29e-3)"}
-      survival_at_sigma0: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.37, description: "survival at sigma_0,d, a + b of the trendline (paper 0.37)"}
+      survival_slope:
+        oneOf: [{type: number, exclusiveMaximum: 0}, {const: weibull_fit}]
+        default: -0.5882
+        description: >
+          a of the survival line P_s = a sigma/sigma_0,d + b (< 0). Default the Aio sand line of
+          the authors' code family (a = -0.5882, b = 1.0: sigma_f uniform on [0, 1.70]
+          sigma_0,d; the paper gives no a and b, physics.md section 5); weibull_fit (with
+          survival_intercept weibull_fit) is the earlier default, the line fitted to the
+          Weibull curve through (1, survival_at_sigma0): a = -1.299, b = 1.669 at m = 4.2
+      survival_intercept:
+        oneOf: [{type: number, exclusiveMinimum: 0}, {const: weibull_fit}]
+        default: 1.0
+        description: "b of the survival line (> 0), or weibull_fit (with survival_slope weibull_fit)"
+      survival_at_sigma0: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.37, description: "survival at sigma_0,d that the weibull_fit line passes through (paper 0.37); unused with a given line"}
+      criterion:
+        enum: [max_force, christensen]
+        default: max_force
+        description: >
+          when a particle fails: max_force, the paper's text (its largest normal contact force
+          reaches F_f = sigma_f d^2); christensen, the authors' code family (Christensen's
+          two-parameter criterion on the grain's average stress tensor, with the uniaxial
+          compressive strength from F_f by Russell & Muir Wood's contact pressure, times
+          christensen_alpha; lammps_styles/crush_law.h)
+      christensen_chi: {type: number, exclusiveMinimum: 0, default: 100.0, description: "criterion christensen: chi = C/T - 1, the ratio of the compressive to the tensile strength less one (the code family's example: 100)"}
+      christensen_alpha: {type: number, exclusiveMinimum: 0, default: 0.001, description: "criterion christensen: the factor on the compressive strength (the code family's example: 0.001, 'because the particles tend to be far too strong'); 1 = none"}
       comminution_radius_m: {type: number, exclusiveMinimum: 0, default: 5.0e-5, description: "radius of the fines; r <= it never crushes [m] (paper 5e-5)"}
       check_every: {type: integer, minimum: 1, default: 100, description: "time steps between checks of the failure criterion"}
       insert_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between insertions of fines"}
@@ -448,6 +472,27 @@ properties:
               type: object
               minProperties: 1
               propertyNames: {pattern: "^[A-Za-z_][A-Za-z0-9_]*(\\.[A-Za-z_][A-Za-z0-9_]*)*$"}
+      crush:
+        type: object
+        additionalProperties: false
+        required: [variants]
+        description: >
+          Crushing at the validation scale (configs/bench-crush.yaml, benchmarks/bench_crush.py):
+          the study itself is the variant 'default'; each variant runs its crushing run again
+          with its overrides (crushing.* keys only: the uncrushed twin is shared) on the same
+          replicates.
+        properties:
+          variants:
+            type: object
+            minProperties: 1
+            description: variant name -> overrides
+            propertyNames:
+              pattern: "^[A-Za-z0-9_.-]+$"
+              not: {const: default}
+            additionalProperties:
+              type: object
+              minProperties: 1
+              propertyNames: {pattern: "^crushing\\.[A-Za-z_][A-Za-z0-9_]*$"}
       pace:
         type: object
         additionalProperties: false
