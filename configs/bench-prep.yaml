@@ -7,8 +7,11 @@
 # Every comparison is paired, sample by sample: e0, Z0, Z_m0, the deviatoric fabric and the
 # mean overlap at the start, p'_cs, q_cs, M_cs of the shear, and the steps and CPU time of
 # the preparations.
+# The default preparation.preload_ratio, auto, is the variant preload10 at 29 GPa (k = 10.0)
+# and the reference at 1.46 GPa (no preload).
 #   .venv/bin/python benchmarks/bench_prep.py --config configs/bench-prep.yaml \
-#       --config configs/bench-prep-n8400.yaml --out reports/bench-prep
+#       --out reports/bench-prep
+# (with --config configs/bench-prep-n8400.yaml as well for the steps' growth with N)
 study: bench-prep
 seed: 20200401
 lammps:
@@ -52,4 +55,3 @@ benchmark:
     fabric_tolerance: 0.01
     variants:
       preload10: {preparation.preload_ratio: 10.0}
-      preload30: {preparation.preload_ratio: 30.0}

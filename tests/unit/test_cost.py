@@ -169,16 +169,50 @@ def test_preparations_against_measured():
     assert cost.settle_time(2.9e10, 8400) > cost.settle_time(2.9e10, 4200)
 
 
+# the preparation benchmark's 29 GPa preparations with preload_ratio 10 (N = 4,200, 10
+# samples, reports/bench-prep/), and with no preload on the same samples
+PRELOADED_PREPARATIONS = [178000, 228000, 278000, 186000, 942000, 254000, 130000, 214000,
+                          350000, 240000]
+UNLOADED_PREPARATIONS = [584000, 462000, 466000, 312000, 568000, 480000, 668000, 412000,
+                         724000, 446000]
+
+
+def test_a_preloaded_preparation_against_measured():
+    """With a preload (k = 10 at 29 GPa) the model's steps against the benchmark's ten
+    preparations: the geometric mean within 15 % (one sample took 942,000 steps, 3.7x the
+    model: its unloaded stage waited 820,000 steps for a quiet window), and the model's
+    saving against the same samples without a preload within 25 % of the measured one."""
+    cfg0 = study.load_config(REPO / "configs" / "bench-prep.yaml")
+
+    def predicted(k):
+        cfg = {**cfg0, "preparation": {**cfg0["preparation"], "preload_ratio": k}}
+        return cost.predict_preparation(cfg, "smooth-G2.9e10")["steps"]
+
+    def gmean(xs):
+        return math.exp(sum(map(math.log, xs)) / len(xs))
+
+    assert 0.85 < predicted(10.0) / gmean(PRELOADED_PREPARATIONS) < 1.15
+    assert 0.85 < predicted(1.0) / gmean(UNLOADED_PREPARATIONS) < 1.15
+    saving = gmean(UNLOADED_PREPARATIONS) / gmean(PRELOADED_PREPARATIONS)
+    assert 0.75 < (predicted(1.0) / predicted(10.0)) / saving < 1.25
+    # auto is the same preload at 29 GPa and none at 1.46 GPa
+    cfg = {**cfg0, "preparation": {**cfg0["preparation"], "preload_ratio": "auto"}}
+    assert cost.predict_preparation(cfg, "smooth-G2.9e10")["steps"] == predicted(10.0)
+    assert (cost.predict_preparation(cfg, "smooth-G1.46e9")["steps"]
+            == cost.predict_preparation(cfg0, "smooth-G1.46e9")["steps"])
+
+
 def test_the_paper_studys_predicted_cost(paper):
-    """What `snakemake -n` prints for configs/paper.yaml: at most 150 core-hours for its 3
+    """What `snakemake -n` prints for configs/paper.yaml: at most 130 core-hours for its 3
     replicates with the undrained runs at I = 2e-4 and the rest at I = 1e-4, with the
-    stiffness step; the drained runs the largest share."""
+    stiffness step and the preload at 29 GPa (126 predicted; 135 before the preload); the
+    drained runs the largest share."""
     cfg, runs = paper
     k = cfg["sample"]["replicates"]
     rows = {r: cost.predict_run(cfg, runs[r])["core_hours"] for r in runs}
     preps = sum(cost.predict_preparation(cfg, p)["core_hours"] for p in study.preparations(cfg))
     total = k * (sum(rows.values()) + preps)
-    assert k == 3 and 100 < total <= 150
+    assert k == 3 and 100 < total <= 130
     text = cost.table(cfg, runs)
     assert f"{total:.3g}" in text
     # the rate line names each inertial number once, with the kinds of run that hold it

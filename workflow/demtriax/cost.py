@@ -60,9 +60,11 @@ SETTLE_N_EXPONENT = 0.85
 # with a preload (preparation.preload_ratio k > 1) the packing settles first at k sigma'_0,
 # for the settling time above times k^-PRELOAD_EXPONENT (the creep runs faster at the higher
 # stress), then, unloaded, at sigma'_0 for UNLOADED_SETTLE_FRACTION of it
-# (docs/performance.md "Cost model": fitted to the preparation benchmark, reports/bench-prep/)
-PRELOAD_EXPONENT = 0.5
-UNLOADED_SETTLE_FRACTION = 0.15
+# (docs/performance.md "Cost model": k = 10 at 29 GPa in the preparation benchmark,
+# reports/bench-prep/: the preload stage's median of 4 samples, and the geometric mean of the
+# 10 samples' whole preparations; one k measured, so the exponent is a fit through one point)
+PRELOAD_EXPONENT = 0.8
+UNLOADED_SETTLE_FRACTION = 0.35
 # a preparation's particle-step costs this fraction of a shear run's (Z ~ 4 at sigma'_0,
 # no outputs; measured 0.43-0.79 of the shear's 2.5e-7 CPU-s on the reference machine)
 PREPARATION_COST_FACTOR = 0.6
