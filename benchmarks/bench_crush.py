@@ -23,7 +23,6 @@ Report: <out>/index.md, <out>/variants.csv.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import sys
@@ -111,11 +110,7 @@ def write_report(rows: list[dict], raw: dict, out: Path, source: str, code: str,
             for k in ("mean", "ci_low", "ci_high", "n"):
                 rec[f"{name}_{k}"] = r[name][k]
         flat.append(rec)
-    if flat:
-        with open(out / "variants.csv", "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(flat[0]))
-            w.writeheader()
-            w.writerows(flat)
+    variants_mod.write_rows(out / "variants.csv", flat)
     n = raw["sample"]["n_particles"]
     k = raw["sample"]["replicates"]
     lines = [

@@ -20,7 +20,6 @@ Report: <out>/index.md, variants.csv.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import sys
@@ -99,11 +98,7 @@ def write_report(results: dict, raw: dict, out: Path, failed: list[str], ref: di
     tol = raw["benchmark"]["pace"].get("tolerance", 0.05)
     flat = [{"variant": name, "overrides": json.dumps(ov, sort_keys=True), **row}
             for name, (ov, rows) in results.items() for row in rows]
-    if flat:
-        with open(out / "variants.csv", "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(flat[0]))
-            w.writeheader()
-            w.writerows(flat)
+    variants_mod.write_rows(out / "variants.csv", flat)
     k = raw["sample"]["replicates"]
     n = raw["sample"]["n_particles"]
     sh = raw["shear"]

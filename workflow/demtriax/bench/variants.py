@@ -10,6 +10,7 @@ interrupted benchmark goes on from the next variant.
 from __future__ import annotations
 
 import copy
+import csv
 import hashlib
 import json
 import shutil
@@ -101,6 +102,16 @@ def kept_code(raw: dict, names) -> str:
     return ("kept variants ran with code " + ", ".join(
         f"{d} ({', '.join(n for n in ran if ran[n] == d)})" for d in digests)
         + f"; this checkout's code is {now}")
+
+
+def write_rows(path: Path, rows: list[dict]) -> None:
+    """A benchmark's flat table (one dict a row, the first row's keys as columns) as CSV;
+    nothing is written for no rows."""
+    if rows:
+        with open(path, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
 
 
 def command_line(doc: str, section: str, argv=None):
