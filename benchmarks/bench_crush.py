@@ -100,6 +100,29 @@ def verdict(d: dict, paper: float) -> str:
         "below the paper's" if d["ci_high"] < paper else "above the paper's")
 
 
+def reproduces(rows: list[dict], paper: dict) -> str:
+    """Which variants hold both of the paper's values in their intervals, or, if none, which
+    comes nearest to each."""
+    both = [r["variant"] for r in rows
+            if verdict(r["crush_n_ratio_15pct"], paper["n_ratio"]) == "holds the paper's"
+            and verdict(r["ratio_p_eff_at_15pct"], paper["ratio"]) == "holds the paper's"]
+    if both:
+        return ("Reproduces the paper (both intervals hold its N₁₅/N₀ and its p' ratio at "
+                f"15 %): {', '.join(both)}.")
+    if not rows:
+        return "No variant ran."
+
+    def nearest(key, target):
+        r = min(rows, key=lambda r: abs(math.log(max(r[key]["mean"], 1e-12) / target))
+                if math.isfinite(r[key]["mean"]) else math.inf)
+        return f"{r['variant']} ({r[key]['mean']:.3g} against {target:.2f})"
+
+    return ("No variant reproduces the paper (no interval holds both its N₁₅/N₀ and its p' "
+            "ratio at 15 %). Nearest on N₁₅/N₀: "
+            f"{nearest('crush_n_ratio_15pct', paper['n_ratio'])}; on the p' ratio at 15 %: "
+            f"{nearest('ratio_p_eff_at_15pct', paper['ratio'])}.")
+
+
 def write_report(rows: list[dict], raw: dict, out: Path, source: str, code: str,
                  paper: dict, failed: list[str]) -> None:
     out.mkdir(parents=True, exist_ok=True)
@@ -138,7 +161,7 @@ def write_report(rows: list[dict], raw: dict, out: Path, source: str, code: str,
                  _ci(r["ratio_p_cs"]), _ci(r["cost_ratio"], "{:.2f}")]
         ov = ", ".join(f"{a.split('.', 1)[1]}: {b}" for a, b in r["overrides"].items()) or "—"
         lines.append(f"| {r['variant']} | {ov} | " + " | ".join(cells) + " |")
-    lines.append("")
+    lines += ["", reproduces(rows, paper), ""]
     if failed:
         lines += [f"Failed variants (left out): {', '.join(failed)}", ""]
     (out / "index.md").write_text("\n".join(lines))
