@@ -6,7 +6,8 @@
 # paper's max-force criterion).  The variants change crushing.* only, so only the crushing
 # run reruns: each criterion with the Aio line and with the earlier Weibull-fitted line,
 # Christensen's criterion with a weaker strength factor than the code family's example,
-# and sigma_0 swept below the paper's.
+# and sigma_0 swept below the paper's; and the defaults again on 6 samples (the first 3
+# shared), where 3 leave the crushed/uncrushed p' at 15 % unresolved.
 #   .venv/bin/python benchmarks/bench_crush.py --config configs/bench-crush.yaml \
 #       --out reports/bench-crush
 study: bench-crush
@@ -58,3 +59,4 @@ benchmark:
       sigma0-380MPa: {crushing.sigma0_Pa: 3.8e8}
       sigma0-190MPa: {crushing.sigma0_Pa: 1.9e8}
       sigma0-95MPa: {crushing.sigma0_Pa: 9.5e7}
+      default-6-samples: {sample.replicates: 6}

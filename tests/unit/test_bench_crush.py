@@ -43,13 +43,14 @@ def test_the_report_names_what_reproduces_the_paper_or_what_comes_nearest():
     assert "p' ratio at 15 %: half (0.72 against 0.37)" in text
 
 
-def test_the_config_is_a_study_whose_variants_change_crushing_only():
+def test_the_config_is_a_study_whose_variants_change_crushing_or_add_samples():
     raw = config.read_yaml(REPO / "configs" / "bench-crush.yaml")
     cfg = study.load_config(raw)
     assert cfg["sample"]["n_particles"] == 4200 and cfg["sample"]["replicates"] >= 3
     assert cfg["crushing"]["criterion"] == "max_force"
     variants = raw["benchmark"]["crush"]["variants"]
-    assert all(k.startswith("crushing.") for ov in variants.values() for k in ov)
+    assert all(k.startswith("crushing.") or k == "sample.replicates"
+               for ov in variants.values() for k in ov)
     # each criterion with the Aio line (the default) and with the earlier fit, and sigma_0 swept
     crits = {(ov.get("crushing.criterion", "max_force"), ov.get("crushing.survival_slope", "aio"))
              for ov in variants.values()}

@@ -492,7 +492,7 @@ properties:
           Crushing at the validation scale (configs/bench-crush.yaml, benchmarks/bench_crush.py):
           the study itself is the variant 'default'; each variant runs its crushing run again
           with its overrides (crushing.* keys only: the uncrushed twin is shared) on the same
-          replicates.
+          replicates, or on more of them (sample.replicates: the first ones shared).
         properties:
           variants:
             type: object
@@ -504,7 +504,7 @@ properties:
             additionalProperties:
               type: object
               minProperties: 1
-              propertyNames: {pattern: "^crushing\\.[A-Za-z_][A-Za-z0-9_]*$"}
+              propertyNames: {pattern: "^(crushing\\.[A-Za-z_][A-Za-z0-9_]*|sample\\.replicates)$"}
       pace:
         type: object
         additionalProperties: false
