@@ -124,9 +124,11 @@ def other_value(key: str, value, node: dict):
                 **{f"runs.{k}.inertial_number": [1e-3]
                    for k in ("undrained", "drained", "constant_p", "crushing")}}.get(key, [])
     if isinstance(value, str):
-        # a number or the named default (bm.max_dilatancy_rate: paper_scene)
+        # a number or the named default (bm.max_dilatancy_rate: paper_scene,
+        # preparation.preload_ratio: auto)
         return {"bm.max_dilatancy_rate": [0.1],
-                "bm.stored_decay_strain": [1e-3]}.get(key, [value + "x"])
+                "bm.stored_decay_strain": [1e-3],
+                "preparation.preload_ratio": [10.0]}.get(key, [value + "x"])
     if isinstance(value, list):
         if not value:
             return {"shear.dump_strains": [[0.01]]}.get(key, [])
