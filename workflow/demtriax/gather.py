@@ -59,8 +59,9 @@ RUN_RECORD = {
     "preparation_cpu_time_s": ("preparation_cpu_time_s", "s",
                                "CPU time (user + system, all ranks) of the preparation the run "
                                "starts from (shared by the runs of its contact law and G)"),
-    "preload_ratio": ("preload_ratio", "1", "preparation.preload_ratio of the preparation the "
-                                            "run starts from (1: no preload)"),
+    "preload_ratio": ("preload_ratio", "1", "the preload k of the preparation the run starts "
+                                            "from (preparation.preload_ratio, or what auto "
+                                            "gave; 1: no preload)"),
     "crush_events_total": ("crush_events_total", "1", "crushing runs: crushing events in all"),
     "crush_fines_total": ("crush_fines_total", "1", "crushing runs: fines inserted in all"),
     "crush_n_ratio_15pct": ("crush_n_ratio_15pct", "1", "crushing runs: particle count at 15 % "
