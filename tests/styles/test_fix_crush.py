@@ -468,8 +468,9 @@ def test_two_ranks(triax_plugin, loose_data, tmp_path, scene):
 # a grain of d = 1 mm with 2 to 6 neighbours of d = 0.6 mm pressed into it along given
 # directions (static: no integrator, so no tangential force), pair triax/contact
 
-def _grain(plugin, directions, overlaps, fix_args, events=None):
-    lmp = new_lammps()
+def _grain_commands(plugin, directions, overlaps, fix_args):
+    """A 1 mm grain at the box centre touched by 0.6 mm grains along `directions` with the
+    given overlaps, the contact law and fix crush with `fix_args`, one step run."""
     r0, r1 = 0.5e-3, 0.3e-3
     c = np.array([2e-3, 2e-3, 2e-3])
     cmds = [f"plugin load {plugin}", "units si", "atom_style sphere", "boundary p p p",
@@ -478,12 +479,17 @@ def _grain(plugin, directions, overlaps, fix_args, events=None):
     for n, dlt in zip(directions, overlaps):
         p = c + (r0 + r1 - dlt) * np.asarray(n) / np.linalg.norm(n)
         cmds.append(f"create_atoms 1 single {p[0]:.17g} {p[1]:.17g} {p[2]:.17g} units box")
-    cmds += ["set atom 1 diameter 1e-3", f"set atom 2*{len(directions) + 1} diameter 0.6e-3",
-             f"set type 1 density {RHO}", "neighbor 1e-4 bin",
-             f"pair_style triax/contact {G} {NU} 0.3 0.0", "pair_coeff * *",
-             f"fix crush all crush {fix_args}" + (f" events {events}" if events else ""),
-             "timestep 1e-9", "run 1 post no"]
-    lmp.commands_list(cmds)
+    return cmds + ["set atom 1 diameter 1e-3",
+                   f"set atom 2*{len(directions) + 1} diameter 0.6e-3",
+                   f"set type 1 density {RHO}", "neighbor 1e-4 bin",
+                   f"pair_style triax/contact {G} {NU} 0.3 0.0", "pair_coeff * *",
+                   f"fix crush all crush {fix_args}", "timestep 1e-9", "run 1 post no"]
+
+
+def _grain(plugin, directions, overlaps, fix_args, events=None):
+    lmp = new_lammps()
+    lmp.commands_list(_grain_commands(plugin, directions, overlaps,
+                                      fix_args + (f" events {events}" if events else "")))
     return lmp
 
 
@@ -592,20 +598,9 @@ def test_criterion_values_on_two_ranks(triax_plugin, tmp_path, criterion):
     ghosts): every particle's value equals the serial one."""
     directions, overlaps = GRAINS[6]
     extra = " criterion christensen chi 5 alpha 1e-3" if criterion == "christensen" else ""
-    r0, r1 = 0.5e-3, 0.3e-3
-    c = np.array([2e-3, 2e-3, 2e-3])
-    lines = [f"plugin load {triax_plugin}", "units si", "atom_style sphere", "boundary p p p",
-             "comm_modify vel yes", "region box block 0 4e-3 0 4e-3 0 4e-3", "create_box 1 box",
-             f"create_atoms 1 single {c[0]} {c[1]} {c[2]} units box"]
-    for n, dlt in zip(directions, overlaps):
-        p = c + (r0 + r1 - dlt) * np.asarray(n) / np.linalg.norm(n)
-        lines.append(f"create_atoms 1 single {p[0]:.17g} {p[1]:.17g} {p[2]:.17g} units box")
-    lines += ["set atom 1 diameter 1e-3", "set atom 2*7 diameter 0.6e-3",
-              f"set type 1 density {RHO}", "neighbor 1e-4 bin",
-              f"pair_style triax/contact {G} {NU} 0.3 0.0", "pair_coeff * *",
-              f"fix crush all crush sigma0 1e12 seed 3 every 1{extra}",
-              "timestep 1e-9", "run 1 post no",
-              "write_dump all custom values.dump id f_crush[3] modify sort id format float %.17g"]
+    lines = _grain_commands(triax_plugin, directions, overlaps,
+                            f"sigma0 1e12 seed 3 every 1{extra}")
+    lines.append("write_dump all custom values.dump id f_crush[3] modify sort id format float %.17g")
     values = []
     for ranks in (1, 2):
         work = tmp_path / f"r{ranks}"
