@@ -1,7 +1,11 @@
 # The preparation at the paper's N = 28,309 (configs/bench-prep.yaml with the paper's
 # particle count, one sample, on 2 ranks, and the default preparation, its preload
 # included): the steps and wall time of a preparation at each G beside the cost model's
-# prediction, and the CV shear from each (one sample: no interval).
+# prediction (docs/performance.md, "Preparation: the preload"). The preparations alone:
+#   .venv/bin/snakemake --cores 2 results/bench-prep-n28309/samples/r0/smooth-G2.9e10.json \
+#       results/bench-prep-n28309/samples/r0/smooth-G1.46e9.json \
+#       --configfile configs/bench-prep-n28309.yaml
+# and the CV shear from each (one sample: no interval; not run yet):
 #   make study CONFIG=configs/bench-prep-n28309.yaml CORES=2
 study: bench-prep-n28309
 seed: 20200401

@@ -202,6 +202,19 @@ def test_a_preloaded_preparation_against_measured():
             == cost.predict_preparation(cfg0, "smooth-G1.46e9")["steps"])
 
 
+def test_preparations_at_the_papers_n_against_measured():
+    """configs/bench-prep-n28309.yaml (N = 28,309, 2 ranks, the default preparation: k = 10
+    at 29 GPa, none at 1.46 GPa), one sample each, measured on the 2-core reference machine:
+    844,000 steps (2,173 s wall) at 29 GPa and 212,000 (596 s) at 1.46 GPa. The model errs
+    on the safe side by 1.35x and 1.46x in steps, within the scatter of replicates."""
+    cfg = study.load_config(REPO / "configs" / "bench-prep-n28309.yaml")
+    for prep, steps, wall in (("smooth-G2.9e10", 844000, 2173.0),
+                              ("smooth-G1.46e9", 212000, 596.0)):
+        pred = cost.predict_preparation(cfg, prep)
+        assert 1.0 < pred["steps"] / steps < 1.6, (prep, pred["steps"])
+        assert 0.6 < pred["seconds"] / wall < 1.6, (prep, pred["seconds"])
+
+
 def test_the_paper_studys_predicted_cost(paper):
     """What `snakemake -n` prints for configs/paper.yaml: at most 130 core-hours for its 3
     replicates with the undrained runs at I = 2e-4 and the rest at I = 1e-4, with the
