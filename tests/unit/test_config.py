@@ -272,3 +272,59 @@ def test_every_shipped_config_and_each_benchmark_variant_loads(path):
                 variants.variant_config(raw, overrides, where))), where
     # a report names the config as its command line does, inside the checkout
     assert paths.shown(path) == f"configs/{path.name}"
+
+
+@pytest.mark.parametrize("path, value, message", [
+    (["preparation", "confining_stress"], 150,
+     "preparation.confining_stress: 150 Pa is below 1 kPa: stresses are in Pa here "
+     "(did you mean 150 kPa = 1.5e+05?)"),
+    (["runs", "drained"], {"sigma3": [1.5e5, 300]},
+     "runs.drained.sigma3.1: 300 Pa is below 1 kPa"),
+    (["preparation", "shear_modulus"], 29,
+     "preparation.shear_modulus: 29 Pa is outside 1 MPa to 1 TPa: moduli are in Pa here "
+     "(did you mean 29 GPa = 2.9e+10?)"),
+    (["runs", "undrained", "shear_moduli"], [2.9e10, 1.46],
+     "runs.undrained.shear_moduli.1: 1.46 Pa is outside 1 MPa to 1 TPa"),
+    (["shear", "cs_window"], 5, "shear.cs_window: 5 is above 1: strains are a fraction "
+                                "(1 = 100 %) here (did you mean 5 % = 0.05?)"),
+    (["shear", "dump_strains"], [0.0, 25], "shear.dump_strains.1: 25 is above 1"),
+])
+def test_unit_slips_are_refused_with_the_unit_meant(path, value, message):
+    with pytest.raises(ConfigError) as err:
+        study.load_config(broken(path, value))
+    assert message in str(err.value)
+
+
+def test_a_misspelled_key_gets_the_field_it_meant():
+    cfg = smoke()
+    cfg["preparation"]["confinig_stress"] = cfg["preparation"].pop("confining_stress")
+    with pytest.raises(ConfigError) as err:
+        study.load_config(cfg)
+    assert "did you mean 'confining_stress' for 'confinig_stress'?" in str(err.value)
+    cfg = smoke()
+    cfg["sample"]["xyzzy"] = 1
+    with pytest.raises(ConfigError) as err:
+        study.load_config(cfg)
+    assert "the fields here are psd_mm, psd_csv" in str(err.value)
+
+
+def test_every_schema_leaf_has_a_description():
+    """Every field a user can set says what it is (and its unit, in brackets, where it
+    has one)."""
+    from demtriax import config  # noqa: PLC0415
+
+    root = config.schema()
+    missing = []
+
+    def walk(node, where):
+        node = config._object_form(node, root)
+        if node.get("properties"):
+            for key, sub in node["properties"].items():
+                walk(sub, f"{where}.{key}" if where else key)
+        elif "description" not in node:
+            missing.append(where)
+
+    walk(root, "")
+    for name, node in root["$defs"].items():
+        walk(node, name)
+    assert not missing, f"schema fields with no description: {missing}"

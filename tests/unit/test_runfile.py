@@ -92,3 +92,17 @@ def test_atomic_output_removes_the_temporary_file_on_error(tmp_path):
             tmp.write_text("partial")
             raise RuntimeError("boom")
     assert os.listdir(tmp_path) == []
+
+
+def test_a_truncated_run_file_names_its_run_and_how_to_redo_it(tmp_path):
+    out, _ = make_run(tmp_path)
+    run_dir = tmp_path / "runs" / "cv-smooth-G2.9e10"
+    run_dir.mkdir(parents=True)
+    bad = run_dir / "r1.nc"
+    data = out.read_bytes()
+    bad.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError) as err:
+        runfile.load_run(bad)
+    text = str(err.value)
+    assert "run cv-smooth-G2.9e10, replicate 1" in text
+    assert f"rm {bad}" in text and "run the same study command again" in text

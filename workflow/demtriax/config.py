@@ -116,11 +116,72 @@ def fill_defaults(instance, node: dict):
     return instance
 
 
+# The schema's own keyword `quantity` (stress, modulus or strain) marks a number given in
+# SI units that a unit slip would put far off: a stress in kPa or MPa, a modulus in GPa, a
+# strain in per cent.  Such a value is refused with the unit it was probably meant in.
+PLAUSIBLE = {
+    "stress": (1.0e3, None, "Pa"),
+    "modulus": (1.0e6, 1.0e12, "Pa"),
+    "strain": (None, 1.0, "a fraction (1 = 100 %)"),
+}
+
+
+def plausibility_error(quantity: str, value) -> str | None:
+    """Why `value` is no plausible `quantity` (stress, modulus, strain) in SI units, with
+    the unit it was probably meant in; None when it is plausible (or not a number)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value <= 0:
+        return None
+    low, high, unit = PLAUSIBLE[quantity]
+    if quantity == "stress" and value < low:
+        return (f"{value:g} Pa is below 1 kPa: stresses are in Pa here "
+                f"(did you mean {value:g} kPa = {value * 1e3:.4g}?)")
+    if quantity == "modulus" and value < low:
+        return (f"{value:g} Pa is outside 1 MPa to 1 TPa: moduli are in Pa here "
+                f"(did you mean {value:g} GPa = {value * 1e9:.4g}?)")
+    if quantity == "modulus" and value > high:
+        return f"{value:g} Pa is outside 1 MPa to 1 TPa: moduli are in Pa here"
+    if quantity == "strain" and value > high:
+        return (f"{value:g} is above 1: strains are {unit} here "
+                f"(did you mean {value:g} % = {value / 100:g}?)")
+    return None
+
+
+def _quantity(validator, quantity, instance, schema):
+    """jsonschema keyword `quantity`: the value, or each number of an array, plausible."""
+    import jsonschema  # noqa: PLC0415
+
+    values = instance if isinstance(instance, list) else [instance]
+    for v in values:
+        why = plausibility_error(quantity, v)
+        if why:
+            yield jsonschema.ValidationError(why)
+
+
+def _unexpected(error) -> str:
+    """'Additional properties are not allowed', with the field each unknown key was
+    probably meant to be, or the fields there are."""
+    import difflib  # noqa: PLC0415
+
+    known = list(error.schema.get("properties", {}))
+    hints, lost = [], False
+    for key in (k for k in error.instance if k not in known):
+        close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+        if close:
+            hints.append(f"did you mean {close[0]!r} for {key!r}?")
+        lost = lost or not close
+    if lost:
+        hints.append(f"the fields here are {', '.join(known)}")
+    return f"{error.message}: {'; '.join(hints)}"
+
+
 def _message(error) -> str:
     """The validator's message; for a value that fits none of a field's alternatives
-    (oneOf), what the field accepts, from its description."""
+    (oneOf), what the field accepts, from its description; for an unknown key, the field
+    it was probably meant to be."""
     if error.validator == "oneOf" and error.schema.get("description"):
         return f"{error.message}: it must be {' '.join(error.schema['description'].split())}"
+    if error.validator == "additionalProperties" and isinstance(error.instance, dict):
+        return _unexpected(error)
     return error.message
 
 
@@ -149,7 +210,9 @@ def validate(cfg: dict) -> None:
     """Check cfg against the schema; raise ConfigError naming every field at fault."""
     import jsonschema  # noqa: PLC0415  (its import costs 0.1 s: only when validating)
 
-    validator = jsonschema.Draft202012Validator(schema())
+    checker = jsonschema.validators.extend(jsonschema.Draft202012Validator,
+                                           {"quantity": _quantity})
+    validator = checker(schema())
     errors = sorted((f for e in validator.iter_errors(cfg) for f in _meant(e)),
                     key=lambda e: list(e.absolute_path))
     if errors:

@@ -246,8 +246,18 @@ def load_run(path) -> xr.Dataset:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            ds = ds.load()
+    except (OSError, ValueError, RuntimeError) as exc:
+        # a truncated or corrupt file (an HDF error): name the run and replicate, and how
+        # to redo it (Snakemake reruns a job whose output is missing, and what depends on it)
+        run, rep = path.parent.name, path.stem
+        raise ValueError(
+            f"run file {path} (run {run}, replicate {rep.lstrip('r')}) cannot be read, "
+            f"truncated or corrupt ({type(exc).__name__}: {exc}): delete it (rm {path}) and "
+            "run the same study command again; it reruns that run and replicate alone"
+        ) from None
     for name in ("axial_strain", "p_eff", "q", "void_ratio"):
         if name not in ds.variables:
             raise ValueError(f"{path}: missing variable {name!r}")

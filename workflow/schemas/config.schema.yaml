@@ -60,7 +60,7 @@ properties:
     required: [density, poisson_ratio, friction_prep, friction_shear, local_damping]
     properties:
       density: {type: number, exclusiveMinimum: 0, maximum: 30000, description: "particle density [kg/m3]"}
-      poisson_ratio: {type: number, minimum: 0, exclusiveMaximum: 0.5}
+      poisson_ratio: {type: number, minimum: 0, exclusiveMaximum: 0.5, description: "Poisson's ratio nu of the particles [-]"}
       friction_prep: {type: number, minimum: 0, maximum: 2, description: "mu during isotropic preparation"}
       friction_shear: {type: number, minimum: 0, maximum: 2, description: "mu during shearing"}
       local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping coefficient"}
@@ -103,8 +103,8 @@ properties:
     additionalProperties: false
     required: [confining_stress, shear_modulus]
     properties:
-      confining_stress: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, description: "sigma'_0 [Pa]: every preparation compresses its loose packing to it"}
-      shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, description: "G of the drained and constant-p' runs where their sections give none, and of the critical-state reference line [Pa]"}
+      confining_stress: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, quantity: stress, description: "sigma'_0 [Pa]: every preparation compresses its loose packing to it"}
+      shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus, description: "G of the drained and constant-p' runs where their sections give none, and of the critical-state reference line [Pa]"}
       timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "f in dt = f dt_Rayleigh while compressing (low stress, small overlaps: the stability benchmark's margin)"}
       max_rate: {type: number, exclusiveMinimum: 0, default: 500.0, description: "servo strain-rate cap [1/s]"}
       gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "servo gain alpha: fraction of the stress error removed per step"}
@@ -142,31 +142,31 @@ properties:
       timestep_safety: {type: number, exclusiveMinimum: 0, maximum: 2, default: 1.0, description: "timestep stiffness: the safety factor on min sqrt(m/K) (2 is the stability limit of one mass on one spring)"}
       timestep_max_fraction: {type: number, exclusiveMinimum: 0, maximum: 2, default: 1.0, description: "timestep stiffness: the step never exceeds this x dt_Rayleigh of the smallest particle"}
       timestep_growth: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.01, description: "timestep stiffness: the largest relative rise of the step per update (a smaller step applies at once); it starts from timestep_fraction x dt_Rayleigh"}
-      final_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      final_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, quantity: strain, description: "axial strain at which a run ends [-, a fraction: 0.25 = 25 %]"}
       timestep_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "f in dt = f dt_Rayleigh"}
       gain: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.2, description: "lateral servo gain alpha"}
       max_rate: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "cap on the lateral servo's strain rate [1/s]; null = 10 x the highest axial rate (strain_rate, or max_strain_rate with inertial_number)"}
       overlap_limit: {type: number, exclusiveMinimum: 0, maximum: 1, default: 1.0, description: "a shear run fails when any contact's overlap exceeds this fraction of the smaller radius, checked every 20 steps. An unstable time step overlaps by 125-345 % at the first check that sees it (the stability benchmark); a fine pinched between large particles reaches 30-60 % quasi-statically: 30 % at 46 MPa with G = 29 GPa and 60 % at 5.3 MPa with G = 1.46 GPa at the paper's grading (configs/validation.yaml), 30 % at 5.5 MPa with G = 1.46 GPa in the smoke scene (docs/performance.md). A lower limit stops such runs; the fix's message gives the kinetic energy, high for an unstable step, small for a pinched fine"}
-      output_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between outputs"}
-      small_strain_from: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0e-5, description: "the first of the log-spaced outputs below the first regular one (output_strain), small_strain_per_decade per decade of axial strain, so that the secant shear modulus is resolved from small strain (Fig. 9; the paper's first point is at 1e-5); null = regular outputs only"}
+      output_strain: {type: number, exclusiveMinimum: 0, quantity: strain, default: 0.0025, description: "axial strain between outputs"}
+      small_strain_from: {type: [number, "null"], exclusiveMinimum: 0, quantity: strain, default: 1.0e-5, description: "the first of the log-spaced outputs below the first regular one (output_strain), small_strain_per_decade per decade of axial strain, so that the secant shear modulus is resolved from small strain (Fig. 9; the paper's first point is at 1e-5); null = regular outputs only"}
       small_strain_per_decade: {type: integer, minimum: 1, maximum: 20, default: 4, description: "outputs per decade of axial strain from small_strain_from up to output_strain"}
       dump_strains:
         type: array
-        items: {type: number, minimum: 0}
+        items: {type: number, minimum: 0, quantity: strain}
         default: []
         description: "axial strains at which a run writes its particles (id type radius x y z v f omega) and contacts (atom ids, overlap, F_n, F_t) as LAMMPS dump files, which OVITO reads, into runs/<run>/r<k>.dumps/ (at the first output at or past each strain; [] = none)"
       distribution_strains:
         type: [array, "null"]
-        items: {type: number, minimum: 0}
+        items: {type: number, minimum: 0, quantity: strain}
         default: null
         description: "axial strains at which a run counts its contacts' overlaps and normals into histograms (study.nc, the report's overlap and contact-normal figures), from dumps written as for dump_strains and deleted after unless listed there too; null = the start (0) and final_strain; [] = none"
-      thermo_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between log lines"}
-      cs_window: {type: number, exclusiveMinimum: 0, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when it shows no trend)"}
+      thermo_strain: {type: number, exclusiveMinimum: 0, quantity: strain, default: 0.01, description: "axial strain between log lines"}
+      cs_window: {type: number, exclusiveMinimum: 0, quantity: strain, default: 0.05, description: "final axial-strain window for critical state (its means are the critical-state values; reached when it shows no trend)"}
       cs_rate_tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.02, description: "critical state: the 95 % interval of the window's trend of p' and q, relative to their means, per 1 % of axial strain, lies within +-this"}
       cs_e_tol: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 0.002, description: "critical state: the same for the void ratio (absolute, per 1 %), on the paths whose volume moves"}
       stop_at_cs: {type: boolean, default: false, description: "end a run at the first segment end (checkpoint_strain) where critical state is reached, instead of at final_strain"}
-      cs_min_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.10, description: "stop_at_cs: no stop before this axial strain"}
-      checkpoint_strain: {type: number, exclusiveMinimum: 0, default: 0.01, description: "axial strain between checkpoints (restart files)"}
+      cs_min_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, quantity: strain, default: 0.10, description: "stop_at_cs: no stop before this axial strain"}
+      checkpoint_strain: {type: number, exclusiveMinimum: 0, quantity: strain, default: 0.01, description: "axial strain between checkpoints (restart files)"}
   runs:
     type: object
     additionalProperties: false
@@ -183,9 +183,9 @@ properties:
         additionalProperties: false
         required: [sigma3]
         properties:
-          sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}}
-          shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
-          contact: {enum: [smooth, rough], default: smooth}
+          sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, quantity: stress}, description: "the effective confining stresses sigma'_3 [Pa] of the drained runs, one run each (each consolidated from its preparation to it)"}
+          shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, quantity: modulus, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
+          contact: {enum: [smooth, rough], default: smooth, description: "contact law of these runs: smooth (Hertz-Mindlin) or rough (Otsubo et al. 2017, section rough)"}
           # one set's own inertial number: the same field in every set of runs (YAML alias)
           inertial_number: &set_inertial_number {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
       constant_p:
@@ -193,18 +193,18 @@ properties:
         additionalProperties: false
         required: [p]
         properties:
-          p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e10}}
-          shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
-          contact: {enum: [smooth, rough], default: smooth}
+          p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e10, quantity: stress}, description: "the mean effective stresses p' [Pa] the constant-p' runs hold, one run each"}
+          shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, quantity: modulus, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
+          contact: {enum: [smooth, rough], default: smooth, description: "contact law of these runs: smooth (Hertz-Mindlin) or rough (Otsubo et al. 2017, section rough)"}
           inertial_number: *set_inertial_number
       crushing:
         type: object
         additionalProperties: false
         required: [method, contact, shear_modulus]
         properties:
-          method: {enum: [CV, BM]}
-          contact: {enum: [smooth, rough]}
-          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
+          method: {enum: [CV, BM], description: "stress path of the crushing run: CV (constant volume) or BM (bulk modulus, air in the pore fluid)"}
+          contact: {enum: [smooth, rough], description: "contact law of the crushing run: smooth or rough"}
+          shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus, description: "particle shear modulus G of the crushing run [Pa]"}
           inertial_number: *set_inertial_number
   bm:
     type: object
@@ -217,9 +217,9 @@ properties:
       per step of the paper's scene (paper_scene), and the paper's air-volume criterion
       holds |eps_v| within (1 - S_r) n0 (see docs/physics.md).
     properties:
-      K_w: {type: number, exclusiveMinimum: 0, default: 2.2e9, description: "bulk modulus of water [Pa]"}
+      K_w: {type: number, exclusiveMinimum: 0, quantity: modulus, default: 2.2e9, description: "bulk modulus of water [Pa]"}
       S_r: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.95, description: "degree of saturation, (0, 1]"}
-      P_atm: {type: number, exclusiveMinimum: 0, default: 1.0e5, description: "atmospheric pressure [Pa]"}
+      P_atm: {type: number, exclusiveMinimum: 0, quantity: stress, default: 1.0e5, description: "atmospheric pressure [Pa]"}
       min_pressure_factor: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.25, description: "P_a >= factor * P_atm"}
       continuous_time_factor: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "factor on Eq. 6 (Appendix A: 0.5)"}
       max_dilatancy_rate:
@@ -273,7 +273,7 @@ properties:
       overlap_factor and seed.
     properties:
       weibull_modulus: {type: number, exclusiveMinimum: 0, default: 4.2, description: "Weibull modulus m (paper 4.2)"}
-      sigma0_Pa: {type: number, exclusiveMinimum: 0, default: 7.6e8, description: "characteristic strength at d0 [Pa] (paper 7.6e8)"}
+      sigma0_Pa: {type: number, exclusiveMinimum: 0, quantity: stress, default: 7.6e8, description: "characteristic strength at d0 [Pa] (paper 7.6e8)"}
       d0_m: {type: number, exclusiveMinimum: 0, default: 1.29e-3, description: "reference diameter [m] (paper 1.29e-3)"}
       survival_slope:
         oneOf: [{type: number, exclusiveMaximum: 0}, {const: weibull_fit}]
@@ -302,10 +302,10 @@ properties:
       christensen_alpha: {type: number, exclusiveMinimum: 0, default: 0.001, description: "criterion christensen: the factor on the compressive strength (the code family's example: 0.001, 'because the particles tend to be far too strong'); 1 = none"}
       comminution_radius_m: {type: number, exclusiveMinimum: 0, default: 5.0e-5, description: "radius of the fines; r <= it never crushes [m] (paper 5e-5)"}
       check_every: {type: integer, minimum: 1, default: 100, description: "time steps between checks of the failure criterion"}
-      insert_strain: {type: number, exclusiveMinimum: 0, default: 0.0025, description: "axial strain between insertions of fines"}
+      insert_strain: {type: number, exclusiveMinimum: 0, quantity: strain, default: 0.0025, description: "axial strain between insertions of fines"}
       overlap_factor: {type: number, minimum: 0, default: 0.01, description: "epsilon of r' = r - (1 + epsilon) max overlap"}
       seed: {type: integer, minimum: 1, default: 20150901, description: "seed of the strengths and of the fines' positions"}
-      psd_strains: {type: array, minItems: 1, items: {type: number, minimum: 0}, default: [0.0, 0.15], description: "axial strains of the PSDs kept (Fig. 6; 0 = before shearing; nearest checkpoint)"}
+      psd_strains: {type: array, minItems: 1, items: {type: number, minimum: 0, quantity: strain}, default: [0.0, 0.15], description: "axial strains of the PSDs kept (Fig. 6; 0 = before shearing; nearest checkpoint)"}
   benchmark:
     type: object
     additionalProperties: false
@@ -378,36 +378,36 @@ properties:
             type: array
             minItems: 1
             uniqueItems: true
-            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus}
             description: "the particle shear modulus G [Pa] to give the runs, at the study's timestep_fraction"
           confining_stresses:
             type: array
             minItems: 1
             uniqueItems: true
-            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}
+            items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, quantity: stress}
             description: "the consolidation stress [Pa] of the runs (and the target of drained and constant-p' runs)"
           runs:
             type: object
             additionalProperties: false
             description: "per sweep, the run ids it shears (default: every run; every BM run for bm_dilatancy_rates)"
             properties:
-              timestep_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              gains: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              bm_dilatancy_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              strain_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              timestep_safeties: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              inertial_numbers: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              timestep_growths: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              timestep_max_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
-              rate_changes: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+              timestep_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the timestep_fractions sweep shears"}
+              gains: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the gains sweep shears"}
+              bm_dilatancy_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the bm_dilatancy_rates sweep shears"}
+              strain_rates: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the strain_rates sweep shears"}
+              shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the shear_moduli sweep shears"}
+              confining_stresses: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the confining_stresses sweep shears"}
+              timestep_safeties: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the timestep_safeties sweep shears"}
+              inertial_numbers: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the inertial_numbers sweep shears"}
+              timestep_growths: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the timestep_growths sweep shears"}
+              timestep_max_fractions: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the timestep_max_fractions sweep shears"}
+              rate_changes: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "the run ids the rate_changes sweep shears"}
           defaults:
             type: object
             additionalProperties: false
             description: "per sweep of a mode the study itself does not use (a fixed rate: no inertial number), the value its margin is measured from"
             properties:
-              inertial_numbers: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1}
+              inertial_numbers: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.1, description: "the inertial number I [-] the inertial_numbers sweep measures its margin from, when the study holds a fixed rate"}
       accuracy:
         type: object
         additionalProperties: false
@@ -545,7 +545,7 @@ $defs:
     additionalProperties: false
     required: [methods, contacts, shear_moduli]
     properties:
-      methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}}
-      contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}}
-      shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12}}
+      methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}, description: "stress paths: CV (constant volume) and/or BM (bulk modulus, air in the pore fluid)"}
+      contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}, description: "contact laws: smooth (Hertz-Mindlin) and/or rough (section rough)"}
+      shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus}, description: "particle shear moduli G [Pa]; every method x contact runs at each"}
       inertial_number: *set_inertial_number
