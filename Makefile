@@ -5,7 +5,8 @@
 #   make test           the test suite (builds the plugin first)
 #   make study CONFIG=configs/paper.yaml CORES=8
 #   make ladder CORES=2  the validation study's N-convergence ladder -> reports/validation-ladder
-#   make install        only the environment
+#   make install        only the environment (the pinned requirements and this package)
+#   make test-fast      the unit and style tests only (no Snakemake, no SLURM)
 
 PYTHON ?= python3
 VENV   := .venv
@@ -19,15 +20,18 @@ PLUGIN := build/styles/triaxstyles.so
 export LD_LIBRARY_PATH := $(abspath $(VENV))/lib$(if $(LD_LIBRARY_PATH),:$(LD_LIBRARY_PATH))
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: install smoke study ladder test plugin clean
+.PHONY: install smoke study ladder test test-fast plugin clean
 
 install: $(STAMP)
 
-$(STAMP): requirements.txt
+$(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python >= 3.11 is needed"'
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -r requirements.txt
+	# the package itself, editable (the checkout's code runs): `from demtriax import
+	# open_study` anywhere in the venv, and the `demtriax` command (demtriax status)
+	$(BIN)/pip install --quiet --no-deps --editable .
 	touch $@
 
 # the checkout's plugin (tests, demtriax.plugin_lib), against the lammps wheel, through the
@@ -48,6 +52,12 @@ ladder: $(STAMP)
 
 test: plugin system-deps
 	$(BIN)/pytest
+
+# the every-day tier: the unit and style tests (the physics laws, the config, the plugin's
+# styles in LAMMPS), without the Snakemake workflow and SLURM tests of tests/workflow and
+# tests/cluster.  `make test` is the whole suite.
+test-fast: plugin
+	$(BIN)/pytest tests/unit tests/styles
 
 # System packages the tests need: headless Chromium (tests/workflow/test_report_html.py opens
 # report.html in it).  Installed with apt-get (Debian package chromium) when missing, as root

@@ -63,6 +63,12 @@ def run_files(ext):
     """Every run file of the study (every run of every replicate) with extension `ext`."""
     return [f"{RES}/runs/{run}/r{k}.{ext}" for run in sorted(RUNS) for k in REPLICATES]
 
+# the study's complete config beside its results, for `demtriax status` (not on a dry run,
+# which writes nothing)
+if not (workflow.dryrun or {"-n", "--dry-run", "--dryrun"} & set(sys.argv)):
+    from demtriax.cli import record_config as _record_config
+    _record_config(CFG, RES)
+
 # a dry run shows what the study will cost before any job runs (the executor, which
 # knows it is a dry run, is set up only after the Snakefile is read: look at the flags)
 if workflow.dryrun or {"-n", "--dry-run", "--dryrun"} & set(sys.argv):
