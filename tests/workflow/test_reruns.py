@@ -218,3 +218,25 @@ def test_the_issues_cases(done_study):
     slurm = copy.deepcopy(TINY)
     slurm["slurm"] = {"partition": "other", "launcher": "mpirun"}
     assert scheduled(done_study, slurm, "slurm") == set()
+
+
+@pytest.mark.parametrize("code", ["workflow/demtriax/stats.py",
+                                  "workflow/demtriax/templates/report.html.j2"])
+def test_a_change_to_the_reports_code_reruns_the_report(done_study, code):
+    """The report's inputs are all of its code (what it imports, at any depth, and its
+    template): a newer file reruns it, and nothing upstream."""
+    import os  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    from demtriax.paths import REPO  # noqa: PLC0415
+
+    path = REPO / code
+    before = path.stat()
+    try:
+        later = time.time() + 5
+        os.utime(path, (later, later))
+        jobs = scheduled(done_study, copy.deepcopy(TINY), "touched")
+    finally:
+        os.utime(path, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert ("report", "") in jobs
+    assert not {j for j in jobs if j[0] in ("shear", "prepare", "make_sample")}, jobs

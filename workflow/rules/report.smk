@@ -5,13 +5,16 @@
 # so `snakemake --report report.html` collects them with their captions (workflow/report/).
 
 from demtriax import figures as dtx_figures
+from demtriax import imports as dtx_imports
 from demtriax import report as dtx_report
 
 report: "../report/workflow.rst"
 
 REFERENCE_VALUES = str(Path(workflow.basedir) / "configs" / "reference" / "keishing2020.yaml")
-REPORT_CODE = [str(Path(workflow.basedir) / "workflow" / "demtriax" / f"{m}.py")
-               for m in ("report", "figures", "tables", "csl", "reference")]
+# the report reruns when any of its code changes: every module of the package it imports,
+# at any depth (read from the source, demtriax/imports.py), and its page template
+REPORT_CODE = dtx_imports.code_files("demtriax.report") + sorted(
+    str(p) for p in (Path(workflow.basedir) / "workflow" / "demtriax" / "templates").iterdir())
 
 _FIGURE_OUTPUTS = {}
 for _spec in dtx_figures.FIGURES:
