@@ -442,8 +442,8 @@ def test_two_ranks(triax_plugin, loose_data, tmp_path, scene):
               'print "END $(f_crush[1]) $(f_crush[2]) $(f_crush[3]) $(f_crush[6]:%.17g)"']
     script.write_text("\n".join(lines) + "\n")
     out = run_lmp(script, 2, tmp_path)
-    v0 = float(next(l for l in out.splitlines() if l.startswith("V0")).split()[1])
-    n, ev, ins, vtot = map(float, next(l for l in out.splitlines() if l.startswith("END")).split()[1:])
+    v0 = float(next(ln for ln in out.splitlines() if ln.startswith("V0")).split()[1])
+    n, ev, ins, vtot = map(float, next(ln for ln in out.splitlines() if ln.startswith("END")).split()[1:])
     assert abs(vtot - v0) / v0 < 1e-9
     assert ev >= 10 and ins > 0 and n == 150 + ins
     start = np.loadtxt(tmp_path / "start.dump", skiprows=9)

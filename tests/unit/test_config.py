@@ -257,7 +257,7 @@ def test_a_set_of_runs_holds_its_own_inertial_number():
 
 @pytest.mark.parametrize("path", sorted((REPO / "configs").glob("*.yaml")), ids=lambda p: p.name)
 def test_every_shipped_config_and_each_benchmark_variant_loads(path):
-    from demtriax.bench import variants  # noqa: PLC0415
+    from demtriax.bench import variants
 
     if path.name == "validation-ladder.yaml":    # a ladder of studies, not a study
         assert ladder.rung_configs(ladder.read_ladder(path))
@@ -311,7 +311,7 @@ def test_a_misspelled_key_gets_the_field_it_meant():
 def test_every_schema_leaf_has_a_description():
     """Every field a user can set says what it is (and its unit, in brackets, where it
     has one)."""
-    from demtriax import config  # noqa: PLC0415
+    from demtriax import config
 
     root = config.schema()
     missing = []

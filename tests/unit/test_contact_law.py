@@ -23,7 +23,7 @@ def law():
         plugin_lib.load()
     except (FileNotFoundError, OSError) as exc:
         pytest.fail(f"the contact-law tests need the built plugin: {exc}", pytrace=False)
-    from demtriax import contact_law  # noqa: PLC0415
+    from demtriax import contact_law
 
     return contact_law
 

@@ -225,10 +225,10 @@ def test_the_issues_cases(done_study):
 def test_a_change_to_the_reports_code_reruns_the_report(done_study, code):
     """The report's inputs are all of its code (what it imports, at any depth, and its
     template): a newer file reruns it, and nothing upstream."""
-    import os  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import os
+    import time
 
-    from demtriax.paths import REPO  # noqa: PLC0415
+    from demtriax.paths import REPO
 
     path = REPO / code
     before = path.stat()

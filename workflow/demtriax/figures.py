@@ -223,7 +223,7 @@ def _plot_runs(ax, ctx, idx, x, y, scale=1.0, band=None, factor=1.0):
 # --------------------------------------------------------------------------- #
 def fig_fluid_bulk_modulus(ctx):
     try:
-        from .bm import fluid_bulk_modulus
+        from .bm import fluid_bulk_modulus  # noqa: PLC0415  (the plugin: only for this figure)
         k_w = float(ctx.bm["K_w_Pa"])
         p_atm = float(ctx.bm.get("P_atm_Pa", 1e5))
         s_r_study = float(ctx.bm["S_r"])
