@@ -191,3 +191,23 @@ def test_mean_ci_of_replicates():
     one = stats.mean_ci([5.0])
     assert one["mean"] == 5.0 and math.isnan(one["se"]) and math.isnan(one["ci_low"])
     assert stats.mean_ci([])["n"] == 0
+
+
+def test_intervals_of_fitted_quantities_are_over_the_replicates():
+    """Two replicate samples of two runs each: M per replicate 0.725 and 0.825 (mean of
+    q/p'), so the interval is 0.775 +- t(0.975, 1) 0.05, not that of four end states."""
+    from demtriax.csl import study_csl
+
+    p = np.array([1.0, 2.0, 1.0, 2.0]) * 1e6
+    q = np.array([0.7, 1.5, 0.8, 1.7]) * 1e6
+    e = np.array([0.70, 0.68, 0.71, 0.69])
+    attrs = study_csl(["a/r0", "b/r0", "a/r1", "b/r1"], ["CV", "drained"] * 2,
+                      ["smooth"] * 4, [2.9e10] * 4, [0] * 4, p, q, e, [1] * 4,
+                      replicate=[0, 0, 1, 1])
+    assert attrs["csl_M"] == pytest.approx(0.775)
+    np.testing.assert_allclose(attrs["csl_M_replicate_values"], [0.725, 0.825])
+    assert attrs["csl_M_replicates"] == 2
+    half = 12.706204736174707 * 0.05
+    assert attrs["csl_M_ci_low"] == pytest.approx(0.775 - half, rel=1e-9)
+    assert attrs["csl_M_ci_high"] == pytest.approx(0.775 + half, rel=1e-9)
+    assert attrs["csl_interval"].startswith("over the replicates")

@@ -214,15 +214,56 @@ def select_runs(method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs, cs_r
     return {"m": usable, "e": ref, "reference_G": float(g_ref)}
 
 
+def replicate_fits(replicate, sel: dict, p, q, e, weighting: str = "relative",
+                   p_ref: float = DEFAULT_P_REF) -> dict:
+    """One fit per replicate sample, through that replicate's end states: {"M": [...],
+    "lambda": [...], "Gamma": [...]} (NaN where a replicate's fit is not determined).
+    The end states of one sample are correlated; the replicates are independent, so the
+    interval of a fitted quantity is that of the mean of these (docs/physics.md section 9)."""
+    replicate = np.asarray(replicate)
+    out = {"M": [], "lambda": [], "Gamma": []}
+    for k in sorted(set(replicate.tolist())):
+        mine = replicate == k
+        try:
+            out["M"].append(fit_stress_ratio(p[sel["m"] & mine], q[sel["m"] & mine],
+                                             weighting=weighting)["M"])
+        except CSLError:
+            out["M"].append(math.nan)
+        try:
+            fe = fit_void_ratio_line(p[sel["e"] & mine], e[sel["e"] & mine], p_ref)
+            out["lambda"].append(fe["lambda"])
+            out["Gamma"].append(fe["Gamma"])
+        except CSLError:
+            out["lambda"].append(math.nan)
+            out["Gamma"].append(math.nan)
+    return out
+
+
+def _replicate_intervals(attrs: dict, fits: dict, confidence: float) -> None:
+    """Replace the pooled fits' intervals by those over the replicates' own fits."""
+    from .stats import mean_ci  # noqa: PLC0415
+
+    for name in ("M", "lambda", "Gamma"):
+        ci = mean_ci(fits[name], confidence)
+        attrs[f"csl_{name}_replicate_values"] = np.asarray(fits[name], dtype=float)
+        attrs.update({f"csl_{name}_se": ci["se"], f"csl_{name}_ci_low": ci["ci_low"],
+                      f"csl_{name}_ci_high": ci["ci_high"], f"csl_{name}_replicates": ci["n"]})
+    attrs["csl_interval"] = ("over the replicates: one fit per replicate sample through its own "
+                             "end states, then the t interval of their mean (K - 1 degrees of "
+                             "freedom); the estimates are the fits through every end state")
+
+
 def study_csl(run_ids, method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs,
               cs_reached=None, confidence: float = DEFAULT_CONFIDENCE,
               weighting: str = "relative", p_ref: float = DEFAULT_P_REF,
-              require_reached: bool = False) -> dict:
+              require_reached: bool = False, replicate=None) -> dict:
     """The CSL fit of a study as flat ``csl_*`` attributes (NaN where not determined).
 
     ``csl_status`` is "ok" when both fits were made, else it says which was
     not and why; ``csl_M_runs``/``csl_e_runs`` list the runs used and
     ``csl_not_reached`` those of them whose critical-state check failed.
+    With ``replicate`` (the replicate of each end state) the intervals of M, lambda and
+    Gamma are over the replicates' own fits (`replicate_fits`), not over the end states.
     """
     run_ids = [str(r) for r in run_ids]
     sel = select_runs(method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs,
@@ -273,5 +314,10 @@ def study_csl(run_ids, method, contact, shear_modulus, crushing, p_cs, q_cs, e_c
             attrs[f"csl_{key}"] = nan
         attrs["csl_e_n"] = int(sel["e"].sum())
         status.append(f"lambda, Gamma not determined: {exc}")
+    if replicate is not None and len(set(np.asarray(replicate).tolist())) > 1:
+        _replicate_intervals(attrs, replicate_fits(replicate, sel, p, q, e, weighting, p_ref),
+                             confidence)
+    else:
+        attrs["csl_interval"] = "over the end states (one replicate: none over replicates)"
     attrs["csl_status"] = "ok" if not status else "; ".join(status)
     return attrs

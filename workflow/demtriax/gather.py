@@ -212,7 +212,8 @@ def _ensemble_vars(values: np.ndarray, name: str, dim: str, confidence: float) -
 
 
 def _csl_attrs(ds: xr.Dataset) -> dict:
-    """The critical-state-line fit through every replicate's end state."""
+    """The critical-state-line fit through every replicate's end state, its intervals over
+    the replicates' own fits."""
     from .csl import study_csl  # noqa: PLC0415
 
     if ds.sizes["run"] == 0:
@@ -224,7 +225,7 @@ def _csl_attrs(ds: xr.Dataset) -> dict:
     return study_csl([f"{r}/r{k}" for r, k in zip(runs, reps)], coord["method"],
                      coord["contact"], coord["shear_modulus"], coord["crushing"],
                      stack["p_cs"].values, stack["q_cs"].values, stack["e_cs"].values,
-                     stack["cs_reached"].values)
+                     stack["cs_reached"].values, replicate=reps)
 
 
 def small_strain_outputs(run: xr.Dataset) -> list[float]:

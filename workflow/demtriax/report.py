@@ -146,7 +146,7 @@ def run_labels(ds: xr.Dataset) -> list[str]:
 def study_csl_attrs(ds: xr.Dataset) -> tuple[dict, str]:
     """(csl_* attributes, where they came from)."""
     stored = {k: v for k, v in ds.attrs.items() if k.startswith("csl_")}
-    if "csl_M" in stored and "csl_status" in stored:
+    if "csl_M" in stored and "csl_status" in stored and "csl_interval" in stored:
         return stored, "study file attributes (fitted at gather)"
     if ds.sizes.get("run", 0) == 0:
         return {"csl_status": "not determined: no runs"}, "no runs"
@@ -156,7 +156,8 @@ def study_csl_attrs(ds: xr.Dataset) -> tuple[dict, str]:
     from .gather import _csl_attrs  # noqa: PLC0415
 
     attrs = _csl_attrs(ds)
-    return attrs, "computed at report time (the study file has no csl_* attributes)"
+    return attrs, ("computed at report time (the study file has no csl_* attributes, or "
+                   "none with intervals over the replicates)")
 
 
 # --------------------------------------------------------------------------- #

@@ -1,5 +1,7 @@
 """The report's tables: this study's ensembles beside the paper (values from the reference
-file), each comparison with its verdict (demtriax.stats.verdict).
+file), each comparison with its verdict: a value of the paper by physics.md section 9's
+rule (demtriax.comparison: could one realisation at the paper's N give it?), a range or
+bound of the paper by whether our interval meets it (demtriax.stats.verdict).
 
 Every table is a ``Table``: a title, display header and rows (strings), the same content
 as a machine-readable ``pandas.DataFrame`` (numbers in SI units, the paper's values
@@ -25,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import pairs
+from . import comparison, pairs
 from .csl import SHEAR_METHODS, friction_angle_deg
 from .figures import display_order
 from .paths import REPO
@@ -37,6 +39,8 @@ __all__ = ["Table", "fmt", "critical_state_table", "micro_table", "ratio_table",
            "SINGLE_REALISATIONS"]
 
 NOT_GIVEN = "—"
+# the paper's G (its rough/smooth stiffness reduction is at it)
+PAPER_G = 2.9e10
 SINGLE_REALISATIONS = ("The paper's values are single realisations of its full-scale scene "
                        "(28,309 spheres): they carry sample noise of their own.")
 
@@ -145,12 +149,59 @@ def _paper_text(p, scale):
     return f"> {fmt(lo, scale)}"
 
 
-def _verdict_of(p, lo, hi):
-    if p is None:
+# the kind of each quantity compared with a value of the paper (its relevance tolerance,
+# demtriax.comparison.TOLERANCES)
+KIND_OF = {"p_cs": "stress", "q_cs": "stress", "M_cs": "stress_ratio", "e_cs": "void_ratio",
+           "e0": "void_ratio", "G_sec_initial": "modulus"}
+
+
+def study_particles(ds) -> int:
+    """The study's N: the median particle count of its samples."""
+    for name in ("sample_n_particles", "n_particles"):
+        if name in ds:
+            v = np.asarray(ds[name].values, dtype=float)
+            if np.isfinite(v).any():
+                return int(round(float(np.nanmedian(v))))
+    raise ValueError("study.nc has neither sample_n_particles nor n_particles")
+
+
+def cs_reached(ds, i) -> tuple[int, int]:
+    """(replicates of run i whose critical-state test passed, replicates with a value)."""
+    if "cs_reached" not in ds:
+        return 0, 0
+    v = np.asarray(ds["cs_reached"].values, dtype=float).reshape(ds.sizes["run"], -1)[i]
+    return int(np.nansum(v == 1)), int(np.isfinite(v).sum())
+
+
+def predicted(ds, values, paper, kind, reached=True) -> dict:
+    """demtriax.comparison.compare of one study's replicate values (one rung at its N)."""
+    return comparison.compare({study_particles(ds): values}, paper, kind, reached=reached)
+
+
+def _verdict_text(c: dict, scale=1.0) -> str:
+    """The verdict with the prediction interval it was drawn from."""
+    if c["verdict"] in (comparison.NOT_GIVEN,):
         return NOT_GIVEN
+    if not math.isfinite(c["half"]):
+        return c["verdict"]
+    return (f"{c['verdict']} (one realisation at N = {c['n_paper']:,}: "
+            f"{fmt(c['low'], scale)} to {fmt(c['high'], scale)})")
+
+
+def _verdict_of(p, lo, hi, ds=None, q=None, i=None, scale=1.0):
+    """(verdict text, the comparison's record) of run i's quantity q against the paper's p."""
+    if p is None:
+        return NOT_GIVEN, {}
     v, plo, phi, rel, _ = p
+    done, have = cs_reached(ds, i) if ds is not None else (0, 0)
+    reached = not q.endswith("_cs") or (have > 0 and done == have)
+    if rel == "=" and q in KIND_OF:
+        c = predicted(ds, ds[q].values[i], v, KIND_OF[q], reached=reached)
+        return _verdict_text(c, scale), c
+    if not reached:
+        return comparison.NOT_AT_CS, {}
     paper = {"=": v, "range": (plo, phi), "<": phi, ">": plo}[rel]
-    return verdict(lo, hi, paper, rel)
+    return verdict(lo, hi, paper, rel), {}
 
 
 def _shown_path(path) -> str:
@@ -175,17 +226,22 @@ def _per_run_table(key, title, quantities, ds, labels, ref, notes) -> Table:
         for q, _, scale, unit in quantities:
             mean, lo, hi, k = _ens(ds, q, i)
             p = _paper_cs(ref, q, method[i], contact[i], g[i], crush[i])
-            v = _verdict_of(p, lo, hi)
+            v, c = _verdict_of(p, lo, hi, ds, q, i, scale)
             row += [fmt_ci(mean, lo, hi, scale), _paper_text(p, scale), v]
             pv, plo, phi, rel, src = p if p is not None else (math.nan,) * 3 + ("", "")
             records.append({"run": ids[i], "label": labels[i], "quantity": q, "unit": unit,
                             "mean": mean, "ci_low": lo, "ci_high": hi, "n": k, "paper": pv,
                             "paper_low": plo, "paper_high": phi, "paper_relation": rel,
-                            "paper_source": src, "verdict": v})
+                            "paper_source": src,
+                            "prediction_low": c.get("low", math.nan),
+                            "prediction_high": c.get("high", math.nan),
+                            "tolerance": c.get("tolerance", math.nan),
+                            "verdict": c.get("verdict", v)})
         rows.append(row)
     return Table(key, title, header, rows, pd.DataFrame.from_records(records, columns=[
         "run", "label", "quantity", "unit", "mean", "ci_low", "ci_high", "n", "paper",
-        "paper_low", "paper_high", "paper_relation", "paper_source", "verdict"]), notes, groups)
+        "paper_low", "paper_high", "paper_relation", "paper_source", "prediction_low",
+        "prediction_high", "tolerance", "verdict"]), notes, groups)
 
 
 # key, header, scale, unit
@@ -203,10 +259,15 @@ _MICRO_QUANTITIES = [
     ("overlap_mean_cs", "mean overlap at CS [%]", 0.01, "1"),
     ("overlap_max_peak", "largest overlap [%]", 0.01, "1"),
 ]
-_VERDICT_NOTE = ("Verdict: consistent = the paper's value lies in our 95 % interval (and the "
-                 "interval is no wider than the value); differs = it lies outside; unresolved = "
-                 "it lies inside an interval too wide to test it, or there is one replicate. "
-                 "For the paper's ranges and bounds: whether our interval meets the range, or "
+_VERDICT_NOTE = ("Verdict against a value of the paper (docs/physics.md §9): the paper's value "
+                 "is one realisation at N = 28,309, so it is compared with where one "
+                 "realisation of ours at that N would fall: our mean ± t(0.975, K−1)·"
+                 "√(SE² + s²·N/28,309), shown beside the verdict. consistent = the paper's value "
+                 "lies inside and the half-width is within the relevance tolerance (10 % of a "
+                 "stress, 0.03 on M, 0.001 on e); unresolved = inside but wider; differs = "
+                 "outside. A run whose critical-state test did not pass in every replicate gets "
+                 "no verdict on its critical-state values (\"not at critical state\"). Against "
+                 "the paper's ranges and bounds: whether our 95 % interval meets the range, or "
                  "lies on the bound's side.")
 
 
@@ -251,9 +312,17 @@ def paper_ratio(ref, ds, kind, num, den, quantity):
             return 1.0 - float(red), "1 - crushing.p_reduction_at_15pct"
         return math.nan, ""
     if quantity == "G_sec_initial":
+        # the paper's reductions are of its CV runs: rough/smooth at G = 29 GPa, reduced G/G
+        # of the smooth runs (the pairs it gives; docs/validation.md)
         key = {"rough/smooth": "rough_initial_stiffness_reduction",
                "reduced G/G": "reduced_G_initial_stiffness_reduction"}.get(kind)
-        if key and key in trends:
+        i = {str(r): j for j, r in enumerate(ds["run"].values)}[num]
+        method, contact = str(ds["method"].values[i]), str(ds["contact"].values[i])
+        g = float(ds["shear_modulus"].values[i])
+        given = method == "CV" and (
+            (kind == "rough/smooth" and math.isclose(g, PAPER_G, rel_tol=1e-6))
+            or (kind == "reduced G/G" and contact == "smooth"))
+        if key and key in trends and given:
             return 1.0 - float(trends[key]), f"1 - trends.{key}"
         return math.nan, ""
     if kind == "crushed/uncrushed":
@@ -274,6 +343,7 @@ def ratio_table(ds, labels, ref) -> Table:
     header = ["ratio", "numerator", "denominator", "quantity", "this study", "paper",
               "verdict"]
     label_of = {str(r): labels[i] for i, r in enumerate(ds["run"].values)}
+    run_index = {str(r): i for i, r in enumerate(ds["run"].values)}
     rows, records = [], []
     n_pairs = ds.sizes.get("pair", 0)
     for m in range(n_pairs):
@@ -284,21 +354,30 @@ def ratio_table(ds, labels, ref) -> Table:
         for q in quantities:
             mean, lo, hi, k = _ens(ds, f"ratio_{q}", m)
             paper, src = paper_ratio(ref, ds, kind, num, den, q)
-            v = (verdict(lo, hi, paper, "=", effect=abs(paper - 1.0))
-                 if math.isfinite(paper) else NOT_GIVEN)
+            reached = q not in ("p_cs", "q_cs") or all(
+                d == h and h > 0 for d, h in (cs_reached(ds, run_index[r]) for r in (num, den)))
+            c = (predicted(ds, ds[f"ratio_{q}"].values[m], paper, "run_ratio", reached)
+                 if math.isfinite(paper) else {"verdict": NOT_GIVEN})
+            v = _verdict_text(c) if c["verdict"] != NOT_GIVEN else NOT_GIVEN
             rows.append([kind, label_of[num], label_of[den], pairs.QUANTITIES[q],
                          fmt_ci(mean, lo, hi), fmt(paper, digits=3) if math.isfinite(paper)
                          else NOT_GIVEN, v])
             records.append({"ratio": kind, "numerator": num, "denominator": den, "quantity": q,
                             "mean": mean, "ci_low": lo, "ci_high": hi, "n": k, "paper": paper,
-                            "paper_source": src, "verdict": v})
+                            "paper_source": src, "prediction_low": c.get("low", math.nan),
+                            "prediction_high": c.get("high", math.nan),
+                            "tolerance": c.get("tolerance", math.nan),
+                            "verdict": c["verdict"]})
     notes = ["Each ratio is taken per replicate (the two runs share the replicate's sample), "
              "then its mean ± the half-width of the 95 % Student-t interval across replicates. "
              "The paper's ratio is formed from its values for the same two runs, or from the "
              "reductions it states. " + SINGLE_REALISATIONS,
-             "Verdict: consistent = the paper's ratio lies in our interval and the interval is "
-             "no wider than the effect |ratio - 1|; differs = it lies outside; unresolved = "
-             "inside an interval wider than the effect.",
+             "Verdict (docs/physics.md §9): whether one realisation of ours at N = 28,309 could "
+             "give the paper's ratio: the prediction interval mean ± t(0.975, K−1)·"
+             "√(SE² + s²·N/28,309), shown beside the verdict; consistent = the paper's ratio "
+             "inside and the half-width within half the paper's effect |ratio − 1|; unresolved "
+             "= inside but wider; differs = outside; no verdict on a ratio of critical-state "
+             "values where either run's test did not pass in every replicate.",
              "Initial G_sec: the secant modulus at each run's first output after the start of "
              "shearing (the paper's at ε_q = 10⁻³ %)."]
     if not rows:
@@ -307,7 +386,8 @@ def ratio_table(ds, labels, ref) -> Table:
     return Table("ratios", "Paired ratios between runs, beside the paper", header, rows,
                  pd.DataFrame.from_records(records, columns=[
                      "ratio", "numerator", "denominator", "quantity", "mean", "ci_low",
-                     "ci_high", "n", "paper", "paper_source", "verdict"]), notes)
+                     "ci_high", "n", "paper", "paper_source", "prediction_low",
+                     "prediction_high", "tolerance", "verdict"]), notes)
 
 
 def bm_table(ds, labels, ref) -> Table:
@@ -365,7 +445,7 @@ def bm_table(ds, labels, ref) -> Table:
 # --------------------------------------------------------------------------- #
 # CSL fit, scale, provenance
 # --------------------------------------------------------------------------- #
-def csl_table(csl: dict, ref) -> Table:
+def csl_table(csl: dict, ref, n_particles: int | None = None) -> Table:
     m_paper = ref.get("trends", {}).get("stress_ratio_cs_M")
     m_paper = float(m_paper) if m_paper is not None else math.nan
     conf = float(csl.get("csl_confidence", 0.95))
@@ -374,8 +454,13 @@ def csl_table(csl: dict, ref) -> Table:
     def ci(lo, hi):
         return f"[{fmt(g(lo))}, {fmt(g(hi))}]" if math.isfinite(g(lo)) else "n/a"
 
-    m_verdict = (verdict(g("csl_M_ci_low"), g("csl_M_ci_high"), m_paper)
-                 if math.isfinite(m_paper) else NOT_GIVEN)
+    # the paper's M by section 9's rule, from the replicates' own fits (one value each)
+    m_values = np.atleast_1d(np.asarray(csl.get("csl_M_replicate_values", [g("csl_M")]),
+                                        dtype=float))
+    m_cmp = ({"verdict": NOT_GIVEN} if not math.isfinite(m_paper) or n_particles is None else
+             comparison.compare({n_particles: m_values}, m_paper, "stress_ratio",
+                                reached=not csl.get("csl_not_reached")))
+    m_verdict = _verdict_text(m_cmp) if m_cmp["verdict"] != NOT_GIVEN else NOT_GIVEN
     p_ref = g("csl_p_ref")
     rows = [
         ["M (q = M p')", fmt(g("csl_M")), ci("csl_M_ci_low", "csl_M_ci_high"),
@@ -393,7 +478,9 @@ def csl_table(csl: dict, ref) -> Table:
     header = ["quantity", "this study", f"{conf:.0%} interval", "paper", "verdict"]
     data = pd.DataFrame([
         {"quantity": "M", "study": g("csl_M"), "ci_low": g("csl_M_ci_low"),
-         "ci_high": g("csl_M_ci_high"), "paper": m_paper, "verdict": m_verdict},
+         "ci_high": g("csl_M_ci_high"), "paper": m_paper,
+         "prediction_low": m_cmp.get("low", math.nan),
+         "prediction_high": m_cmp.get("high", math.nan), "verdict": m_cmp["verdict"]},
         {"quantity": "phi_cs_deg", "study": g("csl_phi_cs_deg"), "ci_low": math.nan,
          "ci_high": math.nan, "paper": friction_angle_deg(m_paper), "verdict": ""},
         {"quantity": "lambda", "study": g("csl_lambda"), "ci_low": g("csl_lambda_ci_low"),
@@ -403,12 +490,13 @@ def csl_table(csl: dict, ref) -> Table:
     ])
     notes = [
         f"Status: {csl.get('csl_status', 'n/a')}.",
-        "Fitted through every replicate's end state of every run it uses.",
+        "Fitted through every replicate's end state of every run it uses; the intervals "
+        f"are {csl.get('csl_interval', 'over the end states')}.",
         f"Runs for M: {csl.get('csl_M_runs') or 'none'}.",
         f"Runs for λ, Γ (reference line, G = {fmt(g('csl_reference_G'), 1e9)} GPa): "
         f"{csl.get('csl_e_runs') or 'none'}.",
         f"M weighting: {csl.get('csl_M_weighting', 'n/a')} (relative: mean of q/p', every end "
-        f"state counts equally); t interval with n − 1 degrees of freedom.",
+        "state counts equally).",
         "The paper gives M = 0.72 (which it states as 18.8°) and no λ or Γ; its φ_cs here is "
         "computed from its M. " + SINGLE_REALISATIONS,
     ]
@@ -541,7 +629,8 @@ def _cost_model_note(pred, cpu) -> str:
 
 
 def all_tables(ds, labels, ref, csl) -> list[Table]:
-    return [csl_table(csl, ref), critical_state_table(ds, labels, ref),
+    return [csl_table(csl, ref, study_particles(ds) if ds.sizes.get("run", 0) else None),
+            critical_state_table(ds, labels, ref),
             micro_table(ds, labels, ref), ratio_table(ds, labels, ref), bm_table(ds, labels, ref),
             scale_table(ds, ref),
             provenance_table(ds, labels)]
