@@ -107,12 +107,14 @@ def test_the_summary_of_a_rung_is_the_study_s_own_ensemble(tmp_path):
     per = p[i["bm-smooth-G2.9e10"]] / p[i["cv-smooth-G2.9e10"]]
     assert by[("ratio_p_cs", "bm-smooth-G2.9e10/cv-smooth-G2.9e10")]["mean"] == pytest.approx(per.mean(), rel=1e-12)
     assert by[("ratio_p_cs", "bm-smooth-G2.9e10/cv-smooth-G2.9e10")]["paper"] == pytest.approx(41.9 / 95.18, rel=2e-3)
-    assert by[("ratio_p_cs", "cv-smooth-G1.46e9/cv-smooth-G2.9e10")]["verdict"] in ("consistent", "differs", "unresolved")
-    # M is fitted over the ladder's runs only, every replicate's end state
+    assert by[("ratio_p_cs", "cv-smooth-G1.46e9/cv-smooth-G2.9e10")]["verdict"] == "not at critical state"
+    # M is fitted over the ladder's runs only, once per replicate sample
     sel = [i[r] for r in rung["runs"]]
-    m = fit_stress_ratio(p[sel].ravel(), ds["q_cs"].values[sel].ravel())
-    assert by[("M", "csl")]["mean"] == pytest.approx(m["M"])
-    assert by[("M", "csl")]["replicates"] == 12
+    per = [fit_stress_ratio(p[sel, k], ds["q_cs"].values[sel, k])["M"] for k in range(3)]
+    assert by[("M", "csl")]["mean"] == pytest.approx(np.mean(per))
+    assert by[("M", "csl")]["replicates"] == 3
+    # the committed record's runs have not reached critical state in every replicate
+    assert by[("M", "csl")]["verdict"] == "not at critical state"
     assert math.isclose(by[("M", "csl")]["paper"], 0.72)
     # a rung without one of the ladder's runs is an error that names it
     with pytest.raises(ValueError, match="the rung N = 4200 has no run.*cv-smooth-G9e9"):
@@ -123,7 +125,7 @@ def test_the_report_has_every_rung_and_quantity(tmp_path):
     lad = ladder.read_ladder(LADDER)
     rung = ladder.rung_configs(lad)[0]
     written = ladder.write_report(lad, [rung], tmp_path, load_reference())
-    assert {p.name for p in written} == {"ladder.csv", "ladder.md", "convergence.png",
+    assert {p.name for p in written} == {"ladder.csv", "predictions.csv", "ladder.md", "convergence.png",
                                          "convergence.svg"}
     table = pd.read_csv(tmp_path / "ladder.csv")
     assert set(table["quantity"]) == {"p_cs", "q_cs", "ratio_p_cs", "M"}

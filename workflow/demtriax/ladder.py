@@ -12,7 +12,10 @@ incomplete or was gathered from another config (its `config_hash`), then writes 
 report: for every rung the ensemble mean and t interval of p'_cs and q_cs of each run, of the
 paired ratios (reduced G/G, BM/CV, rough/smooth: taken per replicate) and of M (the CSL fit
 through the origin, demtriax.csl, over the ladder's runs only, so that every rung fits the
-same runs), beside the paper's values; and the convergence figure.
+same runs; one fit per replicate sample, so that its interval is over the replicates), beside
+the paper's values; then per quantity the prediction at the paper's N from every rung
+(demtriax.comparison, physics.md section 9: extrapolated in N^(-1/3) where the rungs resolve
+a trend) with its verdict; and the convergence figure.
 """
 
 from __future__ import annotations
@@ -174,15 +177,36 @@ LADDER_PAIRS = [("reduced G/G", "cv-smooth-G1.46e9", "cv-smooth-G2.9e10"),
                 ("rough/smooth", "cv-rough-G2.9e10", "cv-smooth-G2.9e10")]
 
 
-def _record(n, quantity, subject, label, ci, paper, effect=None):
-    from .stats import verdict  # noqa: PLC0415
+# the kind of each quantity (its relevance tolerance, demtriax.comparison)
+KINDS = {"p_cs": "stress", "q_cs": "stress", "ratio_p_cs": "run_ratio", "M": "stress_ratio"}
 
-    v = (verdict(ci["ci_low"], ci["ci_high"], paper, "=", effect=effect)
-         if paper is not None and math.isfinite(paper) else "not given")
+
+def _record(n, quantity, subject, label, values, paper, reached=True):
+    """One rung's record of a quantity: the replicates' mean and t interval, and the
+    verdict of this rung alone against the paper's single realisation (section 9)."""
+    from .comparison import compare  # noqa: PLC0415
+    from .stats import mean_ci  # noqa: PLC0415
+
+    values = np.asarray(values, dtype=float).ravel()
+    ci = mean_ci(values)
+    paper = paper if paper is not None and math.isfinite(paper) else None
+    c = compare({n: values}, paper, KINDS[quantity], reached=reached) if ci["n"] else None
     return {"n_particles": n, "quantity": quantity, "subject": subject, "label": label,
             "mean": ci["mean"], "se": ci["se"],
             "ci_low": ci["ci_low"], "ci_high": ci["ci_high"], "replicates": ci["n"],
-            "paper": paper if paper is not None else math.nan, "verdict": v}
+            "paper": paper if paper is not None else math.nan,
+            "prediction_low": c["low"] if c else math.nan,
+            "prediction_high": c["high"] if c else math.nan,
+            "verdict": c["verdict"] if c else "not given", "reached": bool(reached),
+            "values": values}
+
+
+def _all_reached(ds, rows) -> bool:
+    """Whether every replicate of the runs at rows passed the critical-state test."""
+    if "cs_reached" not in ds:
+        return False
+    v = np.asarray(ds["cs_reached"].values, dtype=float)[rows]
+    return bool(np.isfinite(v).all() and (v == 1).all())
 
 
 def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
@@ -191,7 +215,6 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     from .csl import CSLError, fit_stress_ratio  # noqa: PLC0415
     from .reference import paper_run  # noqa: PLC0415
     from .report import run_labels  # noqa: PLC0415
-    from .stats import mean_ci  # noqa: PLC0415
     from .tables import paper_ratio  # noqa: PLC0415
 
     index = {str(r): i for i, r in enumerate(ds["run"].values)}
@@ -209,7 +232,8 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     for r in runs:
         for q in ("p_cs", "q_cs"):
             paper = ref_runs[r].get(f"{q}_Pa") if ref_runs[r] else None
-            out.append(_record(n, q, r, label[r], mean_ci(ds[q].values[index[r]]), paper))
+            out.append(_record(n, q, r, label[r], ds[q].values[index[r]], paper,
+                               reached=_all_reached(ds, [index[r]])))
     pairs = {str(p): j for j, p in enumerate(ds["pair"].values)} if "pair" in ds.dims else {}
     for kind, num, den in LADDER_PAIRS:
         if num not in runs or den not in runs:
@@ -219,21 +243,49 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
             raise ValueError(f"the rung N = {n} has no paired ratio {key}")
         paper, _ = paper_ratio(ref, ds, kind, num, den, "p_cs")
         paper = paper if math.isfinite(paper) else None
-        out.append(_record(n, "ratio_p_cs", key, kind, mean_ci(ds["ratio_p_cs"].values[pairs[key]]),
-                           paper, effect=abs(paper - 1.0) if paper is not None else None))
+        out.append(_record(n, "ratio_p_cs", key, kind, ds["ratio_p_cs"].values[pairs[key]],
+                           paper, reached=_all_reached(ds, [index[num], index[den]])))
+    # M: one fit per replicate sample through its end states of the ladder's runs (the end
+    # states of one sample are correlated; the samples are independent)
     sel = [index[r] for r in runs]
-    p, q = ds["p_cs"].values[sel].ravel(), ds["q_cs"].values[sel].ravel()
-    ok = np.isfinite(p) & np.isfinite(q)
-    try:
-        fm = fit_stress_ratio(p[ok], q[ok])
-        m = {"mean": fm["M"], "se": fm["se"], "ci_low": fm["ci_low"], "ci_high": fm["ci_high"],
-             "n": fm["n"]}
-    except CSLError:
-        m = {"mean": math.nan, "se": math.nan, "ci_low": math.nan, "ci_high": math.nan,
-             "n": int(ok.sum())}
+    per_replicate = []
+    for k in range(ds["p_cs"].values.shape[1]):
+        p, q = ds["p_cs"].values[sel, k], ds["q_cs"].values[sel, k]
+        ok = np.isfinite(p) & np.isfinite(q)
+        try:
+            per_replicate.append(fit_stress_ratio(p[ok], q[ok])["M"])
+        except CSLError:
+            per_replicate.append(math.nan)
     paper_m = ref.get("trends", {}).get("stress_ratio_cs_M")
-    out.append(_record(n, "M", "csl", "M over the ladder's runs", m,
-                       float(paper_m) if paper_m is not None else None))
+    out.append(_record(n, "M", "csl", "M over the ladder's runs", per_replicate,
+                       float(paper_m) if paper_m is not None else None,
+                       reached=_all_reached(ds, sel)))
+    return out
+
+
+def predictions(records: list[dict], n_paper: int) -> list[dict]:
+    """Per quantity and subject, the prediction of one realisation at the paper's N from
+    every rung's replicate values (demtriax.comparison.compare: extrapolated in N^(-1/3)
+    where the rungs resolve a trend) and its verdict; no verdict unless every rung reached
+    critical state in every replicate."""
+    from .comparison import compare  # noqa: PLC0415
+
+    groups: dict = {}
+    for r in records:
+        groups.setdefault((r["quantity"], r["subject"]), []).append(r)
+    out = []
+    for (quantity, subject), rows in groups.items():
+        rungs = {r["n_particles"]: r["values"] for r in rows}
+        paper = rows[0]["paper"]
+        c = compare(rungs, paper if math.isfinite(paper) else None, KINDS[quantity], n_paper,
+                    reached=all(r["reached"] for r in rows))
+        out.append({"quantity": quantity, "subject": subject, "label": rows[0]["label"],
+                    "n_paper": n_paper, "centre": c["centre"], "se": c["se"],
+                    "low": c["low"], "high": c["high"], "extrapolated": c["extrapolated"],
+                    "slope": c["trend"]["slope"], "slope_ci_low": c["trend"]["slope_ci_low"],
+                    "slope_ci_high": c["trend"]["slope_ci_high"], "rungs": len(rungs),
+                    "paper": paper, "tolerance": c.get("tolerance", math.nan),
+                    "verdict": c["verdict"]})
     return out
 
 
@@ -286,7 +338,28 @@ def table_markdown(records: list[dict], paper_n: int | None) -> str:
     return "\n".join(lines)
 
 
-def figure(records: list[dict], paper_n: int | None):
+def predictions_markdown(preds: list[dict]) -> str:
+    from .tables import fmt  # noqa: PLC0415
+
+    lines = [f"| quantity | run or pair | one realisation at N = {preds[0]['n_paper']:,} "
+             "(prediction interval) | from | slope in N^(−1/3) (95 % interval) | paper | "
+             "verdict |", "|---|---|---|---|---|---|---|"] if preds else []
+    for p in preds:
+        s = _unit(p["quantity"])
+        paper = fmt(p["paper"], s, digits=3) if math.isfinite(p["paper"]) else "not given"
+        slope = (f"{fmt(p['slope'], s, digits=3)} [{fmt(p['slope_ci_low'], s, digits=3)}, "
+                 f"{fmt(p['slope_ci_high'], s, digits=3)}]" if math.isfinite(p["slope"])
+                 else "— (one rung)")
+        lines.append(f"| {QUANTITY_TEXT[p['quantity']]} | {p['label']} | "
+                     f"{fmt(p['centre'], s, digits=3)} [{fmt(p['low'], s, digits=3)}, "
+                     f"{fmt(p['high'], s, digits=3)}] | "
+                     + ("the line through the rungs" if p["extrapolated"]
+                        else "the largest N (no trend resolved)")
+                     + f" | {slope} | {paper} | {p['verdict']} |")
+    return "\n".join(lines)
+
+
+def figure(records: list[dict], paper_n: int | None, preds: list[dict] = ()):
     """The convergence figure: every quantity against N, mean and 95 % interval per rung,
     the paper's value (at its N) as a dotted line."""
     import matplotlib  # noqa: PLC0415
@@ -320,6 +393,12 @@ def figure(records: list[dict], paper_n: int | None):
                     ax.axhline(rows[0]["paper"] * s, color=colour, linestyle=":", linewidth=1.0)
                     ax.plot([paper_n], [rows[0]["paper"] * s], color=colour, marker="*",
                             markersize=9, linestyle="none")
+                for pr in (p for p in preds if p["quantity"] == quantity
+                           and p["subject"] == subject and math.isfinite(p["high"])):
+                    c = pr["centre"] * s
+                    ax.errorbar([pr["n_paper"] * (1 - 0.02 * k)], [c],
+                                yerr=[[c - pr["low"] * s], [pr["high"] * s - c]], color=colour,
+                                marker="o", markerfacecolor="white", capsize=3)
             ticks = sorted({r["n_particles"] for r in records} | ({paper_n} if paper_n else set()))
             ax.set_xscale("log")
             ax.set_xticks(ticks, [f"{t:,}" for t in ticks], rotation=45)
@@ -328,16 +407,19 @@ def figure(records: list[dict], paper_n: int | None):
             ax.set_title(title)
             ax.legend(loc="best")
         fig.suptitle("N-convergence ladder: ensemble mean and 95 % t interval per N; star and "
-                     f"dotted line: the paper's value (one realisation at N = {paper_n:,})"
+                     f"dotted line: the paper's value (one realisation at N = {paper_n:,}); "
+                     "open circle: where one realisation of ours at that N would fall (95 % "
+                     "prediction interval, physics.md §9)"
                      if paper_n else "N-convergence ladder: ensemble mean and 95 % t interval "
                      "per N", fontsize=9)
     return fig
 
 
 def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
-                 left_out: list[str] = ()) -> list[Path]:
-    """reports/<ladder>/: ladder.csv, ladder.md, convergence.png and .svg, from `rungs`;
-    `left_out` names the rungs not in it, and why (the report says so)."""
+                 left_out: list[str] = (), as_recorded: list[str] = ()) -> list[Path]:
+    """reports/<ladder>/: ladder.csv, predictions.csv, ladder.md, convergence.png and .svg,
+    from `rungs`; `left_out` names the rungs not in it, and why, and `as_recorded` those used
+    as recorded under an earlier config (the report says so)."""
     import pandas as pd  # noqa: PLC0415
     import xarray as xr  # noqa: PLC0415
 
@@ -350,10 +432,18 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
     records.sort(key=lambda r: (order[r["quantity"]], r["subject"], r["n_particles"]))
     out_dir.mkdir(parents=True, exist_ok=True)
     paper_n = ref.get("sample", {}).get("n_particles")
+    from .comparison import N_PAPER  # noqa: PLC0415
+
+    preds = predictions(records, int(paper_n) if paper_n else N_PAPER)
     written = []
     csv = out_dir / "ladder.csv"
-    pd.DataFrame(records).to_csv(csv, index=False)
+    table = pd.DataFrame(records)
+    table["values"] = [";".join(f"{v:.10g}" for v in r["values"]) for r in records]
+    table.to_csv(csv, index=False)
     written.append(csv)
+    pcsv = out_dir / "predictions.csv"
+    pd.DataFrame(preds).to_csv(pcsv, index=False)
+    written.append(pcsv)
     md = out_dir / "ladder.md"
     studies = ", ".join(f"N = {r['n']}: results/{r['study']}/study.nc" for r in rungs)
     md.write_text(
@@ -362,20 +452,32 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
         f"{ladder['replicates']} replicates per rung; the rungs' studies: {studies}.\n\n"
         "Every value is the ensemble mean and its 95 % Student-t interval across replicates; "
         "a ratio is taken per replicate (the two runs share the replicate's sample); M is the "
-        "CSL fit q = M p' through the origin (mean of q/p') over the ladder's runs, every "
-        "replicate's end state counted. The paper's values are single realisations at "
-        f"N = {paper_n}. Verdicts as in the study reports: consistent = the paper's value lies "
-        "in our interval and the interval is no wider than the effect; differs = outside; "
-        "unresolved = inside a wider interval. The change from the smallest N is the "
+        "CSL fit q = M p' through the origin (mean of q/p') over the ladder's runs, one fit "
+        "per replicate sample (its end states are correlated), so its interval is over the "
+        f"replicates. The paper's values are single realisations at N = {paper_n}. Verdicts "
+        "by docs/physics.md §9 (demtriax.comparison): whether one realisation of ours at the "
+        "paper's N could give the paper's value: the prediction interval centre ± "
+        "t(0.975, dof)·√(SE² + s²·N/N_p); consistent = the paper's value inside and the "
+        "half-width within the relevance tolerance (10 % of a stress, 0.03 on M, half the "
+        "paper's effect |ratio − 1| on a ratio); unresolved = inside but wider; differs = "
+        "outside; none where a run had not reached critical state in every replicate. In the "
+        "per-rung table the centre is that rung's mean; in the table of predictions it is the "
+        "line in N^(−1/3) through every rung's replicates where its slope's interval excludes "
+        "zero, else the mean at the largest N. The change from the smallest N is the "
         "difference of the two rungs' means (their samples are independent) with Welch's t "
         "interval: resolved when it excludes zero, else within the noise.\n\n"
         + ("**Rungs left out** (not run or not current): " + "; ".join(left_out) + ".\n\n"
            if left_out else "")
+        + ("**Rungs as recorded** (gathered under an earlier config, reported from their "
+           "committed study.nc; rerunning them would change them): " + "; ".join(as_recorded)
+           + ".\n\n" if as_recorded else "")
+        + f"## One realisation at the paper's N = {preds[0]['n_paper'] if preds else paper_n:,}"
+        "\n\n" + predictions_markdown(preds) + "\n\n## Per rung\n\n"
         + table_markdown(records, paper_n) + "\n\n![convergence](convergence.png)\n")
     written.append(md)
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig = figure(records, paper_n)
+    fig = figure(records, paper_n, preds)
     for ext in ("png", "svg"):
         path = out_dir / f"convergence.{ext}"
         fig.savefig(path, dpi=150)
@@ -392,9 +494,15 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true",
                     help="run nothing: write the report from the rungs that are complete and "
                          "current, naming the others")
+    ap.add_argument("--as-recorded", action="store_true",
+                    help="with --report-only: write the report from every rung's study.nc that "
+                         "is complete, even one gathered from an earlier config (the committed "
+                         "record, after the defaults changed); the report names them")
     ap.add_argument("-n", "--dry-run", action="store_true",
                     help="show each rung's Snakemake dry run (and the cost model's prediction)")
     args = ap.parse_args(argv)
+    if args.as_recorded and not args.report_only:
+        ap.error("--as-recorded needs --report-only (it reruns nothing)")
     from .reference import load_reference  # noqa: PLC0415
 
     try:
@@ -412,13 +520,20 @@ def main(argv=None) -> int:
     if args.dry_run:
         return 0
     state = [(r, *rung_is_current(r)) for r in rungs]
+    earlier = []
+    if args.as_recorded:
+        # a rung gathered from an earlier config is used as it was recorded, and named
+        earlier = [f"N = {r['n']}: {why}" for r, ok, why in state
+                   if not ok and "another config" in why]
+        state = [(r, ok or "another config" in why, why) for r, ok, why in state]
     stale = [f"N = {r['n']}: {why}" for r, ok, why in state if not ok]
     usable = [r for r, ok, _ in state if ok]
     if stale and (not args.report_only or not usable):
         print("ladder: no report; the rung(s) " + "; ".join(stale), file=sys.stderr)
         return 1
     out = REPO / "reports" / ladder["ladder"]
-    for path in write_report(ladder, usable, out, load_reference(), left_out=stale):
+    for path in write_report(ladder, usable, out, load_reference(), left_out=stale,
+                             as_recorded=earlier):
         print(f"ladder: wrote {shown(path)}")
     return 0
 
