@@ -13,8 +13,8 @@ mu = 0) is sheared at constant volume (fix triax path cv, 50 /s) with mu = 0.25,
 Cundall damping 0.2, dt = 0.2 of the Rayleigh step and a skin of 0.3 d_min, on
 one MPI rank.  The same scene is timed with each contact law:
 
-    stock granular      pair granular hertz/material + mindlin/force (the project's
-                        stock law, workflow/lammps/contact_hm_stock.lmp)
+    stock granular      pair granular hertz/material + mindlin/force (the earlier
+                        stock law, written in this script)
     stock hertz/history pair gran/hertz/history (classic style, same stiffnesses)
     ours smooth         pair triax/contact, Sq = 0, affine yes (production setting)
     ours smooth, no aff pair triax/contact, Sq = 0, affine no (for reference)

@@ -321,7 +321,7 @@ def test_reference_state_survives_restart(triax_plugin, dense, tmp_path):
     lmp = new_lammps()
     lmp.command(f"plugin load {triax_plugin}")
     lmp.command(f"read_restart {restart}")
-    # as workflow/lammps/resume.lmp: the restart holds the pair style but not all of its
+    # as workflow/lammps/shear.lmp: the restart holds the pair style but not all of its
     # settings (its cutoff), so it is issued again
     pair = [c for c in setup_commands(triax_plugin, dense[0], 0.25) if c.startswith("pair_")]
     lmp.commands_list(pair + ["comm_modify vel yes", "neighbor 6e-5 bin",

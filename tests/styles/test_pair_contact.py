@@ -665,7 +665,7 @@ def test_restart_of_a_shear_run_matches_the_same_run_split_in_process(triax_plug
     want_vec = fix_vector(lmp, "tx")
     lmp.close()
 
-    # as workflow/lammps/resume.lmp: the pair style is issued again after read_restart
+    # as workflow/lammps/shear.lmp: the pair style is issued again after read_restart
     again = new_lammps()
     again.commands_list([f"plugin load {triax_plugin}", f"read_restart {restart}", *ours(),
                          f"neighbor {SKIN!r} bin", "neigh_modify delay 0 every 1 check yes",

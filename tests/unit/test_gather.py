@@ -279,3 +279,15 @@ def test_open_study_selects_runs_by_path_contact_and_g(tmp_path):
     xr.Dataset({"x": ("t", [1.0])}).to_netcdf(tmp_path / "other.nc")
     with pytest.raises(ValueError, match="not a study file"):
         open_study(tmp_path / "other.nc")
+
+
+def test_the_rate_and_time_step_series_are_on_the_grid(tmp_path):
+    """The data contract's axial_strain_rate, dt_s and particle_step_min_s (the run series'
+    rate and steps) are in study.nc with their units."""
+    a, cols = make_run(tmp_path, "cv")
+    out = gather.gather([a], tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=31)
+    for name, units in (("axial_strain_rate", "s-1"), ("dt_s", "s"),
+                        ("particle_step_min_s", "s")):
+        assert out[name].dims == ("run", "replicate", "axial_strain")
+        assert out[name].attrs["units"] == units
+        np.testing.assert_allclose(out[name].sel(run="cv", replicate=0).values, cols[name][0])

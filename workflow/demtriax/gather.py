@@ -36,9 +36,11 @@ from .stats import DEFAULT_CONFIDENCE, mean_ci
 STUDY_SERIES = ("p_eff q excess_pore_pressure void_ratio vol_strain shear_strain coordination "
                 "mech_coordination fabric_dev overlap_mean overlap_max n_particles "
                 "inertial_number").split()
+# (NaN where a run's file lacks them: the BM series outside BM runs, the rate and time-step
+# series in run files written before they were recorded)
 OPTIONAL_SERIES = ("fluid_pressure_abs fluid_bulk_modulus bm_stored_strain bm_bound_active "
                    "pore_volume bm_bound_active_share bm_air_volume bm_dilatancy_bound "
-                   "bm_air_bound_share").split()
+                   "bm_air_bound_share axial_strain_rate dt_s particle_step_min_s").split()
 RUN_COORDS = {
     "method": ("1", "stress path (" + "|".join(registry.PATHS) + ")"),
     "contact": ("1", "contact law (" + "|".join(registry.CONTACTS) + ")"),

@@ -61,9 +61,6 @@ def mean_ci(values, confidence: float = DEFAULT_CONFIDENCE) -> dict:
             "ci_high": mean + half}
 
 
-VERDICTS = ("consistent", "differs", "unresolved")
-
-
 def verdict(ci_low: float, ci_high: float, paper, relation: str = "=",
             effect: float | None = None) -> str:
     """How an interval [ci_low, ci_high] of ours compares with the paper's value.

@@ -316,7 +316,7 @@ properties:
         additionalProperties: false
         minProperties: 1
         description: >
-          The stability stress test (demtriax/bench.py): each list is a sweep of one knob, every
+          The stability stress test (demtriax/bench/stability.py): each list is a sweep of one knob, every
           other setting at the study's value; every run of the study is sheared with each value
           (every BM run for bm_dilatancy_rates) unless `runs` names the runs of that sweep.
         properties:
@@ -413,7 +413,7 @@ properties:
         additionalProperties: false
         required: [reference, cases]
         description: >
-          Run time against error (configs/bench-accuracy.yaml, demtriax/bench_accuracy.py): every
+          Run time against error (configs/bench-accuracy.yaml, demtriax/bench/accuracy.py): every
           case runs the study's runs with its overrides on top of the study's settings, against
           a conservative reference. Overrides are dotted keys of the config, e.g.
           shear.strain_rate: 10; each case's config is validated like a study's.
