@@ -10,28 +10,33 @@ from demtriax.paths import LMPDIR, STYLES_SOURCE
 from run_files import frame, write_series
 
 
-def lammps_print(script: str, row: str, marker: str):
-    """(variable name -> expression, the row's variables in order, its title names): the
-    title is the `print '# ...'` of `script`, the row the `print` of `row` whose text
-    starts with the variable `marker`."""
-    text = (LMPDIR / script).read_text().replace("&\n", " ")
-    exprs = dict(re.findall(r"^variable (\w+) equal (\S+)", text, re.M))
-    t = re.search(r"print '# ([^']*)' file", text)
-    assert t, f"no title print in {script}"
-    rows = (LMPDIR / row).read_text()
-    m = re.search(r"print [\"']?(\$\{%s\}[^\"']*)[\"']? append" % marker, rows)
-    assert m, f"no row print in {row}"
-    used = re.findall(r"\$\{(\w+)\}", m.group(1))
-    return exprs, used, t.group(1).split()
+@pytest.mark.parametrize("columns, prefix, file_var", [
+    (series.COLUMNS, "s", "series"), (series.CRUSH_COLUMNS, "c", "crush_series")])
+def test_the_lammps_input_is_generated_from_the_contract(columns, prefix, file_var):
+    defs, row = series.lammps_snippets(columns, prefix, file_var)
+    exprs = dict(re.findall(r"^variable (\w+) equal (\S+)$", defs, re.M))
+    assert list(exprs) == [f"{prefix}_{n}" for n in columns]
+    assert list(exprs.values()) == [c[0] for c in columns.values()]
+    title = re.search(r"print '# ([^']*)' file \$\{%s\}" % file_var, defs)
+    assert title and title.group(1).split() == list(columns)
+    printed = re.fullmatch(r'print "([^"]*)" append \$\{%s\} screen no' % file_var,
+                           row.splitlines()[-1])
+    assert printed and re.findall(r"\$\{(\w+)\}", printed.group(1)) == list(exprs)
 
 
-@pytest.mark.parametrize("script, marker, columns", [
-    ("shear_stage.lmp", "s_step", series.COLUMNS),
-    ("crush_stage.lmp", "c_step", series.CRUSH_COLUMNS)])
-def test_the_lammps_scripts_write_the_contract(script, marker, columns):
-    exprs, used, title = lammps_print(script, "shear_row.lmp", marker)
-    assert title == list(columns)
-    assert [exprs[v] for v in used] == [c[0] for c in columns.values()]
+def test_the_scripts_include_the_generated_input_and_define_no_column(tmp_path):
+    """The contract is written once: no LAMMPS script spells a series variable itself."""
+    made = series.write_lammps_snippets(tmp_path / "work", crushing=True)
+    assert sorted(made) == ["crush_series_define", "crush_series_row", "series_define",
+                            "series_row"]
+    assert all((tmp_path / "work" / f"{k}.lmp").is_file() for k in made)
+    stage = (LMPDIR / "shear_stage.lmp").read_text()
+    assert "include ${series_define}" in stage
+    assert "include ${crush_series_define}" in (LMPDIR / "crush_stage.lmp").read_text()
+    row = (LMPDIR / "shear_row.lmp").read_text()
+    assert "include ${series_row}" in row and "include ${crush_series_row}" in row
+    for script in LMPDIR.glob("*.lmp"):
+        assert not re.search(r"^variable [sc]_\w+ equal", script.read_text(), re.M), script.name
 
 
 def test_fix_triax_indices_are_the_fixs_own():

@@ -303,7 +303,7 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
 
     `s` is the run's settings (demtriax.stages.shear_settings), `prep` the record of its
     preparation (the sample's sizes and the prepared state); the run's series and
-    checkpoints go to `workdir`.
+    checkpoints go to `workdir`, and the input that writes its series is generated there.
     """
     run, sh = s["run"], s["shear"]
     g = run["shear_modulus"]
@@ -360,6 +360,8 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
         variables.update(crushing.lammps_values(s["crushing"]))
         variables["crush_series"] = str(workdir / "crush.txt")
         variables["crush_events"] = str(workdir / crushing.EVENTS_FILE)
+    # the input that writes the series, generated from their contract (demtriax.series)
+    variables.update(series.write_lammps_snippets(workdir, crush))
     return variables
 
 
@@ -397,6 +399,8 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         shutil.rmtree(workdir, ignore_errors=True)
         workdir.mkdir(parents=True)
         previous, checkpoint = None, None
+        # the series input that shear_variables generated there, again in the fresh folder
+        series.write_lammps_snippets(workdir, crush)
     past_wall = previous["wall_time_s"] if previous else 0.0
     past_cpu = previous["cpu_time_s"] if previous else 0.0
     write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall,
