@@ -68,6 +68,8 @@ def test_no_verdict_off_critical_state_or_without_a_paper_value():
     assert cmp.compare(rungs, None, "stress")["verdict"] == cmp.NOT_GIVEN
     one = cmp.compare({4200: [100.0]}, 100.0, "stress")
     assert one["verdict"] == "unresolved" and math.isnan(one["half"])
+    none = cmp.compare({4200: [math.nan]}, 100.0, "stress")      # a fit not determined
+    assert none["verdict"] == "unresolved" and math.isnan(none["centre"])
 
 
 def test_spread_scaling_is_constant_for_a_spread_falling_as_root_n():

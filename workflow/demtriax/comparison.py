@@ -117,6 +117,14 @@ def prediction_interval(rungs, n_paper: int = N_PAPER,
     """Where one realisation of our model at N = n_paper would fall (module docstring):
     centre, se, sd (at the largest N), sd_at_paper, dof, half, low, high, n_top, k_top,
     extrapolated (whether the centre is the line's) and the trend."""
+    if not any(_finite(v).size for v in dict(rungs).values()):
+        # no value at all (a fit not determined): nothing to predict
+        nan = math.nan
+        return {"centre": nan, "se": nan, "sd": nan, "sd_at_paper": nan, "dof": 0,
+                "half": nan, "low": nan, "high": nan, "n_top": 0, "k_top": 0,
+                "n_paper": int(n_paper), "extrapolated": False,
+                "trend": {"slope": nan, "slope_ci_low": nan, "slope_ci_high": nan,
+                          "resolved": False}}
     r = _rungs(rungs)
     n_top = max(r)
     top = r[n_top]
