@@ -16,7 +16,7 @@ in MPa, as in the paper.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -149,7 +149,7 @@ def _finish(fig, ctx, ref_loc="best"):
     locs = [ref_loc] * len(fig.axes) if isinstance(ref_loc, str) else list(ref_loc)
     for ax, loc in zip(fig.axes, locs):
         handles, labels = ax.get_legend_handles_labels()
-        refs = [h for h, lab in zip(handles, labels) if lab not in run_labels]
+        refs = list({lab: h for h, lab in zip(handles, labels) if lab not in run_labels}.values())
         for h, lab in zip(handles, labels):
             if lab in run_labels and lab not in seen:
                 seen.add(lab)
@@ -383,18 +383,51 @@ def fig_stress_ratio(ctx):
     return fig, []
 
 
+def _panels_by_path_and_g(ctx, idx) -> list[tuple[str, list[int]]]:
+    """Small multiples: the undrained runs one panel per G (larger first), then the drained
+    and the constant-p' runs a panel each, so that a panel's runs share a scale."""
+    ds = ctx.ds
+    method = [str(m) for m in ds["method"].values]
+    g = ds["shear_modulus"].values.astype(float)
+    undrained = [i for i in idx if method[i] in ("CV", "BM")]
+    panels = []
+    for gi in sorted({float(g[i]) for i in undrained}, reverse=True):
+        panels.append((f"undrained, G = {gi / 1e9:.3g} GPa",
+                       [i for i in undrained if math.isclose(g[i], gi, rel_tol=1e-9)]))
+    for name, title in (("drained", "drained"), ("constant_p", "constant p'")):
+        mine = [i for i in idx if method[i] == name]
+        if mine:
+            panels.append((title, mine))
+    return panels
+
+
 def fig_stresses(ctx):
+    from .reference import paper_run  # noqa: PLC0415
+
     idx = _main_runs(ctx, ("q", "p_eff"))
     ea = _strain_pct(ctx)
-    fig, (ax_p, ax_q) = _new_figure(2)
-    _plot_runs(ax_p, ctx, idx, ea, _values(ctx, "p_eff"), MPA, band="p_eff")
-    _plot_runs(ax_q, ctx, idx, ea, _values(ctx, "q"), MPA, band="q")
-    # log axes: the runs span 0.1 to 100 MPa (drained, 1.46 GPa and 29 GPa undrained)
-    ax_p.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]",
-             title="(a)", yscale="log")
-    ax_q.set(xlabel="axial strain ε_a [%]", ylabel="deviator stress q [MPa]", title="(b)",
-             yscale="log")
-    _finish(fig, ctx)
+    panels = _panels_by_path_and_g(ctx, idx)
+    ds = ctx.ds
+    fig = _figure(figsize=(3.1 * len(panels) + 0.7, 5.4), layout="constrained")
+    final = float(np.nanmax(ea))
+    for col, (title, mine) in enumerate(panels):
+        ax_p = fig.add_subplot(2, len(panels), col + 1)
+        ax_q = fig.add_subplot(2, len(panels), len(panels) + col + 1)
+        _plot_runs(ax_p, ctx, mine, ea, _values(ctx, "p_eff"), MPA, band="p_eff")
+        _plot_runs(ax_q, ctx, mine, ea, _values(ctx, "q"), MPA, band="q")
+        for i in mine:      # the paper's critical-state values (one realisation each)
+            run = paper_run(ctx.ref, str(ds["method"].values[i]), str(ds["contact"].values[i]),
+                            float(ds["shear_modulus"].values[i]))
+            for ax, key in ((ax_p, "p_cs_Pa"), (ax_q, "q_cs_Pa")):
+                if run and key in run:
+                    ax.plot([final], [float(run[key]) / MPA], marker="D", markersize=5,
+                            linestyle="none", markerfacecolor="none",
+                            color=ctx.styles[i]["color"], label="paper, at critical state")
+        ax_p.set(title=title, ylabel="p' [MPa]" if col == 0 else None)
+        ax_q.set(xlabel="axial strain ε_a [%]", ylabel="q [MPa]" if col == 0 else None)
+        for ax in (ax_p, ax_q):
+            ax.set_ylim(bottom=0)
+    _finish(fig, ctx, ref_loc="lower right")
     return fig, []
 
 
@@ -729,6 +762,10 @@ def axes_with_data(fig, labels) -> tuple[int, int]:
     return with_data, len(panels)
 
 
+BAND = (" Bands: the 95 % interval of the ensemble mean over the K replicate "
+        "samples (Student t); lines: the mean.")
+
+
 FIGURES: list[FigureSpec] = [
     FigureSpec("fig01", "1", "fig01_fluid_bulk_modulus", "Bulk modulus of the pore fluid",
                "K_f against the absolute fluid pressure P_a from Eq. 7 for degrees of saturation "
@@ -748,7 +785,10 @@ FIGURES: list[FigureSpec] = [
                "q/p' against axial strain, with the fitted critical-state M and the paper's 0.72.",
                "Macro-scale", fig_stress_ratio),
     FigureSpec("fig08", "8", "fig08_stresses", "Mean effective and deviator stress",
-               "(a) p' and (b) q against axial strain (log axes).", "Macro-scale", fig_stresses),
+               "p' (top) and q (bottom) against axial strain, one column per G of the "
+               "undrained runs and one each for the drained and constant-p' runs (linear axes, "
+               "each column its own scale), with the paper's p'_cs and q_cs (open diamonds, at "
+               "the final strain).", "Macro-scale", fig_stresses),
     FigureSpec("fig09", "9", "fig09_shear_modulus", "Shear-modulus degradation",
                "Secant shear modulus G_sec = (1/3) Δq/Δε_q against triaxial shear strain (log "
                "axes), with the paper's initial value.", "Macro-scale", fig_shear_modulus),
@@ -784,6 +824,12 @@ FIGURES: list[FigureSpec] = [
                "against the angle from the axial direction (up), at the distribution strains "
                "(not a figure of the paper).", "Micro-scale", fig_contact_normals),
 ]
+
+
+# the figures that shade each run's band (_plot_runs with band=...): their captions say
+# what the band is
+_BANDED = ("fig05", "fig08", "fig10", "fig12", "fig13", "fig14", "figS2")
+FIGURES = [replace(f, caption=f.caption + BAND) if f.key in _BANDED else f for f in FIGURES]
 
 
 def build(spec: FigureSpec, ctx: Context):
