@@ -143,24 +143,29 @@ def _legend(ax, n, **kw):
 
 def _finish(fig, ctx, ref_loc="best"):
     """Legends: the runs once, below the panels; the reference lines (paper values, fits)
-    inside the panel that draws them (at ``ref_loc``, one for all panels or one each)."""
+    inside the panel that draws them (at ``ref_loc``, one for all panels or one each), or,
+    with ``ref_loc="outside"``, below the panels after the runs (out of the data)."""
     run_labels = set(ctx.labels)
-    runs, seen = [], set()
+    runs, seen, outside = [], set(), {}
     locs = [ref_loc] * len(fig.axes) if isinstance(ref_loc, str) else list(ref_loc)
     for ax, loc in zip(fig.axes, locs):
         handles, labels = ax.get_legend_handles_labels()
-        refs = list({lab: h for h, lab in zip(handles, labels) if lab not in run_labels}.values())
+        refs = {lab: h for h, lab in zip(handles, labels) if lab not in run_labels}
         for h, lab in zip(handles, labels):
             if lab in run_labels and lab not in seen:
                 seen.add(lab)
                 runs.append(h)
-        if refs:
-            ax.legend(handles=refs, loc=loc, frameon=False)
-    if runs:
-        ncol = min(len(runs), 4 if fig.get_figwidth() > 6 else 3)
-        rows = -(-len(runs) // ncol)
+        if refs and loc == "outside":
+            outside.update(refs)
+        elif refs:
+            ax.legend(handles=list(refs.values()), loc=loc, frameon=False)
+    below = runs + list(outside.values())
+    if below:
+        ncol = min(len(below), 4 if fig.get_figwidth() > 6 else (2 if outside else 3))
+        rows = -(-len(below) // ncol)
         fig.set_figheight(fig.get_figheight() + 0.17 * rows + 0.1)
-        fig.legend(handles=runs, loc="outside lower center", ncol=ncol, frameon=False)
+        fig.legend(handles=below, labels=[h.get_label() for h in below],
+                   loc="outside lower center", ncol=ncol, frameon=False)
     return fig
 
 
@@ -316,7 +321,7 @@ def fig_crushing(ctx):
         ax.plot([15.0], [float(lab) / MPA], marker="*", markersize=11, color="0.45",
                 linestyle="none", label="laboratory, Kuwano (1999), 400 kPa, 15 % (not DEM)")
     ax.set(xlabel="axial strain ε_a [%]", ylabel="mean effective stress p' [MPa]")
-    _finish(fig, ctx, ref_loc="center right")
+    _finish(fig, ctx, ref_loc="outside")
     return fig, notes
 
 
@@ -708,13 +713,21 @@ def fig_contact_normals(ctx):
     from .distributions import NORMAL_EDGES_DEG, normal_density  # noqa: PLC0415
 
     panels = _strain_panels(strains)
-    fig = _figure(figsize=(3.4 * len(panels) + 0.7, 3.6), layout="constrained")
-    axes = [fig.add_subplot(1, len(panels), k + 1, projection="polar")
-            for k in range(len(panels))]
+    # one column per kind of run (stress path), one row per strain: a few roses a panel
+    method = [str(m) for m in ctx.ds["method"].values]
+    kinds = [m for m in registry.PATHS if any(method[i] == m for i in idx)
+             and any(method[i] == m for k in panels for i, _ in _with_counts(counts, idx, k))]
+    if not kinds:
+        raise Skip("no run has contact-normal counts at a distribution strain")
+    fig = _figure(figsize=(2.9 * len(kinds) + 0.7, 3.0 * len(panels) + 0.4),
+                  layout="constrained")
+    cells = [(fig.add_subplot(len(panels), len(kinds), r * len(kinds) + c + 1,
+                              projection="polar"), k, kind)
+             for r, k in enumerate(panels) for c, kind in enumerate(kinds)]
     theta = np.radians(NORMAL_EDGES_DEG)
     drawn = 0
-    for ax, k in zip(axes, panels):
-        for i, c in _with_counts(counts, idx, k):
+    for ax, k, kind in cells:
+        for i, c in ((i, c) for i, c in _with_counts(counts, idx, k) if method[i] == kind):
             drawn += 1
             e = normal_density(c)
             # a step per bin, mirrored into the four quadrants (θ from the axial direction,
@@ -727,11 +740,11 @@ def fig_contact_normals(ctx):
                     **ctx.styles[i])
         ax.plot(np.linspace(0, 2 * np.pi, 181), np.ones(181), label="isotropic", **_PAPER)
         ax.set_theta_zero_location("N")
-        ax.set_title(f"ε_a = {100 * strains[k]:g} %")
+        ax.set_title(f"{registry.path(kind).label}, ε_a = {100 * strains[k]:g} %")
         ax.set_rlabel_position(22.5)
     if not drawn:
         raise Skip("no run has contact-normal counts at a distribution strain")
-    _finish(fig, ctx)
+    _finish(fig, ctx, ref_loc="outside")
     return fig, ["density of contact normals per unit solid angle, relative to an isotropic "
                  "packing (1 = isotropic), the axial direction up; pooled over the replicates"]
 
@@ -821,8 +834,9 @@ FIGURES: list[FigureSpec] = [
                "figure of the paper).", "Micro-scale", fig_overlap_distribution),
     FigureSpec("figS4", "S4", "figS4_contact_normals", "Contact-normal distribution",
                "Rose of the contact normals' density per unit solid angle relative to isotropic, "
-               "against the angle from the axial direction (up), at the distribution strains "
-               "(not a figure of the paper).", "Micro-scale", fig_contact_normals),
+               "against the angle from the axial direction (up), one panel per kind of run "
+               "(columns) and distribution strain (rows; not a figure of the paper).",
+               "Micro-scale", fig_contact_normals),
 ]
 
 
