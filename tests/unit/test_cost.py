@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from demtriax import cost, resources, study
+from demtriax import cost, resources, study, timestep
 from demtriax.paths import REPO
 
 
@@ -119,7 +119,6 @@ def test_the_model_against_measured_runs():
     """The expected p'(eps) and the particle step, against runs of the smoke scene measured
     on the 2-core reference machine (steps to 25 %: CV 29 GPa 63,625; CV 1.46 GPa 51,431;
     BM 29 GPa 69,129; drained 150 kPa 310,242 at I = 9e-4, safety 0.7)."""
-    from demtriax import registry
     from demtriax.study import run_timestep
 
     cfg = study.load_config(REPO / "configs" / "smoke.yaml")
@@ -132,7 +131,7 @@ def test_the_model_against_measured_runs():
         dt_r = run_timestep(cfg, d_min, run["shear_modulus"], fraction=1.0)
         steps = cost.shear_steps(cfg["shear"], 2675.0, run, dt_r, d50, run["shear_modulus"])[0]
         assert 0.7 < steps / measured < 1.4, (rid, steps, measured)
-    assert registry.rate_limits(cfg) == (5.0, 1000.0)
+    assert timestep.rate_limits(cfg["shear"]) == (5.0, 1000.0)
 
 
 # preparations measured on the 2-core reference machine at the paper's grading

@@ -99,3 +99,17 @@ def test_full_scale_step_count_matches_physics_note():
     n = steps_for_strain(0.25, 1.0, dt)
     assert n == math.ceil(0.25 / dt)
     assert round(n / 1e7, 1) == 2.4
+
+
+def test_the_rate_law_fixed_or_holding_the_inertial_number_within_its_limits():
+    from demtriax.timestep import rate_limits, shear_rate
+
+    fixed = {"strain_rate": 1.0, "inertial_number": None, "max_strain_rate": None}
+    assert rate_limits(fixed) == (1.0, 1.0)
+    assert shear_rate(fixed, 2650.0, 5e-4, 1.5e5) == 1.0
+    held = {"strain_rate": 1.0, "inertial_number": 1e-4, "max_strain_rate": 50.0}
+    p = np.array([1.0e3, 1.5e5, 1.0e10])
+    want = np.clip(1e-4 * np.sqrt(p / 2650.0) / 5e-4, 1.0, 50.0)   # I sqrt(p'/rho)/d50
+    np.testing.assert_allclose(shear_rate(held, 2650.0, 5e-4, p), want, rtol=1e-15)
+    assert want[0] == 1.0 and want[-1] == 50.0 and 1.0 < want[1] < 50.0
+    assert rate_limits({**held, "max_strain_rate": None}) == (1.0, 100.0)

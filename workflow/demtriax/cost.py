@@ -8,7 +8,7 @@ every run and preparation once per replicate (sample.replicates).
 
 rate and dt follow the run's modes (physics.md section 7):
 - a fixed rate is shear.strain_rate; with shear.inertial_number I the rate is
-  I sqrt(p'/rho)/d50 within its limits (demtriax.registry.rate_limits);
+  I sqrt(p'/rho)/d50 within its limits (demtriax.timestep.shear_rate, the rate law);
 - a Rayleigh step is f dt_R for the PSD's smallest particle (a crushing run's fines)
   and the run's G; a stiffness step is safety x the smallest particle step
   sqrt(m/K), which for Hertz contacts scales as dt_R (p'/G)^(-1/6):
@@ -41,7 +41,7 @@ import numpy as np
 from . import registry
 from .preparation import preload_ratio
 from .study import run_shear, run_timestep, sample_psd
-from .timestep import steps_for_strain
+from .timestep import shear_rate, steps_for_strain
 
 PARALLEL_EFFICIENCY = 0.85
 # a drained or constant-p' run's consolidation from its preparation to its own stress,
@@ -136,11 +136,7 @@ def shear_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: fl
     eps = np.linspace(0.0, sh["final_strain"], STRAIN_POINTS + 1)
     mid = 0.5 * (eps[1:] + eps[:-1])
     p = expected_p(run, mid)
-    lo, hi = registry.rate_limits({"shear": sh})
-    if sh["inertial_number"] is None:
-        rate = np.full_like(mid, lo)
-    else:
-        rate = np.clip(sh["inertial_number"] * np.sqrt(p / density) / d50, lo, hi)
+    rate = shear_rate(sh, density, d50, p)
     if sh["timestep"] == "stiffness":
         dt = np.minimum(sh["timestep_max_fraction"] * dt_rayleigh,
                         sh["timestep_safety"] * PARTICLE_STEP_FACTOR * dt_rayleigh

@@ -134,7 +134,9 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
     p = path(run["method"])
     sh = cfg["shear"]
     rate = scene["strain_rate"]
-    lo, hi = rate_limits(cfg)
+    from .timestep import rate_limits  # noqa: PLC0415
+
+    lo, hi = rate_limits(sh)
     words = ["path", p.fix_path]
     if sh["inertial_number"] is None:
         words += _words(("erate", float(rate)))
@@ -150,30 +152,6 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
     words += ["stiffness", repr(float(run["shear_modulus"])),
               repr(float(cfg["material"]["poisson_ratio"]))]
     return words + (p.keywords(cfg, run, scene) if p.keywords else [])
-
-
-def start_rate(cfg: dict, d50: float, p_eff: float) -> float:
-    """The axial rate a shear run starts at [1/s], from a state at p' [Pa]: strain_rate,
-    or with inertial_number the rate that holds it there (within the rate limits)."""
-    from .timestep import rate_for_inertial_number  # noqa: PLC0415
-
-    lo, hi = rate_limits(cfg)
-    i_num = cfg["shear"]["inertial_number"]
-    if i_num is None:
-        return lo
-    rate = rate_for_inertial_number(i_num, d50, cfg["material"]["density"], p_eff)
-    return min(max(rate, lo), hi)
-
-
-def rate_limits(cfg: dict) -> tuple[float, float]:
-    """The lowest and highest axial rate of a shear run [1/s]: strain_rate alone for a
-    fixed rate; strain_rate and max_strain_rate (null: 100 x) with inertial_number (their
-    order is checked once, when the config loads: demtriax.study)."""
-    sh = cfg["shear"]
-    lo = float(sh["strain_rate"])
-    if sh["inertial_number"] is None:
-        return lo, lo
-    return lo, float(sh["max_strain_rate"] or 100.0 * lo)
 
 
 def pair_words(law: str, cfg: dict) -> list[str]:

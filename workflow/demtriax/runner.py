@@ -32,7 +32,7 @@ from .preparation import preload_ratio
 from .psd import grading_stats
 from .sample import make_loose_sample, write_lammps_data
 from .study import r_min, run_timestep, sample_psd
-from .timestep import steps_for_strain
+from .timestep import shear_rate, steps_for_strain
 
 
 class RunFailed(RuntimeError):
@@ -171,7 +171,8 @@ def stationary_vars(s: dict, sample: dict, sigma: float) -> dict:
     st, sh = s["preparation"], s["shear"]
     mass = s["material"]["density"] * sample["solid_volume"]
     # the shear's rate where it starts, at this stress (or the stated one)
-    rate = st["stationary_rate"] or registry.start_rate(s, sample["d50"], sigma)
+    rate = st["stationary_rate"] or shear_rate(s["shear"], s["material"]["density"],
+                                               sample["d50"], sigma)
     return {
         "sigma_iso": sigma,
         "tol": st["tolerance"],
@@ -335,7 +336,8 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
         "ckpt_outputs": max(1, round(sh["checkpoint_strain"] / sh["output_strain"])),
         # log lines: every thermo_strain at the starting rate and time step
         "thermo_every": steps_for_strain(
-            sh["thermo_strain"], registry.start_rate(s, prep["d50"], run["consolidation_stress"]),
+            sh["thermo_strain"], shear_rate(sh, s["material"]["density"], prep["d50"],
+                                            run["consolidation_stress"]),
             dt),
         "series": str(workdir / "series.txt"),
         "workdir": str(workdir),

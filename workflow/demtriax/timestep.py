@@ -109,6 +109,33 @@ def rate_for_inertial_number(inertial, d50, density, p_eff):
     return i * math.sqrt(p / rho) / d
 
 
+def rate_limits(shear: dict) -> tuple[float, float]:
+    """The lowest and highest axial rate of a shear run [1/s] from its `shear` settings:
+    strain_rate alone for a fixed rate; strain_rate and max_strain_rate (null: 100 x) with
+    inertial_number (their order is checked once, when the config loads: demtriax.study)."""
+    lo = float(shear["strain_rate"])
+    if shear["inertial_number"] is None:
+        return lo, lo
+    return lo, float(shear["max_strain_rate"] or 100.0 * lo)
+
+
+def shear_rate(shear: dict, density, d50, p_eff):
+    """The rate law of a shear run, in one place: the axial rate [1/s] at p' [Pa] (a number
+    or an array) for its `shear` settings: strain_rate when the rate is fixed; with
+    inertial_number I, the rate that holds I there, I sqrt(p'/rho)/d50, within
+    `rate_limits`.  The run itself follows it in fix triax (step_law.h, inertial_rate,
+    rate_change per update); the start rate, the stationarity scales and the cost model
+    take it from here."""
+    lo, hi = rate_limits(shear)
+    p = np.asarray(p_eff, dtype=float)
+    if shear["inertial_number"] is None:
+        out = np.full_like(p, lo)
+    else:
+        out = np.clip(float(shear["inertial_number"]) * np.sqrt(p / float(density))
+                      / float(d50), lo, hi)
+    return float(out) if out.ndim == 0 else out
+
+
 def steps_for_strain(strain: float, strain_rate: float, dt: float) -> int:
     """Number of time steps to reach ``strain`` [-] at ``strain_rate`` [1/s] with step ``dt`` [s].
 
