@@ -380,71 +380,96 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
     count and inputs was killed, it continues from its last checkpoint.  The outputs
     appear (atomically) only when the run has finished.
     """
-    run, sh = s["run"], s["shear"]
     prep = json.loads(Path(prep_json).read_text())
-    crush = bool(run["crushing"])
+    crush = bool(s["run"]["crushing"])
     workdir = Path(out_nc).with_suffix(".work")
-    series_path = workdir / "series.txt"
     variables = shear_variables(s, prep, prep_restart, plugin, workdir)
-    dt, rate = variables["dt"], sh["strain_rate"]
     ranks = int(ranks or s["lammps"]["ranks"])
-
     # the same run (settings, rank count and inputs) may continue from a checkpoint
     fingerprint = {"settings": digest(s), "ranks": ranks,   # (threads are in the settings)
                    "preparation_mtime": Path(prep_restart).stat().st_mtime_ns,
                    "plugin_mtime": Path(plugin).stat().st_mtime_ns}
+    previous, checkpoint = _work_folder(workdir, fingerprint, crush)
+    wall, cpu = _run_shear_lammps(s, variables, workdir, checkpoint, previous, fingerprint, log,
+                                  ranks, slurm)
+    consolidated = _consolidated(log, previous)
+    series.clean(workdir / "series.txt")
+    if crush:
+        series.clean(workdir / "crush.txt")
+    # the state the run starts shearing from: its preparation's, or its own consolidation's
+    start = consolidated or {"e": prep["e0"], "z": prep["Z0"], "steps": 0}
+    past = previous or {"wall_time_s": 0.0, "cpu_time_s": 0.0}
+    meta = run_metadata(s, prep, variables, sheared_line(log), start, log, ranks,
+                        wall_s=past["wall_time_s"] + wall, cpu_s=past["cpu_time_s"] + cpu,
+                        resumed=checkpoint is not None)
+    meta_path = Path(out_nc).with_suffix(".json")
+    write_json(meta_path, meta)
+    _write_run_outputs(s, workdir, meta_path, Path(out_nc), Path(out_series), crush)
+    return meta
+
+
+def _work_folder(workdir: Path, fingerprint: dict, crush: bool):
+    """(the record of an earlier attempt, its last checkpoint) of the same run, to continue
+    from; or (None, None) with `workdir` emptied for a fresh start.  The folder's stamp
+    (run.json) records the fingerprint and the time spent so far."""
     stamp = workdir / "run.json"
     previous = json.loads(stamp.read_text()) if stamp.exists() else None
     checkpoint = (_latest_checkpoint(workdir)
                   if previous and previous["fingerprint"] == fingerprint else None)
-    if checkpoint is None or not series_path.exists():
+    if checkpoint is None or not (workdir / "series.txt").exists():
         shutil.rmtree(workdir, ignore_errors=True)
         workdir.mkdir(parents=True)
         previous, checkpoint = None, None
         # the series input that shear_variables generated there, again in the fresh folder
         series.write_lammps_snippets(workdir, crush)
-    past_wall = previous["wall_time_s"] if previous else 0.0
-    past_cpu = previous["cpu_time_s"] if previous else 0.0
-    write_json(stamp, {"fingerprint": fingerprint, "wall_time_s": past_wall,
-                       "cpu_time_s": past_cpu,
+    write_json(stamp, {"fingerprint": fingerprint,
+                       "wall_time_s": previous["wall_time_s"] if previous else 0.0,
+                       "cpu_time_s": previous["cpu_time_s"] if previous else 0.0,
                        "consolidated": previous["consolidated"] if previous else None})
+    return previous, checkpoint
 
+
+def _run_shear_lammps(s, variables, workdir, checkpoint, previous, fingerprint, log, ranks,
+                      slurm) -> tuple[float, float]:
+    """shear.lmp from the start or from `checkpoint` (the series cut back to its step);
+    (wall, cpu) seconds.  A failure adds its time to the folder's stamp and is raised."""
     try:
         if checkpoint is None:
-            wall, cpu = run_lammps(LMPDIR / "shear.lmp", variables, log, s["lammps"], ranks,
-                                   slurm)
-        else:
-            ckpt, step = checkpoint
-            series.clean(series_path, up_to_step=step)
-            if crush:
-                series.clean(workdir / "crush.txt", up_to_step=step)
-                crushing.clean_events(workdir / crushing.EVENTS_FILE, up_to_step=step)
-            wall, cpu = run_lammps(LMPDIR / "shear.lmp",
-                                   {**variables, "restart": str(ckpt), "fresh": 0},
-                                   log, s["lammps"], ranks, slurm)
+            return run_lammps(LMPDIR / "shear.lmp", variables, log, s["lammps"], ranks, slurm)
+        ckpt, step = checkpoint
+        series.clean(workdir / "series.txt", up_to_step=step)
+        if s["run"]["crushing"]:
+            series.clean(workdir / "crush.txt", up_to_step=step)
+            crushing.clean_events(workdir / crushing.EVENTS_FILE, up_to_step=step)
+        return run_lammps(LMPDIR / "shear.lmp", {**variables, "restart": str(ckpt), "fresh": 0},
+                          log, s["lammps"], ranks, slurm)
     except RunFailed as exc:
-        write_json(stamp, {"fingerprint": fingerprint,
-                           "wall_time_s": past_wall + getattr(exc, "wall_time_s", 0.0),
-                           "cpu_time_s": past_cpu + getattr(exc, "cpu_time_s", 0.0),
-                           "consolidated": _consolidated(log, previous)})
+        past = previous or {"wall_time_s": 0.0, "cpu_time_s": 0.0}
+        write_json(workdir / "run.json", {
+            "fingerprint": fingerprint,
+            "wall_time_s": past["wall_time_s"] + getattr(exc, "wall_time_s", 0.0),
+            "cpu_time_s": past["cpu_time_s"] + getattr(exc, "cpu_time_s", 0.0),
+            "consolidated": _consolidated(log, previous)})
         raise
-    consolidated = _consolidated(log, previous)
-    series.clean(series_path)
-    if crush:
-        series.clean(workdir / "crush.txt")
-    done = sheared_line(log)
+
+
+def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, log: Path,
+                 ranks: int, wall_s: float, cpu_s: float, resumed: bool) -> dict:
+    """A finished run's record (its .json and the run file's attributes): what it is, the
+    state it started from, what it took, and its provenance."""
+    run, sh = s["run"], s["shear"]
+    crush = bool(run["crushing"])
     law = registry.contact(run["contact"])
-    # the state the run starts shearing from: its preparation's, or its own consolidation's
-    start = consolidated or {"e": prep["e0"], "z": prep["Z0"], "steps": 0}
     meta = {
         **{k: run[k] for k in ("run_id", "method", "contact", "shear_modulus",
                                "confining_stress", "crushing", "preparation")},
         "replicate": s["replicate"],
         "fix_triax_path": registry.path(run["method"]).fix_path,
         # the fixed rate, or with inertial_number the lowest rate (the series has the rate)
-        "strain_rate": rate, "inertial_number_target": sh["inertial_number"] or math.nan,
+        "strain_rate": sh["strain_rate"], "inertial_number_target": sh["inertial_number"] or math.nan,
         "timestep_mode": sh["timestep"], "d50": prep["d50"],
-        "density": s["material"]["density"], "timestep_s": dt, "n_steps": done["steps"],
+        "density": s["material"]["density"], "timestep_s": variables["dt"],
+        "n_steps": done["steps"],
         # the cost model's steps for the whole shear stage (docs/performance.md "Cost model")
         "n_steps_planned": cost.shear_steps(
             sh, s["material"]["density"], run,
@@ -462,12 +487,12 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
         "preparation_steps": int(prep["preparation_steps"]),
         "preparation_cpu_time_s": float(prep["cpu_time_s"]),
         "preload_ratio": float(prep.get("preload_ratio", 1.0)),
-        "wall_time_s": past_wall + wall, "cpu_time_s": past_cpu + cpu,
+        "wall_time_s": wall_s, "cpu_time_s": cpu_s,
         # beside the measured CPU time (docs/performance.md "Cost model")
         "predicted_cpu_time_s": cost.run_cpu_seconds(
             prep["n"], done["steps"] + int(start["steps"]), law.name,
             ranks * int(s["lammps"]["threads"])),
-        "resumed": int(checkpoint is not None),
+        "resumed": int(resumed),
         "seed": s["seed"], "settings_digest": digest(s),
         "lammps_version": lammps_version(log), "package_version": __version__,
         "git_commit": git_commit(), "study": s["study"], "final_strain": sh["final_strain"],
@@ -490,8 +515,16 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
             {k: variables[k] for k in variables
              if k.startswith("crush_") and k not in ("crush_series", "crush_events")},
             sort_keys=True)
-    meta_path = Path(out_nc).with_suffix(".json")
-    write_json(meta_path, meta)
+    return meta
+
+
+def _write_run_outputs(s: dict, workdir: Path, meta_path: Path, out_nc: Path,
+                       out_series: Path, crush: bool) -> None:
+    """The run file from the work folder's series, record and dumps (the contact
+    histograms of the distribution strains, whose dumps are then deleted unless kept); the
+    kept dumps and the series beside it; the work folder removed."""
+    sh = s["shear"]
+    series_path = workdir / "series.txt"
     dumps = workdir / "dumps"
     targets, dist = distributions.dump_targets(sh)
     snaps = distributions.snapshots(dumps, targets)
@@ -514,13 +547,12 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
             particles.unlink()
             contacts.unlink()
     if sh["dump_strains"]:
-        final_dumps = Path(out_nc).with_suffix(".dumps")
+        final_dumps = out_nc.with_suffix(".dumps")
         shutil.rmtree(final_dumps, ignore_errors=True)
         if dumps.is_dir():
             os.replace(dumps, final_dumps)
     os.replace(series_path, out_series)
     shutil.rmtree(workdir, ignore_errors=True)
-    return meta
 
 
 def _consolidated(log: Path, previous: dict | None) -> dict | None:
