@@ -286,6 +286,22 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     study_attrs = dict(study_attrs or {})
     if int(axial_grid_points) < 2:
         raise ValueError(f"axial_grid_points must be >= 2, got {axial_grid_points!r}")
+    files = _read_run_files(run_nc_paths)
+    order, reps, missing, unexpected = _run_order(files, expected_runs, replicates)
+    final_strain, grid = _strain_grid(files, final_strain, study_attrs, axial_grid_points)
+    out = _study_dataset(files, order, reps, grid, confidence)
+    out.attrs = {**_global_attrs(files, out, final_strain, int(axial_grid_points), confidence,
+                                 missing, unexpected),
+                 **_csl_attrs(out),
+                 **{key: attr_value(value) for key, value in study_attrs.items()}}
+    present = np.array([[(r, k) in files for k in reps] for r in order], dtype=bool)
+    _write_study(out, *_summaries(out, present), out_nc, out_csv, out_ensemble_csv)
+    return out
+
+
+def _read_run_files(run_nc_paths) -> dict:
+    """(run id, replicate) -> (path, the run file loaded); a run and replicate twice is an
+    error naming both files."""
     files: dict[tuple[str, int], tuple[Path, xr.Dataset]] = {}
     for path in map(Path, run_nc_paths):
         ds = load_run(path)
@@ -294,20 +310,30 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
             raise ValueError(f"run {key[0]!r} replicate {key[1]} appears in both "
                              f"{files[key][0]} and {path}")
         files[key] = (path, ds)
+    return files
+
+
+def _run_order(files: dict, expected_runs, replicates):
+    """(the runs in order, the replicates, the missing "run/r<k>", the runs not asked for)."""
     present = list(dict.fromkeys(r for r, _ in files))
     reps = (sorted(int(k) for k in replicates) if replicates is not None
             else sorted({k for _, k in files}) or [0])
-    if expected_runs is not None:
-        expected = [str(r) for r in expected_runs]
-        dup = sorted({r for r in expected if expected.count(r) > 1})
-        if dup:
-            raise ValueError(f"expected_runs lists run id(s) more than once: {', '.join(dup)}")
-        order = [r for r in expected if r in present] + [r for r in present if r not in expected]
-        missing = [f"{r}/r{k}" for r in expected for k in reps if (r, k) not in files]
-        unexpected = [r for r in present if r not in expected]
-    else:
-        order, unexpected = present, []
-        missing = [f"{r}/r{k}" for r in order for k in reps if (r, k) not in files]
+    if expected_runs is None:
+        return present, reps, [f"{r}/r{k}" for r in present for k in reps
+                               if (r, k) not in files], []
+    expected = [str(r) for r in expected_runs]
+    dup = sorted({r for r in expected if expected.count(r) > 1})
+    if dup:
+        raise ValueError(f"expected_runs lists run id(s) more than once: {', '.join(dup)}")
+    order = [r for r in expected if r in present] + [r for r in present if r not in expected]
+    missing = [f"{r}/r{k}" for r in expected for k in reps if (r, k) not in files]
+    return order, reps, missing, [r for r in present if r not in expected]
+
+
+def _strain_grid(files: dict, final_strain, study_attrs: dict, points: int):
+    """(final strain, the common axial-strain grid): regular to the final strain, with the
+    runs' small-strain outputs (log-spaced, below the first regular output: the secant
+    modulus at small strain, Fig. 9)."""
     if final_strain is None:
         final_strain = study_attrs.get("final_strain")
     if final_strain is None:
@@ -318,25 +344,26 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     final_strain = float(final_strain)
     if not (math.isfinite(final_strain) and final_strain > 0):
         raise ValueError(f"gather: final_strain must be > 0, got {final_strain!r}")
-    # the regular grid, and the runs' small-strain outputs (log-spaced, below the first
-    # regular output: the secant modulus at small strain, Fig. 9)
-    grid = np.union1d(np.linspace(0.0, final_strain, int(axial_grid_points)),
+    grid = np.union1d(np.linspace(0.0, final_strain, int(points)),
                       [e for _, ds in files.values() for e in small_strain_outputs(ds)
                        if 0.0 < e < final_strain])
+    return final_strain, grid
 
+
+def _each(files, order, reps, fn, dtype=float, fill=math.nan) -> np.ndarray:
+    """fn(run file) on (run, replicate); `fill` where a replicate's file is missing."""
+    out = np.full((len(order), len(reps)), fill, dtype=object if dtype is str else dtype)
+    for i, r in enumerate(order):
+        for j, k in enumerate(reps):
+            if (r, k) in files:
+                out[i, j] = fn(files[(r, k)][1])
+    return out.astype(str) if dtype is str else out
+
+
+def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
+    """study.nc's variables and coordinates (data contract), described (units, long names)."""
     n, nk = len(order), len(reps)
     first = {r: next(ds for (rid, _), (_, ds) in files.items() if rid == r) for r in order}
-    first_path = {r: next(p for (rid, _), (p, _) in files.items() if rid == r) for r in order}
-
-    def each(fn, dtype=float, fill=math.nan):
-        """fn(run file) on (run, replicate); `fill` where a replicate's file is missing."""
-        out = np.full((n, nk), fill, dtype=object if dtype is str else dtype)
-        for i, r in enumerate(order):
-            for j, k in enumerate(reps):
-                if (r, k) in files:
-                    out[i, j] = fn(files[(r, k)][1])
-        return out.astype(str) if dtype is str else out
-
     names = (*STUDY_SERIES, *OPTIONAL_SERIES)
     data = {name: np.full((n, nk, grid.size), np.nan) for name in names}
     for i, r in enumerate(order):
@@ -358,42 +385,9 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         "confining_stress": ("run", coord("confining_stress")),
         "crushing": ("run", coord("crushing", np.int8)),
     }
-    dims2 = ("run", "replicate")
     data_vars = {name: (("run", "replicate", "axial_strain"), data[name]) for name in names}
-    for name in MEASURES:         # (floats: NaN where a replicate's run is missing)
-        data_vars[name] = (dims2, each(lambda ds, name=name: ds.attrs[name]))
-    for key, (name, _, _) in RUN_RECORD.items():
-        data_vars[name] = (dims2, each(lambda ds, key=key: ds.attrs.get(key, math.nan)))
-    data_vars[AT_COMPARE[0]] = (dims2, each(
-        lambda ds: _at_strain(ds, "p_eff", pairs.COMPARE_STRAIN)))
-    seeds = np.full(nk, -1, dtype=np.int64)
-    for (_, k), (_, ds) in files.items():
-        if "seed" in ds.attrs:
-            seeds[reps.index(k)] = int(ds.attrs["seed"])
-    data_vars["seed"] = ("replicate", seeds)
-    for name in RUN_PROVENANCE:
-        if all(name in ds.attrs for _, ds in files.values()):
-            data_vars[name] = (dims2, each(lambda ds, name=name: str(ds.attrs[name]), str, ""))
-    psds = {r: _psd_of(first[r], first_path[r]) for r in order}
-    if any(v is not None for v in psds.values()):
-        n_pt = max(v[0].size for v in psds.values() if v is not None)
-        n_st = max(v[3].size for v in psds.values() if v is not None)
-        diam, stage = np.full((n, nk, n_pt), np.nan), np.full((n, nk, n_st), np.nan)
-        passing = np.full((n, nk, n_st, n_pt), np.nan)
-        by_mass = np.full((n, nk, n_st, n_pt), np.nan)
-        for i, r in enumerate(order):
-            for j, k in enumerate(reps):
-                psd = _psd_of(files[(r, k)][1], files[(r, k)][0]) if (r, k) in files else None
-                if psd is not None:
-                    d, pp, pm, st = psd
-                    diam[i, j, :d.size], stage[i, j, :st.size] = d, st
-                    passing[i, j, :st.size, :d.size] = pp
-                    by_mass[i, j, :st.size, :d.size] = pm
-        data_vars["psd_diameter"] = (("run", "replicate", "psd_point"), diam)
-        data_vars["psd_passing"] = (("run", "replicate", "psd_stage", "psd_point"), passing)
-        data_vars["psd_passing_mass"] = (("run", "replicate", "psd_stage", "psd_point"),
-                                         by_mass)
-        data_vars["psd_stage_strain"] = (("run", "replicate", "psd_stage"), stage)
+    data_vars.update(_run_scalars(files, order, reps))
+    data_vars.update(_psd_vars(files, order, reps, first))
     dist_vars, dist_coords = _distributions(files, order, reps)
     data_vars.update(dist_vars)
     coords.update(dist_coords)
@@ -401,25 +395,88 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     for name in ENSEMBLE:
         data_vars.update(_ensemble_vars(np.asarray(data_vars[name][1], dtype=float), name,
                                         "run", confidence))
-    # paired ratios, per replicate, then summarised
+    pair_vars, pair_coords = _pair_vars(data_vars, coords, order, nk, confidence)
+    data_vars.update(pair_vars)
+    coords.update(pair_coords)
+    out = xr.Dataset(data_vars, coords=coords)
+    _describe(out, names)
+    return out
+
+
+def _run_scalars(files, order, reps) -> dict:
+    """The per-run measures, record and provenance on (run, replicate), and the seeds."""
+    dims2 = ("run", "replicate")
+    out = {}
+    for name in MEASURES:         # (floats: NaN where a replicate's run is missing)
+        out[name] = (dims2, _each(files, order, reps, lambda ds, name=name: ds.attrs[name]))
+    for key, (name, _, _) in RUN_RECORD.items():
+        out[name] = (dims2, _each(files, order, reps,
+                                  lambda ds, key=key: ds.attrs.get(key, math.nan)))
+    out[AT_COMPARE[0]] = (dims2, _each(files, order, reps,
+                                       lambda ds: _at_strain(ds, "p_eff", pairs.COMPARE_STRAIN)))
+    seeds = np.full(len(reps), -1, dtype=np.int64)
+    for (_, k), (_, ds) in files.items():
+        if "seed" in ds.attrs:
+            seeds[reps.index(k)] = int(ds.attrs["seed"])
+    out["seed"] = ("replicate", seeds)
+    for name in RUN_PROVENANCE:
+        if all(name in ds.attrs for _, ds in files.values()):
+            out[name] = (dims2, _each(files, order, reps,
+                                      lambda ds, name=name: str(ds.attrs[name]), str, ""))
+    return out
+
+
+def _psd_vars(files, order, reps, first) -> dict:
+    """The crushing runs' particle-size distributions (none without a crushing run)."""
+    psds = {r: _psd_of(first[r], next(p for (rid, _), (p, _) in files.items() if rid == r))
+            for r in order}
+    if all(v is None for v in psds.values()):
+        return {}
+    n, nk = len(order), len(reps)
+    n_pt = max(v[0].size for v in psds.values() if v is not None)
+    n_st = max(v[3].size for v in psds.values() if v is not None)
+    diam, stage = np.full((n, nk, n_pt), np.nan), np.full((n, nk, n_st), np.nan)
+    passing = np.full((n, nk, n_st, n_pt), np.nan)
+    by_mass = np.full((n, nk, n_st, n_pt), np.nan)
+    for i, r in enumerate(order):
+        for j, k in enumerate(reps):
+            psd = _psd_of(files[(r, k)][1], files[(r, k)][0]) if (r, k) in files else None
+            if psd is not None:
+                d, pp, pm, st = psd
+                diam[i, j, :d.size], stage[i, j, :st.size] = d, st
+                passing[i, j, :st.size, :d.size] = pp
+                by_mass[i, j, :st.size, :d.size] = pm
+    return {"psd_diameter": (("run", "replicate", "psd_point"), diam),
+            "psd_passing": (("run", "replicate", "psd_stage", "psd_point"), passing),
+            "psd_passing_mass": (("run", "replicate", "psd_stage", "psd_point"), by_mass),
+            "psd_stage_strain": (("run", "replicate", "psd_stage"), stage)}
+
+
+def _pair_vars(data_vars, coords, order, nk, confidence):
+    """The paired ratios, per replicate (the two runs share its sample), then summarised:
+    (variables, coordinates on `pair`)."""
     found = pairs.find({r: {"method": coords["method"][1][i], "contact": coords["contact"][1][i],
                             "shear_modulus": coords["shear_modulus"][1][i],
                             "crushing": int(coords["crushing"][1][i])}
                         for i, r in enumerate(order)})
-    coords["pair"] = ("pair", np.array([pairs.pair_id(*p) for p in found], dtype=str))
-    coords["pair_kind"] = ("pair", np.array([p[0] for p in found], dtype=str))
-    coords["numerator"] = ("pair", np.array([p[1] for p in found], dtype=str))
-    coords["denominator"] = ("pair", np.array([p[2] for p in found], dtype=str))
+    pc = {"pair": ("pair", np.array([pairs.pair_id(*p) for p in found], dtype=str)),
+          "pair_kind": ("pair", np.array([p[0] for p in found], dtype=str)),
+          "numerator": ("pair", np.array([p[1] for p in found], dtype=str)),
+          "denominator": ("pair", np.array([p[2] for p in found], dtype=str))}
+    out = {}
     for q in pairs.QUANTITIES:
         values = np.asarray(data_vars[q][1], dtype=float)
         ratio = np.full((len(found), nk), np.nan)
         for m, (_, num, den) in enumerate(found):
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio[m] = values[order.index(num)] / values[order.index(den)]
-        data_vars[f"ratio_{q}"] = (("pair", "replicate"), ratio)
-        data_vars.update(_ensemble_vars(ratio, f"ratio_{q}", "pair", confidence))
-    out = xr.Dataset(data_vars, coords=coords)
+        out[f"ratio_{q}"] = (("pair", "replicate"), ratio)
+        out.update(_ensemble_vars(ratio, f"ratio_{q}", "pair", confidence))
+    return out, pc
 
+
+def _describe(out: xr.Dataset, names) -> None:
+    """Units and long names of every variable (UDUNITS-2 spelling), the CF flags."""
     out["axial_strain"].attrs.update(
         units="1", long_name="axial strain (logarithmic, compression positive), common grid")
     out["run"].attrs.update(units="1", long_name="run id")
@@ -470,16 +527,19 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
             out[name].attrs.update(flag_values=np.array([0, 1], dtype=out[name].dtype),
                                    flag_meanings=meanings)
 
+
+def _global_attrs(files, out, final_strain, points, confidence, missing, unexpected) -> dict:
+    """study.nc's global attributes: CF, provenance, what is missing."""
     def prov(key):
         return _unique(ds.attrs.get(key, "unknown") for _, ds in files.values())
 
-    attrs = {
+    n, nk, grid = out.sizes["run"], out.sizes["replicate"], out["axial_strain"].values
+    return {
         "title": "DEM undrained triaxial parameter study",
         "Conventions": CONVENTIONS,
         "history": f"{now()} demtriax.gather {__version__}: {len(files)} run file(s) of "
-                   f"{n} run(s) x {nk} replicate(s) on a {int(axial_grid_points)}-point "
-                   f"axial-strain grid and {grid.size - int(axial_grid_points)} small-strain "
-                   "points",
+                   f"{n} run(s) x {nk} replicate(s) on a {points}-point "
+                   f"axial-strain grid and {grid.size - points} small-strain points",
         "source": f"LAMMPS {prov('lammps_version')} with the demtriax styles (DEM, periodic "
                   "cell of spheres)",
         "references": REFERENCES,
@@ -491,7 +551,7 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         "creation_time": now(),
         "created_by": f"demtriax.gather {__version__}",
         "final_strain": final_strain,
-        "axial_grid_points": int(axial_grid_points),
+        "axial_grid_points": points,
         "n_runs": n,
         "n_replicates": nk,
         "confidence": float(confidence),
@@ -504,18 +564,20 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         "interpolation": "linear in axial strain; NaN outside each run's strain range "
                          "(no extrapolation)",
     }
-    attrs.update(_csl_attrs(out))
-    for key, value in study_attrs.items():
-        attrs[key] = attr_value(value)
-    out.attrs = attrs
 
+
+def _summaries(out: xr.Dataset, present: np.ndarray) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(cs_summary: a row per run and replicate whose file was there; ensemble_summary: a
+    row per run)."""
+    order = [str(r) for r in out["run"].values]
+    reps = [int(k) for k in out["replicate"].values]
     rows = []
     for i, r in enumerate(order):
         for j, k in enumerate(reps):
-            if (r, k) not in files:
+            if not present[i, j]:
                 continue
-            row = {"run": r, "replicate": k, "seed": int(seeds[j]),
-                   **{c: coords[c][1][i] for c in ("method", "contact", "shear_modulus",
+            row = {"run": r, "replicate": k, "seed": int(out["seed"].values[j]),
+                   **{c: out[c].values[i] for c in ("method", "contact", "shear_modulus",
                                                     "confining_stress")}}
             for c in ("e0", "Z0", "consolidation_steps", "p_cs", "q_cs", "M_cs", "e_cs",
                       "cs_reached", "strain_end", "stopped_at_cs"):
@@ -524,15 +586,19 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
             rows.append(row)
     summary = pd.DataFrame(rows, columns=CS_SUMMARY_COLUMNS)
     ensemble = pd.DataFrame({
-        "run": order, **{c: coords[c][1] for c in ("method", "contact", "shear_modulus",
-                                                   "confining_stress", "crushing")},
+        "run": order, **{c: out[c].values for c in ("method", "contact", "shear_modulus",
+                                                    "confining_stress", "crushing")},
         **{f"{q}_{s}": out[f"{q}_{s}"].values for q in ("p_cs", "q_cs", "M_cs", "e_cs", "e0",
                                                          "Z0", "G_sec_initial")
            for s in STAT_SUFFIXES}})
-    # counts as integers (FILL_COUNT where absent); the returned dataset keeps NaN there
+    return summary, ensemble
+
+
+def _write_study(out, summary, ensemble, out_nc, out_csv, out_ensemble_csv) -> None:
+    """study.nc (counts as integers, FILL_COUNT where absent; every numeric variable
+    deflated, losslessly) and the summaries, atomically: all or none."""
     encoding = {name: {"dtype": "int32", "_FillValue": FILL_COUNT}
                 for name in (*COUNT_SERIES, *COUNT_SCALARS, *DIST_COUNTS) if name in out}
-    # lossless deflate of every numeric variable (the series on the grid are most of the file)
     for name, var in out.data_vars.items():
         if var.dtype.kind in "biuf" and var.ndim > 0:
             encoding.setdefault(name, {}).update(zlib=True, complevel=4)
@@ -543,4 +609,3 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
             if out_ensemble_csv is not None:
                 with atomic_output(out_ensemble_csv) as tmp_e:
                     ensemble.to_csv(tmp_e, index=False)
-    return out
