@@ -474,10 +474,33 @@ def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Pat
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
-    import pandas as pd  # noqa: PLC0415
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    df = _case_table(cases, job_jsons)
+    order = [k for k in KNOBS if k in set(df.knob)]
+    df, summ = _margins(df, order)
+    written: list[Path] = []
+
+    def atomic(path: Path, write):
+        with atomic_output(path) as tmp:
+            write(tmp)
+        written.append(path)
+
+    atomic(out_dir / "stability.csv", lambda t: df.to_csv(t, index=False))
+    atomic(out_dir / "stability_summary.csv", lambda t: summ.to_csv(t, index=False))
+    for knob in order:
+        fig = _sweep_figure(knob, df, summ)
+        atomic(out_dir / f"stability_{knob}.png", lambda t: fig.savefig(t, format="png", dpi=130))
+        plt.close(fig)
+    atomic(out_dir / "index.md", lambda t: Path(t).write_text(_index_md(df, summ, order)))
+    return written
+
+
+def _case_table(cases: dict, job_jsons):
+    """A row per case: its knob, value and default, and its job's result."""
+    import pandas as pd  # noqa: PLC0415
+
     results = {}
     for p in job_jsons:
         r = json.loads(Path(p).read_text())
@@ -498,7 +521,15 @@ def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Pat
             df[col] = math.nan
     for col in ("cause", "cause_kind", "stage"):
         df[col] = df[col].fillna("") if col in df else ""
-    order = [k for k in KNOBS if k in set(df.knob)]
+    return df
+
+
+def _margins(df, order):
+    """(the cases sorted, with q at the end relative to the default's; a row per sweep and
+    run: the stability limits on each side of the default, the cause, the deviation of the
+    default from the sweep's reference)."""
+    import pandas as pd  # noqa: PLC0415
+
     df["knob_order"] = df.knob.map(order.index)
     df = df.sort_values(["knob_order", "run", "value"]).drop(columns="knob_order")
     df["q_end_rel_to_default"] = math.nan
@@ -531,79 +562,75 @@ def stability_report(cases: dict[str, dict], job_jsons: list[Path], out_dir: Pat
                     row["reference_value"] = float(ref.value.iloc[0])
                     row["q_end_dev_default_vs_reference"] = (q_def - q_ref) / q_ref
             summary.append(row)
-    summ = pd.DataFrame(summary)
-    written: list[Path] = []
+    return df, pd.DataFrame(summary)
 
-    def atomic(path: Path, write):
-        with atomic_output(path) as tmp:
-            write(tmp)
-        written.append(path)
 
-    atomic(out_dir / "stability.csv", lambda t: df.to_csv(t, index=False))
-    atomic(out_dir / "stability_summary.csv", lambda t: summ.to_csv(t, index=False))
+_MARKERS = {"overlap": "X", "kinetic energy": "s", "servo": "^", "not stationary": "v",
+            "non-finite stress": "D", "lost atoms": "P", "other": "*"}
 
-    markers = {"overlap": "X", "kinetic energy": "s", "servo": "^", "not stationary": "v",
-               "non-finite stress": "D", "lost atoms": "P", "other": "*"}
-    for knob in order:
-        spec = KNOBS[knob]
-        sub = df[df.knob == knob]
-        groups = list(sub.groupby("run", sort=True))
-        fig, (ax, ax2) = plt.subplots(
-            2, 1, sharex=True, figsize=(8.5, 3.4 + 0.45 * len(groups)),
-            gridspec_kw={"height_ratios": [0.6 + 0.45 * len(groups), 2.2]})
-        seen = set()
-        for k, (rid, grp) in enumerate(groups):
-            ok, bad = grp[grp.stable], grp[~grp.stable]
-            ax.scatter(ok.value, [k] * len(ok), marker="o", color="tab:green",
-                       label=None if "stable" in seen else "stable")
-            seen.add("stable")
-            for kind, b in bad.groupby("cause_kind"):
-                lab = f"stopped: {kind}"
-                ax.scatter(b.value, [k] * len(b), marker=markers.get(kind, "*"), color="tab:red",
-                           s=60, label=None if lab in seen else lab)
-                seen.add(lab)
-            ax.plot([grp.default.iloc[0]] * 2, [k - 0.35, k + 0.35], color="k", lw=1.5,
-                    label=None if "default" in seen else "default of the run")
-            seen.add("default")
-            srow = summ[(summ.knob == knob) & (summ.run == rid)].iloc[0]
-            at = srow.first_unstable if not math.isnan(srow.first_unstable) else (
-                srow.tested_max if spec.worse == "larger" else srow.tested_min)
-            edge = "center" if not math.isnan(srow.first_unstable) else (
-                "right" if spec.worse == "larger" else "left")
-            ax.annotate(f"margin {_margin_text(srow)}", (at, k), xytext=(0, 9),
-                        textcoords="offset points", ha=edge, fontsize=7)
-            # the lower panel: what a stable case still shows
-            if spec.numerical:
-                y = 1.0 + ok.q_end_rel_to_default
-            else:
-                y = ok.overlap_max_series
-            ax2.plot(ok.value, y, marker="o", ms=4, lw=1, label=rid)
-        ax.set_yticks(range(len(groups)), [rid for rid, _ in groups])
-        ax.set_ylim(-0.7, len(groups) - 0.2)
-        ax.set_xscale("log")
-        ax.set_title(f"{spec.title}: {spec.worse} is less stable", fontsize=10)
-        if knob == "strain_rate":
-            # I = rate d50 sqrt(density / p'): one factor if every run has the same p', d50
-            factor = (sub.inertial_number / sub.value).round(12).unique()
-            if len(factor) == 1 and factor[0] > 0:
-                top = ax.secondary_xaxis("top", functions=(lambda x, c=factor[0]: x * c,
-                                                           lambda x, c=factor[0]: x / c))
-                top.set_xlabel("inertial number I (p' = consolidation stress)", fontsize=8)
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+
+def _sweep_figure(knob: str, df, summ):
+    """One sweep's figure: stable and stopped cases per run, with margins (top), and what
+    a stable case still shows (bottom)."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    markers = _MARKERS
+    spec = KNOBS[knob]
+    sub = df[df.knob == knob]
+    groups = list(sub.groupby("run", sort=True))
+    fig, (ax, ax2) = plt.subplots(
+        2, 1, sharex=True, figsize=(8.5, 3.4 + 0.45 * len(groups)),
+        gridspec_kw={"height_ratios": [0.6 + 0.45 * len(groups), 2.2]})
+    seen = set()
+    for k, (rid, grp) in enumerate(groups):
+        ok, bad = grp[grp.stable], grp[~grp.stable]
+        ax.scatter(ok.value, [k] * len(ok), marker="o", color="tab:green",
+                   label=None if "stable" in seen else "stable")
+        seen.add("stable")
+        for kind, b in bad.groupby("cause_kind"):
+            lab = f"stopped: {kind}"
+            ax.scatter(b.value, [k] * len(b), marker=markers.get(kind, "*"), color="tab:red",
+                       s=60, label=None if lab in seen else lab)
+            seen.add(lab)
+        ax.plot([grp.default.iloc[0]] * 2, [k - 0.35, k + 0.35], color="k", lw=1.5,
+                label=None if "default" in seen else "default of the run")
+        seen.add("default")
+        srow = summ[(summ.knob == knob) & (summ.run == rid)].iloc[0]
+        at = srow.first_unstable if not math.isnan(srow.first_unstable) else (
+            srow.tested_max if spec.worse == "larger" else srow.tested_min)
+        edge = "center" if not math.isnan(srow.first_unstable) else (
+            "right" if spec.worse == "larger" else "left")
+        ax.annotate(f"margin {_margin_text(srow)}", (at, k), xytext=(0, 9),
+                    textcoords="offset points", ha=edge, fontsize=7)
+        # the lower panel: what a stable case still shows
         if spec.numerical:
-            ax2.axhline(1.0, color="0.6", lw=0.8)
-            ax2.set_ylabel("q at the end /\nq at the default", fontsize=8)
+            y = 1.0 + ok.q_end_rel_to_default
         else:
-            ax2.set_ylabel("largest overlap_max\n/ mean radius", fontsize=8)
-        ax2.set_xlabel(spec.label)
-        ax2.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="stable cases",
-                   title_fontsize=8)
-        fig.tight_layout()
-        atomic(out_dir / f"stability_{knob}.png", lambda t: fig.savefig(t, format="png", dpi=130))
-        plt.close(fig)
+            y = ok.overlap_max_series
+        ax2.plot(ok.value, y, marker="o", ms=4, lw=1, label=rid)
+    ax.set_yticks(range(len(groups)), [rid for rid, _ in groups])
+    ax.set_ylim(-0.7, len(groups) - 0.2)
+    ax.set_xscale("log")
+    ax.set_title(f"{spec.title}: {spec.worse} is less stable", fontsize=10)
+    if knob == "strain_rate":
+        # I = rate d50 sqrt(density / p'): one factor if every run has the same p', d50
+        factor = (sub.inertial_number / sub.value).round(12).unique()
+        if len(factor) == 1 and factor[0] > 0:
+            top = ax.secondary_xaxis("top", functions=(lambda x, c=factor[0]: x * c,
+                                                       lambda x, c=factor[0]: x / c))
+            top.set_xlabel("inertial number I (p' = consolidation stress)", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    if spec.numerical:
+        ax2.axhline(1.0, color="0.6", lw=0.8)
+        ax2.set_ylabel("q at the end /\nq at the default", fontsize=8)
+    else:
+        ax2.set_ylabel("largest overlap_max\n/ mean radius", fontsize=8)
+    ax2.set_xlabel(spec.label)
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="stable cases",
+               title_fontsize=8)
+    fig.tight_layout()
+    return fig
 
-    atomic(out_dir / "index.md", lambda t: Path(t).write_text(_index_md(df, summ, order)))
-    return written
 
 
 def _limit_text(df) -> str:
