@@ -396,7 +396,6 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
-    import pandas as pd  # noqa: PLC0415
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -412,15 +411,36 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
             write(tmp)
         written.append(path)
 
-    def save_fig(fig, name):
-        atomic(name, lambda t: fig.savefig(t, format="png", dpi=130))
-        plt.close(fig)
-
     csv_df = df.reset_index()
     atomic("cases.csv", lambda t: csv_df.to_csv(t, index=False, float_format="%.6g"))
+    knobs, fig_names, figs = _accuracy_figures(df, noise, records, run_jsons, undrained, drained,
+                                               chosen)
+    for name, fig in figs:
+        atomic(name, lambda t, fig=fig: fig.savefig(t, format="png", dpi=130))
+        plt.close(fig)
+    ctx = {"df": df, "ref": df.loc[REFERENCE],
+           "base": df.loc[BASELINE] if BASELINE in df.index else None, "noise": noise,
+           "samples": samples, "records": records,
+           "by_case_run": {(r["case"], r["run"]): Path(p) for r, p in zip(records, run_jsons)},
+           "undrained": undrained, "drained": drained, "chosen": chosen, "knobs": knobs,
+           "fig_names": fig_names}
+    lines = [line for part in (_md_intro, _md_inertial_number, _md_all_cases, _md_chosen,
+                               _md_per_knob, _md_savings, _md_totals)
+             for line in part(**ctx)]
+    text = "\n".join(lines)
+    atomic("index.md", lambda t: Path(t).write_text(text))
+    return written
 
+
+def _accuracy_figures(df, noise, records, run_jsons, undrained, drained, chosen):
+    """The figures: per knob and measure, error against CPU time with its Pareto front;
+    every case per measure; the stress paths of the reference, baseline and chosen cases.
+    Returns (the knobs, measure -> its figure's name, [(name, figure)])."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import pandas as pd  # noqa: PLC0415
+
+    figs = []
     ref = df.loc[REFERENCE]
-    base = df.loc[BASELINE] if BASELINE in df.index else None
     knobs = [k for k in KNOB_LABELS if k != NOISE and (df.knob == k).any()]
     others = sorted(set(df.knob) - set(KNOB_LABELS) - {REFERENCE, BASELINE, "combined"})
     knobs += others
@@ -479,7 +499,7 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
                      "(each varied alone from the baseline)", fontsize=10)
         fig.tight_layout()
         fig_names[m] = f"knobs_{m}.png"
-        save_fig(fig, fig_names[m])
+        figs.append((fig_names[m], fig))
 
     # all cases, one panel per measure
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), squeeze=False)
@@ -503,7 +523,7 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
     axes.flat[0].legend(fontsize=6, loc="best")
     fig.suptitle("all cases: error against the reference and CPU time", fontsize=10)
     fig.tight_layout()
-    save_fig(fig, "all_cases.png")
+    figs.append(("all_cases.png", fig))
 
     # the stress paths behind the numbers: reference, baseline and the chosen cases
     series_cases = [c for c in dict.fromkeys([REFERENCE, BASELINE, *chosen]) if c in df.index]
@@ -524,9 +544,14 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
         ax.set_xlabel("axial strain")
         ax.legend(fontsize=6)
     fig.tight_layout()
-    save_fig(fig, "series.png")
+    figs.append(("series.png", fig))
 
-    # ---- index.md
+    return knobs, fig_names, figs
+
+
+def _md_intro(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: the benchmark in words, and the reference's settings."""
     L: list[str] = []
     ref_over = json.loads(ref["overrides"])
     L += ["# Run time against error", "",
@@ -545,6 +570,13 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
     L += ["Reference settings: the study's, with "
           + ", ".join(f"`{k}: {_value_label(v)}`" for k, v in ref_over.items()) + ".", ""]
 
+    return L
+
+
+def _md_inertial_number(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: the reference's inertial number, per run."""
+    L: list[str] = []
     # inertial number of the reference
     L += ["## The reference and its inertial number", "",
           f"I = strain rate x d50 x sqrt(density / p'), from each run's series; the limit "
@@ -570,6 +602,13 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
              "the one the reference cannot hold quasi-static within the time budget."
              if rd > ru else ""), ""]
 
+    return L
+
+
+def _md_all_cases(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: every case's values and errors, the noise floor and the start states."""
+    L: list[str] = []
     # the table of all cases
     L += ["## All cases", "",
           "| case | knob = value | M_cs | err | p'_cs [MPa] | err | q_peak [MPa] | err | e_cs | err "
@@ -650,6 +689,13 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
         L += ["e_0 by knob value (the baseline included; the reference: "
               f"{ref['e_start_undrained']:.4f}):", ""] + [f"- {x}" for x in e0_lines] + [""]
 
+    return L
+
+
+def _md_chosen(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: the chosen defaults' errors and speed-ups."""
+    L: list[str] = []
     # chosen defaults
     L += ["## The chosen smoke defaults", "",
           "| case | settings | error of M_cs | error of p'_cs | error of q_peak | error of e_cs "
@@ -666,6 +712,13 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
         L.append("| " + " | ".join(cells) + " |")
     L += [""]
 
+    return L
+
+
+def _md_per_knob(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: the per-knob Pareto fronts and the figures."""
+    L: list[str] = []
     # per-knob Pareto fronts
     L += ["## Per knob", "",
           "Each knob varied alone from the baseline; the Pareto front holds the settings that "
@@ -686,6 +739,16 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
           "Stress paths of the reference, the baseline and the chosen cases:", "",
           "![series](series.png)", ""]
 
+    return L
+
+
+def _md_savings(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: the savings measured: stopping at critical state, outputs, neighbour lists,
+    shared samples."""
+    import pandas as pd  # noqa: PLC0415
+
+    L: list[str] = []
     # measured savings
     L += ["## Measured savings", ""]
 
@@ -761,6 +824,14 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
                  f"{s['prepare_wall_time_s']:.1f} | {s['cpu_time_s']:.1f} | {saved:.0f} |")
     L += ["", f"In all, sharing saved {total_saved:.0f} CPU-s of preparation in this benchmark.", ""]
 
+    return L
+
+
+def _md_totals(df, ref, base, noise, samples, records, by_case_run, undrained, drained, chosen,
+        knobs, fig_names) -> list[str]:
+    """index.md: what the benchmark cost and what it does not cover; provenance."""
+    n_seeds = int((df.knob == NOISE).sum())
+    L: list[str] = []
     # totals and what is not covered
     tot_cpu = df["cpu_time_s"].sum() + sum(s["cpu_time_s"] for s in samples)
     # the reference's cost per particle-step, and the N its two runs could have in an hour
@@ -789,6 +860,4 @@ def accuracy_report(run_jsons: list[Path], sample_jsons: list[Path], out_dir: Pa
     L += ["Provenance: LAMMPS " + str(records[0].get("lammps_version", "unknown"))
           + ", commit " + str(records[0].get("git_commit", "unknown")).split("+")[0][:12]
           + ("+local changes" if "+dirty" in str(records[0].get("git_commit", "")) else "") + ".", ""]
-    text = "\n".join(L)
-    atomic("index.md", lambda t: Path(t).write_text(text))
-    return written
+    return L

@@ -681,81 +681,7 @@ def _index_md(df, summ, order) -> str:
                      f"{s.meets_2x} | {s.stage or '-'} | "
                      f"{s.cause_kind or 'none up to ' + _g(edge)} |")
     for knob in order:
-        spec = KNOBS[knob]
-        sub, ss = df[df.knob == knob], summ[summ.knob == knob]
-        how = ("first unstable / default" if spec.worse == "larger"
-               else "default / first unstable")
-        lines += ["", f"## {spec.title}", "",
-                  f"Sweep `benchmark.stability.{spec.key}`: {spec.label}. {spec.worse.capitalize()} "
-                  f"is less stable; margin = {how}.", ""]
-        lines += ["| run | default | tested | largest stable | first unstable | margin | stage, step "
-                  "| cause | other side: first unstable, cause |",
-                  "|---|---|---|---|---|---|---|---|---|"]
-        for _, s in ss.iterrows():
-            first = sub[(sub.run == s.run) & (sub.value == s.first_unstable)]
-            where = "-"
-            if len(first):
-                f0 = first.iloc[0]
-                step = f0.get("fail_step")
-                where = (f"{f0.stage}, {int(step)}" if step is not None and step == step
-                         else f0.stage)
-            other = "-" if math.isnan(s.other_side_first_unstable) else \
-                f"{s.other_side_first_unstable:g}: {s.other_side_cause}"
-            lines.append(f"| {s.run} | {s.default:g} | {s.tested_min:g} .. {s.tested_max:g} "
-                         f"({s.n_values}) | {_g(s.largest_stable)} | {_g(s.first_unstable)} | "
-                         f"{_margin_text(s)} | {where} | {s.cause or '-'} | {other} |")
-        quiet = ss[ss.first_unstable.isna()]
-        if len(quiet):
-            lines += ["", "Without an instability:", ""]
-            for _, s in quiet.iterrows():
-                g = sub[(sub.run == s.run) & sub.stable]
-                lo_n, hi_n = float(g.n_steps.min()), float(g.n_steps.max())
-                steps = (_g(lo_n, "{:.0f}") if lo_n == hi_n or math.isnan(lo_n)
-                         else f"{lo_n:.0f} to {hi_n:.0f}")
-                text = (f"- {s.run}: no check tripped from {s.tested_min:g} to {s.tested_max:g} "
-                        f"({len(g)} stable cases, {steps} shear steps)")
-                dev = g.q_end_rel_to_default.dropna()
-                if spec.numerical and len(dev):
-                    lo, hi = dev.idxmin(), dev.idxmax()
-                    text += (f"; q at the end against the default: {100 * dev[lo]:+.1f} % at "
-                             f"{g.value[lo]:g} to {100 * dev[hi]:+.1f} % at {g.value[hi]:g}")
-                lines.append(text + ".")
-        if spec.reference == "smallest":
-            lines += ["", f"q at the end of the shear, default against the smallest stable "
-                      f"{spec.name} tested (the accurate limit):", ""]
-            for _, s in ss.iterrows():
-                if not math.isnan(s.q_end_dev_default_vs_reference):
-                    lines.append(f"- {s.run}: {100 * s.q_end_dev_default_vs_reference:+.1f} % "
-                                 f"(reference {s.reference_value:g})")
-        lines += ["", "Per case: shear steps, the end of the shear, the largest overlap along the "
-                  f"series (overlap_max, / mean radius; the {_limit_text(df)} check uses the smaller radius of "
-                  "each contact) and the largest servo error"
-                  + ("; I = rate d50 sqrt(density / p') with p' the consolidation stress "
-                     "(quasi-static below about 1e-3) and the largest I along the series"
-                     if knob == "strain_rate" else "") + ":", ""]
-        head = ["case", "value", "stable", "steps", "p' end [kPa]", "q end [kPa]"]
-        if spec.numerical:
-            head.append("q end vs default")
-        head += ["overlap_max / mean r", "servo error"]
-        if knob == "strain_rate":
-            head += ["I", "largest I"]
-        head.append("cause")
-        lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        for _, r in sub.iterrows():
-            cells = [r.case, f"{r.value:g}", "yes" if r.stable else "no",
-                     _g(r.get("n_steps", math.nan), "{:.0f}"),
-                     _g(r.get("p_end", math.nan) / 1e3, "{:.4g}"),
-                     _g(r.get("q_end", math.nan) / 1e3, "{:.4g}")]
-            if spec.numerical:
-                cells.append(_g(100 * r.q_end_rel_to_default, "{:+.1f} %"))
-            cells += [_g(r.get("overlap_max_series", math.nan), "{:.3f}"),
-                      _g(r.get("servo_error_max_series", math.nan), "{:.3g}")]
-            if knob == "strain_rate":
-                cells += [_g(r.inertial_number, "{:.2e}"),
-                          _g(r.get("inertial_number_max_series", math.nan), "{:.2e}")]
-            cells.append(r.cause_kind if isinstance(r.cause_kind, str) and r.cause_kind else "-")
-            lines.append("| " + " | ".join(cells) + " |")
-        lines += ["", f"![{knob}](stability_{knob}.png)"]
+        lines += _index_md_sweep(knob, df, summ)
     lines += ["", "## What the checks can see", "",
               "- The overlap and kinetic-energy checks run with fix triax's stiffness estimate, "
               "every 20 steps: a run of fewer steps (the fastest strain rates) is checked once "
@@ -768,6 +694,87 @@ def _index_md(df, summ, order) -> str:
               "still be wrong (q against the default above).",
               "", "All cases: `stability.csv`; per sweep and run: `stability_summary.csv`."]
     return "\n".join(lines) + "\n"
+
+def _index_md_sweep(knob: str, df, summ) -> list[str]:
+    """index.md: one sweep's section (its table of margins, its cases, its figure)."""
+    lines: list[str] = []
+    spec = KNOBS[knob]
+    sub, ss = df[df.knob == knob], summ[summ.knob == knob]
+    how = ("first unstable / default" if spec.worse == "larger"
+           else "default / first unstable")
+    lines += ["", f"## {spec.title}", "",
+              f"Sweep `benchmark.stability.{spec.key}`: {spec.label}. {spec.worse.capitalize()} "
+              f"is less stable; margin = {how}.", ""]
+    lines += ["| run | default | tested | largest stable | first unstable | margin | stage, step "
+              "| cause | other side: first unstable, cause |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for _, s in ss.iterrows():
+        first = sub[(sub.run == s.run) & (sub.value == s.first_unstable)]
+        where = "-"
+        if len(first):
+            f0 = first.iloc[0]
+            step = f0.get("fail_step")
+            where = (f"{f0.stage}, {int(step)}" if step is not None and step == step
+                     else f0.stage)
+        other = "-" if math.isnan(s.other_side_first_unstable) else \
+            f"{s.other_side_first_unstable:g}: {s.other_side_cause}"
+        lines.append(f"| {s.run} | {s.default:g} | {s.tested_min:g} .. {s.tested_max:g} "
+                     f"({s.n_values}) | {_g(s.largest_stable)} | {_g(s.first_unstable)} | "
+                     f"{_margin_text(s)} | {where} | {s.cause or '-'} | {other} |")
+    quiet = ss[ss.first_unstable.isna()]
+    if len(quiet):
+        lines += ["", "Without an instability:", ""]
+        for _, s in quiet.iterrows():
+            g = sub[(sub.run == s.run) & sub.stable]
+            lo_n, hi_n = float(g.n_steps.min()), float(g.n_steps.max())
+            steps = (_g(lo_n, "{:.0f}") if lo_n == hi_n or math.isnan(lo_n)
+                     else f"{lo_n:.0f} to {hi_n:.0f}")
+            text = (f"- {s.run}: no check tripped from {s.tested_min:g} to {s.tested_max:g} "
+                    f"({len(g)} stable cases, {steps} shear steps)")
+            dev = g.q_end_rel_to_default.dropna()
+            if spec.numerical and len(dev):
+                lo, hi = dev.idxmin(), dev.idxmax()
+                text += (f"; q at the end against the default: {100 * dev[lo]:+.1f} % at "
+                         f"{g.value[lo]:g} to {100 * dev[hi]:+.1f} % at {g.value[hi]:g}")
+            lines.append(text + ".")
+    if spec.reference == "smallest":
+        lines += ["", f"q at the end of the shear, default against the smallest stable "
+                  f"{spec.name} tested (the accurate limit):", ""]
+        for _, s in ss.iterrows():
+            if not math.isnan(s.q_end_dev_default_vs_reference):
+                lines.append(f"- {s.run}: {100 * s.q_end_dev_default_vs_reference:+.1f} % "
+                             f"(reference {s.reference_value:g})")
+    lines += ["", "Per case: shear steps, the end of the shear, the largest overlap along the "
+              f"series (overlap_max, / mean radius; the {_limit_text(df)} check uses the smaller radius of "
+              "each contact) and the largest servo error"
+              + ("; I = rate d50 sqrt(density / p') with p' the consolidation stress "
+                 "(quasi-static below about 1e-3) and the largest I along the series"
+                 if knob == "strain_rate" else "") + ":", ""]
+    head = ["case", "value", "stable", "steps", "p' end [kPa]", "q end [kPa]"]
+    if spec.numerical:
+        head.append("q end vs default")
+    head += ["overlap_max / mean r", "servo error"]
+    if knob == "strain_rate":
+        head += ["I", "largest I"]
+    head.append("cause")
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for _, r in sub.iterrows():
+        cells = [r.case, f"{r.value:g}", "yes" if r.stable else "no",
+                 _g(r.get("n_steps", math.nan), "{:.0f}"),
+                 _g(r.get("p_end", math.nan) / 1e3, "{:.4g}"),
+                 _g(r.get("q_end", math.nan) / 1e3, "{:.4g}")]
+        if spec.numerical:
+            cells.append(_g(100 * r.q_end_rel_to_default, "{:+.1f} %"))
+        cells += [_g(r.get("overlap_max_series", math.nan), "{:.3f}"),
+                  _g(r.get("servo_error_max_series", math.nan), "{:.3g}")]
+        if knob == "strain_rate":
+            cells += [_g(r.inertial_number, "{:.2e}"),
+                      _g(r.get("inertial_number_max_series", math.nan), "{:.2e}")]
+        cells.append(r.cause_kind if isinstance(r.cause_kind, str) and r.cause_kind else "-")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", f"![{knob}](stability_{knob}.png)"]
+    return lines
+
 
 
 if __name__ == "__main__":
