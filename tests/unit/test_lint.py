@@ -13,3 +13,16 @@ def test_ruff_passes():
     out = subprocess.run([str(ruff), "check", "--no-cache", str(REPO)], cwd=REPO,
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_no_function_of_the_package_is_over_120_lines():
+    import ast
+
+    long = []
+    for path in sorted((REPO / "workflow" / "demtriax").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > 120:
+                    long.append(f"{path.relative_to(REPO)}:{node.lineno} {node.name} ({n} lines)")
+    assert not long, "split these into named steps: " + "; ".join(long)
