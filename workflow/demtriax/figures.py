@@ -326,9 +326,13 @@ def fig_crushing(ctx):
 
 
 # the line of a PSD stage: before shearing, at 15 % and at the end (any other strain dotted)
-_PSD_STAGE_STYLE = ({"linestyle": "-", "linewidth": 1.8},
-                    {"linestyle": "--", "linewidth": 1.4},
-                    {"linestyle": ":", "linewidth": 1.8})
+# (the later stages with markers, so that a curve that hardly moved still shows above the
+# one before shearing)
+_PSD_STAGE_STYLE = ({"linestyle": "-", "linewidth": 2.4, "alpha": 0.45},
+                    {"linestyle": "--", "linewidth": 1.3, "marker": "o", "markersize": 3.5,
+                     "markevery": 0.08, "markerfacecolor": "none"},
+                    {"linestyle": ":", "linewidth": 1.6, "marker": "s", "markersize": 3.0,
+                     "markevery": (0.04, 0.08)})
 
 
 def fig_psd(ctx):
@@ -367,7 +371,7 @@ def fig_psd(ctx):
                 n_lines += 1
         ax.set(xscale="log", xlabel="particle diameter [mm]",
                ylabel=f"percentage passing {how} [%]", ylim=(0, 100), title=how)
-        _legend(ax, n_lines, loc="upper left", fontsize=7)
+        _legend(ax, n_lines, loc="lower right", fontsize=7)
     return fig, notes
 
 
@@ -790,9 +794,9 @@ FIGURES: list[FigureSpec] = [
                "with it) and, for scale, the laboratory value of Kuwano (1999).",
                "Crushing", fig_crushing),
     FigureSpec("fig06", "6", "fig06_psd", "Particle-size distribution before and after shearing",
-               "PSD (a) by number and (b) by mass (solid volume) before shearing (solid), at "
-               "15 % (dashed) and at the end (dotted), for the runs that recorded it, means over "
-               "the replicates.",
+               "PSD (a) by number and (b) by mass (solid volume) before shearing (wide pale "
+               "line), at 15 % (dashed, circles) and at the end (dotted, squares), for the runs "
+               "that recorded it, means over the replicates.",
                "Crushing", fig_psd),
     FigureSpec("fig07", "7", "fig07_stress_ratio", "Stress ratio",
                "q/p' against axial strain, with the fitted critical-state M and the paper's 0.72.",
