@@ -52,6 +52,12 @@ runs:
     inertial_number: 2.0e-4
   drained:
     sigma3: [1.5e5, 3.0e5, 5.0e5]
+    # [choice] the highest I the drained rate benchmark found harmless: at 1.46 GPa on 12
+    # replicates harmless on p'_cs, q_cs, M_cs and e_cs (8.4x fewer steps than I = 1e-4 at
+    # 0.2 dt_R); at 29 GPa on 4 replicates harmless on p'_cs and e_cs, q_cs and M_cs
+    # unresolved, as they are for the earlier I = 1e-4 with the stiffness step
+    # (reports/bench-pace-drained*/, docs/performance.md)
+    inertial_number: 4.0e-4
   constant_p:
     p: [4.0e7, 4.7e7]
   crushing:

@@ -25,7 +25,7 @@ def test_shipped_configs_load_and_fan_out():
         "shear_modulus": 1.46e9, "confining_stress": 1.5e5, "consolidation_stress": 1.5e5,
         "target": None, "crushing": 0, "preparation": "rough-G1.46e9",
         "inertial_number": 2.0e-4}
-    assert "inertial_number" not in p["drained-s3_3e5"]
+    assert p["drained-s3_3e5"]["inertial_number"] == 4.0e-4
     assert p["drained-s3_3e5"]["target"] == 3e5
 
 

@@ -100,8 +100,10 @@ def test_inertial_number_and_stiffness_step_cut_the_steps_as_the_path_needs(pape
                             "max_strain_rate": 100.0, "timestep": "stiffness",
                             "timestep_safety": 0.7}}
     old = fixed(cfg)
+    # (the drained runs at new's I = 1e-4, not their own 4e-4)
     cut = {r: cost.predict_run(old, no_own_rate(runs[r]))["steps"]
-           / cost.predict_run(new, runs[r])["steps"]
+           / cost.predict_run(new, no_own_rate(runs[r]) if r.startswith("drained")
+                              else runs[r])["steps"]
            for r in ("cv-smooth-G2.9e10", "drained-s3_1.5e5", "constp-p4e7")}
     # the rate rises with p' on the undrained and the constant-p' paths: an order of
     # magnitude fewer steps; drained runs stay near 150 kPa and gain from the step alone
@@ -215,19 +217,18 @@ def test_preparations_at_the_papers_n_against_measured():
 
 
 def test_the_paper_studys_predicted_cost(paper):
-    """What `snakemake -n` prints for configs/paper.yaml: at most 130 core-hours for its 3
-    replicates with the undrained runs at I = 2e-4 and the rest at I = 1e-4, with the
-    stiffness step and the preload at 29 GPa (126 predicted; 135 before the preload); the
-    drained runs the largest share."""
+    """What `snakemake -n` prints for configs/paper.yaml: at most 100 core-hours for its 3
+    replicates with the undrained runs at I = 2e-4, the drained runs at 4e-4 and the rest at
+    I = 1e-4, with the stiffness step and the preload at 29 GPa (70 predicted; 126 with the
+    drained runs at 1e-4, 135 before the preload)."""
     cfg, runs = paper
     k = cfg["sample"]["replicates"]
     rows = {r: cost.predict_run(cfg, runs[r])["core_hours"] for r in runs}
     preps = sum(cost.predict_preparation(cfg, p)["core_hours"] for p in study.preparations(cfg))
     total = k * (sum(rows.values()) + preps)
-    assert k == 3 and 100 < total <= 130
+    assert k == 3 and 60 < total <= 100
     text = cost.table(cfg, runs)
     assert f"{total:.3g}" in text
     # the rate line names each inertial number once, with the kinds of run that hold it
-    assert "rate: I = 0.0002 (BM, CV), I = 0.0001 (constant p, crushing, drained);" in text
-    drained = sum(v for r, v in rows.items() if r.startswith("drained"))
-    assert drained > 0.5 * sum(rows.values())
+    assert ("rate: I = 0.0004 (drained), I = 0.0002 (BM, CV), I = 0.0001 (constant p, "
+            "crushing);") in text
