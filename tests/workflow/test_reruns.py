@@ -224,19 +224,25 @@ def test_the_issues_cases(done_study):
                                   "workflow/demtriax/templates/report.html.j2"])
 def test_a_change_to_the_reports_code_reruns_the_report(done_study, code):
     """The report's inputs are all of its code (what it imports, at any depth, and its
-    template): a newer file reruns it, and nothing upstream."""
+    template): an edit reruns it, and nothing upstream.  (Snakemake compares the content of
+    a newer input with what it recorded, so the file is edited, a comment line added, and
+    then restored byte for byte with its time stamps.)"""
     import os
     import time
 
     from demtriax.paths import REPO
 
     path = REPO / code
-    before = path.stat()
+    before, stat = path.read_bytes(), path.stat()
+    comment = b"\n{# edited by the rerun test #}\n" if code.endswith(".j2") else \
+        b"\n# edited by the rerun test\n"
     try:
+        path.write_bytes(before + comment)
         later = time.time() + 5
         os.utime(path, (later, later))
-        jobs = scheduled(done_study, copy.deepcopy(TINY), "touched")
+        jobs = scheduled(done_study, copy.deepcopy(TINY), "edited")
     finally:
-        os.utime(path, ns=(before.st_atime_ns, before.st_mtime_ns))
+        path.write_bytes(before)
+        os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns))
     assert ("report", "") in jobs
     assert not {j for j in jobs if j[0] in ("shear", "prepare", "make_sample")}, jobs
