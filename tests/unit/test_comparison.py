@@ -76,3 +76,15 @@ def test_spread_scaling_is_constant_for_a_spread_falling_as_root_n():
     rungs = {100: [9.0, 11.0], 400: [9.5, 10.5]}
     s = cmp.spread_scaling(rungs)
     assert s[100] == pytest.approx(s[400])
+
+
+def test_a_verdict_needs_critical_state_in_every_replicate_with_a_value():
+    import xarray as xr
+
+    ds = xr.Dataset({"cs_reached": (("run", "replicate"),
+                                    [[1.0, 1.0, math.nan], [1.0, 0.0, 1.0], [math.nan] * 3])})
+    assert cmp.at_critical_state(ds, [0])            # a missing replicate is not a failure
+    assert not cmp.at_critical_state(ds, [1])        # one replicate failed the test
+    assert not cmp.at_critical_state(ds, [0, 1])
+    assert not cmp.at_critical_state(ds, [2])        # no value at all
+    assert not cmp.at_critical_state(xr.Dataset(), [0])

@@ -48,6 +48,24 @@ TOLERANCES = {
 }
 
 
+# the kind of each quantity the report and the ladder compare with a value of the paper
+KIND_OF = {"p_cs": "stress", "q_cs": "stress", "M_cs": "stress_ratio", "M": "stress_ratio",
+           "e_cs": "void_ratio", "e0": "void_ratio", "G_sec_initial": "modulus",
+           "ratio_p_cs": "run_ratio", "ratio_q_cs": "run_ratio",
+           "ratio_G_sec_initial": "run_ratio"}
+
+
+def at_critical_state(ds, rows) -> bool:
+    """Whether the runs at `rows` of a study file reached critical state in every replicate
+    that has a value (and at least one has): the condition for a verdict on their
+    critical-state values."""
+    if "cs_reached" not in ds:
+        return False
+    v = np.asarray(ds["cs_reached"].values, dtype=float)[list(rows)]
+    have = np.isfinite(v)
+    return bool(have.any() and (v[have] == 1).all())
+
+
 def tolerance(kind: str, paper: float) -> float:
     """The half-width below which an interval resolves the paper's value of a quantity of
     `kind`: 10 % of the value for a stress or modulus, 0.03 for M or a stress ratio, 0.1

@@ -398,7 +398,7 @@ def _panels_by_path_and_g(ctx, idx) -> list[tuple[str, list[int]]]:
     ds = ctx.ds
     method = [str(m) for m in ds["method"].values]
     g = ds["shear_modulus"].values.astype(float)
-    undrained = [i for i in idx if method[i] in ("CV", "BM")]
+    undrained = [i for i in idx if method[i] in registry.undrained_paths()]
     panels = []
     for gi in sorted({float(g[i]) for i in undrained}, reverse=True):
         panels.append((f"undrained, G = {gi / 1e9:.3g} GPa",

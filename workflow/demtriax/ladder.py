@@ -31,6 +31,7 @@ import yaml
 
 from . import config as dtx_config
 from . import stages, study
+from .comparison import KIND_OF, N_PAPER, at_critical_state, compare
 from .config import ConfigError
 from .paths import REPO, shown
 
@@ -177,20 +178,15 @@ LADDER_PAIRS = [("reduced G/G", "cv-smooth-G1.46e9", "cv-smooth-G2.9e10"),
                 ("rough/smooth", "cv-rough-G2.9e10", "cv-smooth-G2.9e10")]
 
 
-# the kind of each quantity (its relevance tolerance, demtriax.comparison)
-KINDS = {"p_cs": "stress", "q_cs": "stress", "ratio_p_cs": "run_ratio", "M": "stress_ratio"}
-
-
 def _record(n, quantity, subject, label, values, paper, reached=True):
     """One rung's record of a quantity: the replicates' mean and t interval, and the
     verdict of this rung alone against the paper's single realisation (section 9)."""
-    from .comparison import compare  # noqa: PLC0415
     from .stats import mean_ci  # noqa: PLC0415
 
     values = np.asarray(values, dtype=float).ravel()
     ci = mean_ci(values)
     paper = paper if paper is not None and math.isfinite(paper) else None
-    c = compare({n: values}, paper, KINDS[quantity], reached=reached) if ci["n"] else None
+    c = compare({n: values}, paper, KIND_OF[quantity], reached=reached) if ci["n"] else None
     return {"n_particles": n, "quantity": quantity, "subject": subject, "label": label,
             "mean": ci["mean"], "se": ci["se"],
             "ci_low": ci["ci_low"], "ci_high": ci["ci_high"], "replicates": ci["n"],
@@ -199,14 +195,6 @@ def _record(n, quantity, subject, label, values, paper, reached=True):
             "prediction_high": c["high"] if c else math.nan,
             "verdict": c["verdict"] if c else "not given", "reached": bool(reached),
             "values": values}
-
-
-def _all_reached(ds, rows) -> bool:
-    """Whether every replicate of the runs at rows passed the critical-state test."""
-    if "cs_reached" not in ds:
-        return False
-    v = np.asarray(ds["cs_reached"].values, dtype=float)[rows]
-    return bool(np.isfinite(v).all() and (v == 1).all())
 
 
 def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
@@ -233,7 +221,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
         for q in ("p_cs", "q_cs"):
             paper = ref_runs[r].get(f"{q}_Pa") if ref_runs[r] else None
             out.append(_record(n, q, r, label[r], ds[q].values[index[r]], paper,
-                               reached=_all_reached(ds, [index[r]])))
+                               reached=at_critical_state(ds, [index[r]])))
     pairs = {str(p): j for j, p in enumerate(ds["pair"].values)} if "pair" in ds.dims else {}
     for kind, num, den in LADDER_PAIRS:
         if num not in runs or den not in runs:
@@ -244,7 +232,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
         paper, _ = paper_ratio(ref, ds, kind, num, den, "p_cs")
         paper = paper if math.isfinite(paper) else None
         out.append(_record(n, "ratio_p_cs", key, kind, ds["ratio_p_cs"].values[pairs[key]],
-                           paper, reached=_all_reached(ds, [index[num], index[den]])))
+                           paper, reached=at_critical_state(ds, [index[num], index[den]])))
     # M: one fit per replicate sample through its end states of the ladder's runs (the end
     # states of one sample are correlated; the samples are independent)
     sel = [index[r] for r in runs]
@@ -259,7 +247,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     paper_m = ref.get("trends", {}).get("stress_ratio_cs_M")
     out.append(_record(n, "M", "csl", "M over the ladder's runs", per_replicate,
                        float(paper_m) if paper_m is not None else None,
-                       reached=_all_reached(ds, sel)))
+                       reached=at_critical_state(ds, sel)))
     return out
 
 
@@ -268,7 +256,6 @@ def predictions(records: list[dict], n_paper: int) -> list[dict]:
     every rung's replicate values (demtriax.comparison.compare: extrapolated in N^(-1/3)
     where the rungs resolve a trend) and its verdict; no verdict unless every rung reached
     critical state in every replicate."""
-    from .comparison import compare  # noqa: PLC0415
 
     groups: dict = {}
     for r in records:
@@ -277,7 +264,7 @@ def predictions(records: list[dict], n_paper: int) -> list[dict]:
     for (quantity, subject), rows in groups.items():
         rungs = {r["n_particles"]: r["values"] for r in rows}
         paper = rows[0]["paper"]
-        c = compare(rungs, paper if math.isfinite(paper) else None, KINDS[quantity], n_paper,
+        c = compare(rungs, paper if math.isfinite(paper) else None, KIND_OF[quantity], n_paper,
                     reached=all(r["reached"] for r in rows))
         out.append({"quantity": quantity, "subject": subject, "label": rows[0]["label"],
                     "n_paper": n_paper, "centre": c["centre"], "se": c["se"],
@@ -432,8 +419,6 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
     records.sort(key=lambda r: (order[r["quantity"]], r["subject"], r["n_particles"]))
     out_dir.mkdir(parents=True, exist_ok=True)
     paper_n = ref.get("sample", {}).get("n_particles")
-    from .comparison import N_PAPER  # noqa: PLC0415
-
     preds = predictions(records, int(paper_n) if paper_n else N_PAPER)
     written = []
     csv = out_dir / "ladder.csv"

@@ -149,12 +149,6 @@ def _paper_text(p, scale):
     return f"> {fmt(lo, scale)}"
 
 
-# the kind of each quantity compared with a value of the paper (its relevance tolerance,
-# demtriax.comparison.TOLERANCES)
-KIND_OF = {"p_cs": "stress", "q_cs": "stress", "M_cs": "stress_ratio", "e_cs": "void_ratio",
-           "e0": "void_ratio", "G_sec_initial": "modulus"}
-
-
 def study_particles(ds) -> int:
     """The study's N: the median particle count of its samples."""
     for name in ("sample_n_particles", "n_particles"):
@@ -163,14 +157,6 @@ def study_particles(ds) -> int:
             if np.isfinite(v).any():
                 return int(round(float(np.nanmedian(v))))
     raise ValueError("study.nc has neither sample_n_particles nor n_particles")
-
-
-def cs_reached(ds, i) -> tuple[int, int]:
-    """(replicates of run i whose critical-state test passed, replicates with a value)."""
-    if "cs_reached" not in ds:
-        return 0, 0
-    v = np.asarray(ds["cs_reached"].values, dtype=float).reshape(ds.sizes["run"], -1)[i]
-    return int(np.nansum(v == 1)), int(np.isfinite(v).sum())
 
 
 def predicted(ds, values, paper, kind, reached=True) -> dict:
@@ -193,10 +179,9 @@ def _verdict_of(p, lo, hi, ds=None, q=None, i=None, scale=1.0):
     if p is None:
         return NOT_GIVEN, {}
     v, plo, phi, rel, _ = p
-    done, have = cs_reached(ds, i) if ds is not None else (0, 0)
-    reached = not q.endswith("_cs") or (have > 0 and done == have)
-    if rel == "=" and q in KIND_OF:
-        c = predicted(ds, ds[q].values[i], v, KIND_OF[q], reached=reached)
+    reached = not q.endswith("_cs") or comparison.at_critical_state(ds, [i])
+    if rel == "=" and q in comparison.KIND_OF:
+        c = predicted(ds, ds[q].values[i], v, comparison.KIND_OF[q], reached=reached)
         return _verdict_text(c, scale), c
     if not reached:
         return comparison.NOT_AT_CS, {}
@@ -354,8 +339,8 @@ def ratio_table(ds, labels, ref) -> Table:
         for q in quantities:
             mean, lo, hi, k = _ens(ds, f"ratio_{q}", m)
             paper, src = paper_ratio(ref, ds, kind, num, den, q)
-            reached = q not in ("p_cs", "q_cs") or all(
-                d == h and h > 0 for d, h in (cs_reached(ds, run_index[r]) for r in (num, den)))
+            reached = q not in ("p_cs", "q_cs") or comparison.at_critical_state(
+                ds, [run_index[num], run_index[den]])
             c = (predicted(ds, ds[f"ratio_{q}"].values[m], paper, "run_ratio", reached)
                  if math.isfinite(paper) else {"verdict": NOT_GIVEN})
             v = _verdict_text(c) if c["verdict"] != NOT_GIVEN else NOT_GIVEN
