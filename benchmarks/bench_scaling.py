@@ -52,6 +52,7 @@ atom_modify map array
 read_data ${data}
 include ${lmpdir}/styles.lmp
 variable mu_now string ${mu}
+variable roll_now string "rolling off"
 include ${lmpdir}/contact.lmp
 include ${lmpdir}/neighbor.lmp
 fix integrate all nve/sphere

@@ -271,6 +271,73 @@ inline double contact_law(const Material &m, double delta, double rstar, double 
   return hertz_law(m, delta, rstar, dfn, kt);
 }
 
+/* Rolling resistance (physics.md section 10): a spring-dashpot-slider on the
+   relative rolling displacement, with the kinematics of stock pair granular
+   `rolling sds k gamma mu_r` (Wang et al. 2015, Particuology 23, Eq. 31):
+     v_roll = R* (w_i - w_j) x n                 (R* = R_i R_j/(R_i + R_j));
+     the spring's force F_s = -k u (u the rolling displacement) is projected
+     onto the new tangent plane keeping its magnitude (when |F_s.n| > 1e-10
+     mu_r F_n), then F_s <- F_s - k v_roll dt;
+     F_r = F_s - gamma v_roll, capped at |F_r| <= mu_r F_n, where the spring is
+     reset to the slider's force: F_s = mu_r F_n F_r/|F_r| + gamma v_roll;
+     torques R* n x F_r on i and -R* n x F_r on j.
+   Stock keeps u and computes -k u; this law keeps F_s, the same for a constant
+   k up to rounding, and incremental (as the tangential law, and PFC's rolling
+   model) when k follows the contact (k = kr k_t, see pair_triax_contact.h).
+   Keeping the force makes a run restarted from a file continue as an unbroken
+   one: the first force evaluation of a run (update = 0: F_s is not updated)
+   gives the last step's F_r again (with gamma = 0), and caps it only if it
+   exceeds mu_r F_n by more than rounding (mu_r lowered between runs).
+   fs, fr: 3 doubles each; n the unit normal, vrl the rolling velocity. */
+
+static constexpr double ROLL_EPSILON = 1e-10;    // stock: skip the frame rotation below this
+
+inline void rolling_law(const double *n, const double *vrl, double k, double gamma,
+                        double frcrit, double dt, int update, double *fs, double *fr)
+{
+  double s0 = fs[0], s1 = fs[1], s2 = fs[2];
+  if (update) {
+    const double sdotn = s0 * n[0] + s1 * n[1] + s2 * n[2];
+    if (std::fabs(sdotn) > ROLL_EPSILON * frcrit) {
+      const double mag = std::sqrt(s0 * s0 + s1 * s1 + s2 * s2);
+      s0 -= sdotn * n[0];
+      s1 -= sdotn * n[1];
+      s2 -= sdotn * n[2];
+      const double prj = std::sqrt(s0 * s0 + s1 * s1 + s2 * s2);
+      const double scale = prj > 0.0 ? mag / prj : 0.0;
+      s0 *= scale;
+      s1 *= scale;
+      s2 *= scale;
+    }
+    const double kdt = k * dt;
+    s0 -= kdt * vrl[0];
+    s1 -= kdt * vrl[1];
+    s2 -= kdt * vrl[2];
+  }
+  fr[0] = s0 - gamma * vrl[0];
+  fr[1] = s1 - gamma * vrl[1];
+  fr[2] = s2 - gamma * vrl[2];
+  const double magfr = std::sqrt(fr[0] * fr[0] + fr[1] * fr[1] + fr[2] * fr[2]);
+  if (magfr > (update ? frcrit : frcrit * (1.0 + 1e-12))) {
+    if (s0 != 0.0 || s1 != 0.0 || s2 != 0.0) {
+      const double c = frcrit / magfr;
+      fr[0] *= c;
+      fr[1] *= c;
+      fr[2] *= c;
+      s0 = fr[0] + gamma * vrl[0];
+      s1 = fr[1] + gamma * vrl[1];
+      s2 = fr[2] + gamma * vrl[2];
+    } else {
+      fr[0] = fr[1] = fr[2] = 0.0;    // as stock: no spring, no rolling force
+    }
+  }
+  if (update) {
+    fs[0] = s0;
+    fs[1] = s1;
+    fs[2] = s2;
+  }
+}
+
 /* 1/|F_t| kept beside F_t in the pair style's per-contact entries: the rescale
    after the frame rotation needs it, and stored it is off the critical path of
    the next step.  0 for F_t = 0 (it is then never used). */

@@ -22,23 +22,25 @@ using namespace FixConst;
 
 namespace {
 enum { NPARTNER, PERPARTNER };
-constexpr int NVAL = 3;    // values per contact in the per-atom lists: F_t x y z
-constexpr int ESTRIDE = FixTriaxContactHistory::ESTRIDE;
-constexpr int RESTART_VERSION = 1;
+// format of the global restart record: 1 without the values per contact (3), 2 with them
+constexpr int RESTART_VERSION = 2;
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
 
 FixTriaxContactHistory::FixTriaxContactHistory(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), pair(nullptr), offset(nullptr), ft(nullptr), touch(nullptr),
+    Fix(lmp, narg, arg), pair(nullptr), values(3), offset(nullptr), ft(nullptr), touch(nullptr),
     entries_valid(0), store_current(1), lost(0.0), migrated(0.0), rebuilds(0.0),
     npartner(nullptr), pstart(nullptr), ptag(nullptr), pval(nullptr), pool_used(0), pool_max(0),
     maxpartner(0), nmax_offset(0), nentry_max(0), nlocal_neigh(0), nall_neigh(0),
-    commflag(NPARTNER)
+    commflag(NPARTNER), file_values(3)
 {
-  if (strcmp(id, ID) != 0 || narg != 3)
+  if (strcmp(id, ID) != 0 || narg < 3 || narg > 4)
     error->all(FLERR, "Fix {} is internal to pair style triax/contact, which creates it; "
                "it cannot be defined in an input script", STYLE);
+  if (narg == 4) values = utils::inumeric(FLERR, arg[3], false, lmp);
+  if (values != 3 && values != 6)
+    error->all(FLERR, "Fix {}: values per contact must be 3 or 6, got {}", STYLE, values);
   if (!atom->tag_enable) error->all(FLERR, "Pair style triax/contact needs atom IDs");
 
   restart_global = 1;      // write_restart() brings the per-atom lists up to date
@@ -128,10 +130,38 @@ int FixTriaxContactHistory::pool_get(int n)
     while (want < pool_used + n) want *= 2;
     pool_max = want;
     memory->grow(ptag, pool_max, "triax/contact:ptag");
-    memory->grow(pval, NVAL * pool_max, "triax/contact:pval");
+    memory->grow(pval, values * pool_max, "triax/contact:pval");
   }
   pool_used += n;
   return start;
+}
+
+/* switch between 3 and 6 values per contact (rolling off / on), between runs: the
+   per-atom lists are rewritten, F_t kept, F_s zero or dropped; the per-entry arrays
+   are rebuilt at the next neighbour-list build (every run's setup makes one) */
+
+void FixTriaxContactHistory::set_values(int n)
+{
+  if (n == values) return;
+  if (n != 3 && n != 6) error->all(FLERR, "Fix {}: values per contact must be 3 or 6", STYLE);
+  if (!store_current)
+    error->all(FLERR, "Pair style triax/contact: rolling was switched on or off while the "
+               "contact history was not stored (internal error)");
+  double *old = pval;
+  const int oldn = values;
+  pval = nullptr;
+  memory->create(pval, n * (pool_max > 0 ? pool_max : 1), "triax/contact:pval");
+  for (int m = 0; m < pool_used; m++)
+    for (int d = 0; d < n; d++) pval[n * m + d] = d < oldn ? old[oldn * m + d] : 0.0;
+  memory->destroy(old);
+  values = n;
+  maxexchange = (values + 1) * maxpartner + 1;
+  // the per-entry arrays have the other stride now: reallocated and refilled by the
+  // next post_neighbor()
+  memory->destroy(ft);
+  memory->destroy(touch);
+  nentry_max = 0;
+  entries_valid = 0;
 }
 
 void FixTriaxContactHistory::pool_reset()
@@ -182,13 +212,15 @@ void FixTriaxContactHistory::store_from_entries()
       const int k = k0 + jj;
       if (!touch[k]) continue;
       const int j = jlist[jj] & NEIGHMASK;
-      const double *h = ft + ESTRIDE * k;
+      const double *h = ft + stride() * k;
       int m = pstart[i] + npartner[i]++;
       ptag[m] = tag[j];
-      for (int d = 0; d < NVAL; d++) pval[NVAL * m + d] = h[d];
+      for (int d = 0; d < values; d++) pval[values * m + d] = h[entry_slot(d)];
       m = pstart[j] + npartner[j]++;
       ptag[m] = tag[i];
-      for (int d = 0; d < NVAL; d++) pval[NVAL * m + d] = -h[d];
+      // F_t on j is -F_t on i; the rolling spring force is the same seen from either side
+      // (R* (w_i - w_j) x n is unchanged when i and j swap: n turns too)
+      for (int d = 0; d < values; d++) pval[values * m + d] = (d < 3 ? -1.0 : 1.0) * h[entry_slot(d)];
     }
   }
 
@@ -199,7 +231,7 @@ void FixTriaxContactHistory::store_from_entries()
   maxpartner = 0;
   for (int i = 0; i < nlocal_neigh; i++)
     if (npartner[i] > maxpartner) maxpartner = npartner[i];
-  maxexchange = (NVAL + 1) * maxpartner + 1;
+  maxexchange = (values + 1) * maxpartner + 1;
 
   // atoms added since the list was built (none in this project's scenes)
   for (int i = nlocal_neigh; i < atom->nlocal; i++) npartner[i] = 0;
@@ -235,7 +267,7 @@ void FixTriaxContactHistory::post_neighbor()
     nentry_max = total + total / 5 + 64;
     memory->destroy(ft);
     memory->destroy(touch);
-    memory->create(ft, ESTRIDE * nentry_max, "triax/contact:ft");
+    memory->create(ft, stride() * nentry_max, "triax/contact:ft");
     memory->create(touch, nentry_max, "triax/contact:touch");
   }
 
@@ -245,22 +277,21 @@ void FixTriaxContactHistory::post_neighbor()
     const int *jlist = firstneigh[i];
     const int np = npartner[i];
     const tagint *pt = ptag + pstart[i];
-    const double *pv = pval + NVAL * pstart[i];
+    const double *pv = pval + values * pstart[i];
     const int k0 = offset[i];
     for (int jj = 0; jj < numneigh[i]; jj++) {
       const int k = k0 + jj;
       const tagint jtag = tag[jlist[jj] & NEIGHMASK];
       int m = 0;
       while (m < np && pt[m] != jtag) m++;
-      double *h = ft + ESTRIDE * k;
+      double *h = ft + stride() * k;
       if (m < np) {
-        for (int d = 0; d < NVAL; d++) h[d] = pv[NVAL * m + d];
+        for (int d = 0; d < values; d++) h[entry_slot(d)] = pv[values * m + d];
         h[3] = TriaxLaw::inv_norm(h[0], h[1], h[2]);
         touch[k] = 1;
         found += 1.0;
       } else {
-        h[0] = h[1] = h[2] = 0.0;
-        h[3] = 0.0;
+        for (int d = 0; d < stride(); d++) h[d] = 0.0;
         touch[k] = 0;
       }
     }
@@ -300,23 +331,30 @@ void FixTriaxContactHistory::write_restart(FILE *fp)
 {
   pre_exchange();
   if (comm->me == 0) {
-    double buf[1 + 6 + 3];
+    double buf[1 + 6 + 3 + 1];
     buf[0] = RESTART_VERSION;
     for (int k = 0; k < 6; k++) buf[1 + k] = domain->h_rate[k];
     for (int k = 0; k < 3; k++) buf[7 + k] = domain->h_ratelo[k];
+    buf[10] = values;
     int size = sizeof(buf);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(buf, sizeof(double), 10, fp);
+    fwrite(buf, sizeof(double), 11, fp);
   }
 }
 
 void FixTriaxContactHistory::restart(char *buf)
 {
-  double vals[10];
-  memcpy(vals, buf, sizeof(vals));
-  if ((int) vals[0] != RESTART_VERSION)
+  double vals[11];
+  memcpy(vals, buf, 10 * sizeof(double));
+  const int version = (int) vals[0];
+  if (version != 1 && version != RESTART_VERSION)
     error->all(FLERR, "Restart file holds contact history of format {}; this plugin reads "
-               "format {}", (int) vals[0], RESTART_VERSION);
+               "formats 1 and {}", version, RESTART_VERSION);
+  if (version >= 2) memcpy(vals + 10, buf + 10 * sizeof(double), sizeof(double));
+  file_values = version >= 2 ? (int) vals[10] : 3;
+  if (file_values != 3 && file_values != 6)
+    error->all(FLERR, "Restart file holds {} contact-history values per contact; valid are 3 "
+               "and 6", file_values);
   for (int k = 0; k < 6; k++) domain->h_rate[k] = vals[1 + k];
   for (int k = 0; k < 3; k++) domain->h_ratelo[k] = vals[7 + k];
 }
@@ -355,12 +393,12 @@ int FixTriaxContactHistory::pack_partners(int i, double *buf) const
   const int s = pstart[i];
   for (int n = 0; n < npartner[i]; n++) {
     buf[m++] = (double) ptag[s + n];
-    for (int d = 0; d < NVAL; d++) buf[m++] = pval[NVAL * (s + n) + d];
+    for (int d = 0; d < values; d++) buf[m++] = pval[values * (s + n) + d];
   }
   return m;
 }
 
-int FixTriaxContactHistory::unpack_partners(int i, const double *buf)
+int FixTriaxContactHistory::unpack_partners(int i, const double *buf, int nv)
 {
   int m = 0;
   const int n = static_cast<int>(buf[m++]);
@@ -369,7 +407,9 @@ int FixTriaxContactHistory::unpack_partners(int i, const double *buf)
   pstart[i] = s;
   for (int k = 0; k < n; k++) {
     ptag[s + k] = (tagint) buf[m++];
-    for (int d = 0; d < NVAL; d++) pval[NVAL * (s + k) + d] = buf[m++];
+    // a record of nv values: the common ones kept, F_s zero where the record has none
+    for (int d = 0; d < values; d++) pval[values * (s + k) + d] = d < nv ? buf[m + d] : 0.0;
+    m += nv;
   }
   if (n > maxpartner) maxpartner = n;
   return m;
@@ -382,7 +422,7 @@ int FixTriaxContactHistory::pack_exchange(int i, double *buf)
 
 int FixTriaxContactHistory::unpack_exchange(int nlocal, double *buf)
 {
-  const int m = unpack_partners(nlocal, buf);
+  const int m = unpack_partners(nlocal, buf, values);
   if (npartner[nlocal] > 0) migrated += 1.0;
   entries_valid = 0;
   return m;
@@ -400,13 +440,13 @@ void FixTriaxContactHistory::unpack_restart(int nlocal, int nth)
   double **extra = atom->extra;
   int m = 0;
   for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
-  unpack_partners(nlocal, &extra[nlocal][m + 1]);
+  unpack_partners(nlocal, &extra[nlocal][m + 1], file_values);
   store_current = 1;
 }
 
 int FixTriaxContactHistory::size_restart(int nlocal)
 {
-  return (NVAL + 1) * npartner[nlocal] + 2;
+  return (values + 1) * npartner[nlocal] + 2;
 }
 
 int FixTriaxContactHistory::maxsize_restart()
@@ -416,7 +456,7 @@ int FixTriaxContactHistory::maxsize_restart()
     if (npartner[i] > mine) mine = npartner[i];
   int all;
   MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MAX, world);
-  return (NVAL + 1) * all + 2;
+  return (values + 1) * all + 2;
 }
 
 /* ----------------------------------------------------------------------
@@ -427,7 +467,7 @@ int FixTriaxContactHistory::maxsize_restart()
 int FixTriaxContactHistory::pack_reverse_comm_size(int n, int first)
 {
   int m = 0;
-  for (int i = first; i < first + n; i++) m += 1 + (NVAL + 1) * npartner[i];
+  for (int i = first; i < first + n; i++) m += 1 + (values + 1) * npartner[i];
   return m;
 }
 
@@ -454,7 +494,7 @@ void FixTriaxContactHistory::unpack_reverse_comm(int n, int *list, double *buf)
       for (int k = 0; k < count; k++) {
         const int slot = pstart[j] + npartner[j]++;
         ptag[slot] = (tagint) buf[m++];
-        for (int d = 0; d < NVAL; d++) pval[NVAL * slot + d] = buf[m++];
+        for (int d = 0; d < values; d++) pval[values * slot + d] = buf[m++];
       }
     }
   }
@@ -463,8 +503,8 @@ void FixTriaxContactHistory::unpack_reverse_comm(int n, int *list, double *buf)
 double FixTriaxContactHistory::memory_usage()
 {
   double bytes = 2.0 * atom->nmax * sizeof(int);
-  bytes += (double) pool_max * (sizeof(tagint) + NVAL * sizeof(double));
+  bytes += (double) pool_max * (sizeof(tagint) + values * sizeof(double));
   bytes += (double) nmax_offset * sizeof(int);
-  bytes += (double) nentry_max * (ESTRIDE * sizeof(double) + 1);
+  bytes += (double) nentry_max * (stride() * sizeof(double) + 1);
   return bytes;
 }

@@ -24,6 +24,13 @@
    finds its history.  A contact that opens has its entry zeroed by the pair
    style and is not written to the lists, so it loses its history.
 
+   With rolling resistance each contact also holds its rolling spring force
+   F_s (the same for both atoms, where F_t changes sign: the rolling velocity
+   R* (w_i - w_j) x n does not change when i and j swap): 6 values instead of 3.  The pair
+   style switches the store between the two (set_values) when rolling is
+   switched on or off; a restart file written with the other setting is read
+   with F_s zero or dropped.
+
    Restart files: the per-atom lists go with the atoms (pack_restart); the
    global record also keeps domain->h_rate, which LAMMPS does not write,
    because the positions in the file were remapped at that rate after the
@@ -47,7 +54,8 @@ class FixTriaxContactHistory : public Fix {
  public:
   static constexpr const char *ID = "TRIAX_CONTACT_HISTORY";
   static constexpr const char *STYLE = "TRIAX/CONTACT/HISTORY";
-  static constexpr int ESTRIDE = 4;    // doubles per entry: F_t x y z, 1/|F_t|
+  static constexpr int ESTRIDE = 4;         // doubles per entry: F_t x y z, 1/|F_t|
+  static constexpr int ESTRIDE_ROLL = 8;    // with rolling: ..., F_s x y z, unused
 
   FixTriaxContactHistory(class LAMMPS *, int, char **);
   ~FixTriaxContactHistory() override;
@@ -78,9 +86,14 @@ class FixTriaxContactHistory : public Fix {
 
   class Pair *pair;    // the owning pair style (its list is used)
 
+  // values per contact in the per-atom lists: 3 (F_t), or 6 with rolling (F_t, F_s);
+  // the per-entry stride is ESTRIDE or ESTRIDE_ROLL
+  int values;
+  void set_values(int);    // switch, keeping F_t; F_s starts at zero
+
   // per neighbour entry of the pair's list, valid when entries_valid
   int *offset;             // per local atom: first entry
-  double *ft;              // ESTRIDE per entry: tangential force on i from j, 1/|F_t|
+  double *ft;              // stride() per entry: tangential force on i from j, 1/|F_t| [, F_s]
   unsigned char *touch;    // 1 if the pair was in contact at the last force evaluation
   int entries_valid;       // the arrays match the current list and atom indices
   int store_current;       // the per-atom lists hold the latest per-entry data
@@ -106,9 +119,14 @@ class FixTriaxContactHistory : public Fix {
   int nlocal_neigh, nall_neigh;
   int commflag;
 
+  int file_values;    // values per contact of the restart file being read
+
+  int stride() const { return values == 3 ? ESTRIDE : ESTRIDE_ROLL; }
+  // the entry slot of list value d: F_t in 0-2, 1/|F_t| in 3, F_s in 4-6
+  static int entry_slot(int d) { return d < 3 ? d : d + 1; }
   int pool_get(int n);
   int pack_partners(int, double *) const;    // one atom's list as a record
-  int unpack_partners(int, const double *);   // and back; returns its length
+  int unpack_partners(int, const double *, int);   // and back (record of n values); its length
   void pool_reset();
   void store_from_entries();
 };

@@ -49,7 +49,8 @@ static constexpr const char *DUMMY_ID = "TRIAX_CONTACT_HISTORY_DUMMY";
 /* ---------------------------------------------------------------------- */
 
 PairTriaxContact::PairTriaxContact(LAMMPS *lmp) :
-    Pair(lmp), affine(1), affine_active(0), sigma_star_value(0.0), history(nullptr), onerad(nullptr),
+    Pair(lmp), affine(1), affine_active(0), sigma_star_value(0.0), roll_on(0), roll_relative(0),
+    roll_k(0.0), roll_gamma(0.0), roll_mu(0.0), history(nullptr), onerad(nullptr),
     cand(nullptr), maxcand(0), tbuf(nullptr), tbuf_atoms(0), tbuf_threads(0)
 {
   single_enable = 1;
@@ -107,6 +108,7 @@ void PairTriaxContact::set_material(double g, double nu, double mu, double sq, i
 
 /* ----------------------------------------------------------------------
    pair_style triax/contact G nu mu Sq [sigma sqrt2|sq] [affine yes|no]
+                            [rolling off | rolling k gamma mu_r] [rolling_stiffness absolute|kt]
    (re-issuing it changes the values and keeps the contact history)
 ------------------------------------------------------------------------- */
 
@@ -133,12 +135,39 @@ void PairTriaxContact::settings(int narg, char **arg)
 
   int sqrt2 = 1;
   int aff = 1;
+  int ron = 0, rrel = 0;
+  double rk = 0.0, rgamma = 0.0, rmu = 0.0;
   int iarg = 4;
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (iarg + 1 >= narg)
       error->all(FLERR, "Pair style triax/contact keyword '{}' needs a value", key);
     const std::string val = arg[iarg + 1];
+    if (key == "rolling" && val == "off") {
+      ron = 0;
+      iarg += 2;
+      continue;
+    }
+    if (key == "rolling") {
+      if (iarg + 3 >= narg)
+        error->all(FLERR, "Pair style triax/contact rolling needs 'off' or three values: "
+                   "k_roll gamma_roll mu_roll");
+      rk = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      rgamma = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      rmu = utils::numeric(FLERR, arg[iarg + 3], false, lmp);
+      if (!(rk > 0.0) || !std::isfinite(rk))
+        error->all(FLERR, "Pair style triax/contact rolling k_roll (rolling stiffness) must be "
+                   "> 0, got {}", arg[iarg + 1]);
+      if (!(rgamma >= 0.0) || !std::isfinite(rgamma))
+        error->all(FLERR, "Pair style triax/contact rolling gamma_roll (rolling damping) must be "
+                   ">= 0 N s/m, got {}", arg[iarg + 2]);
+      if (!(rmu >= 0.0) || !std::isfinite(rmu))
+        error->all(FLERR, "Pair style triax/contact rolling mu_roll (rolling friction) must be "
+                   ">= 0, got {}", arg[iarg + 3]);
+      ron = rmu > 0.0;    // mu_roll = 0 caps the rolling force at zero: off
+      iarg += 4;
+      continue;
+    }
     if (key == "sigma") {
       if (val == "sqrt2") sqrt2 = 1;
       else if (val == "sq") sqrt2 = 0;
@@ -151,14 +180,26 @@ void PairTriaxContact::settings(int narg, char **arg)
       else
         error->all(FLERR, "Pair style triax/contact affine '{}' is unknown: valid values are "
                    "yes and no", val);
+    } else if (key == "rolling_stiffness") {
+      if (val == "absolute") rrel = 0;
+      else if (val == "kt") rrel = 1;
+      else
+        error->all(FLERR, "Pair style triax/contact rolling_stiffness '{}' is unknown: valid "
+                   "values are absolute (k_roll in N/m) and kt (k_roll a multiple of the "
+                   "contact's tangential stiffness)", val);
     } else {
       error->all(FLERR, "Pair style triax/contact keyword '{}' is unknown: valid keywords are "
-                 "sigma and affine", key);
+                 "sigma, affine, rolling and rolling_stiffness", key);
     }
     iarg += 2;
   }
   set_material(g, nu, mu, sq, sqrt2);
   affine = aff;
+  roll_on = ron;
+  roll_relative = rrel;
+  roll_k = ron ? rk : 0.0;
+  roll_gamma = ron ? rgamma : 0.0;
+  roll_mu = ron ? rmu : 0.0;
 }
 
 /* pair_coeff * *: one material for all types */
@@ -207,8 +248,8 @@ void PairTriaxContact::init_style()
     Fix *old = modify->get_fix_by_id(FixTriaxContactHistory::ID);
     if (old) history = dynamic_cast<FixTriaxContactHistory *>(old);
     if (!history) {
-      const std::string cmd =
-          fmt::format("{} all {}", FixTriaxContactHistory::ID, FixTriaxContactHistory::STYLE);
+      const std::string cmd = fmt::format("{} all {} {}", FixTriaxContactHistory::ID,
+                                          FixTriaxContactHistory::STYLE, history_values());
       Fix *made = modify->get_fix_by_id(DUMMY_ID) ? modify->replace_fix(DUMMY_ID, cmd, 1)
                                                    : modify->add_fix(cmd);
       history = dynamic_cast<FixTriaxContactHistory *>(made);
@@ -216,6 +257,9 @@ void PairTriaxContact::init_style()
     if (!history) error->all(FLERR, "Pair style triax/contact could not create its history fix");
   }
   history->pair = this;
+  // rolling switched on or off since the history was made: the per-atom lists gain or
+  // lose the rolling spring force (zero where it starts)
+  history->set_values(history_values());
 
   // the streaming term needs a fix that changes the box size (it sets
   // domain->h_rate); without one, a stale box rate must not be used
@@ -258,13 +302,11 @@ void PairTriaxContact::compute(int eflag, int vflag)
   const int aff = affine_active;
   const int tally = vflag_either;
 
-  if (mat.rough) {
-    if (aff) tally ? eval<1, 1, 1>() : eval<1, 1, 0>();
-    else tally ? eval<1, 0, 1>() : eval<1, 0, 0>();
-  } else {
-    if (aff) tally ? eval<0, 1, 1>() : eval<0, 1, 0>();
-    else tally ? eval<0, 0, 1>() : eval<0, 0, 0>();
-  }
+  if (history->values != history_values())
+    error->one(FLERR, "Pair style triax/contact: the contact history holds {} values per "
+               "contact, the law needs {} (internal error)", history->values, history_values());
+  if (roll_on) dispatch<1>(aff, tally);
+  else dispatch<0>(aff, tally);
 
   if (vflag_fdotr) virial_fdotr_compute();
 
@@ -272,6 +314,17 @@ void PairTriaxContact::compute(int eflag, int vflag)
   pvector[2] = history->lost;
   pvector[3] = history->migrated;
   pvector[4] = history->rebuilds;
+}
+
+template <int ROLL> void PairTriaxContact::dispatch(int aff, int tally)
+{
+  if (mat.rough) {
+    if (aff) tally ? eval<1, 1, 1, ROLL>() : eval<1, 1, 0, ROLL>();
+    else tally ? eval<1, 0, 1, ROLL>() : eval<1, 0, 0, ROLL>();
+  } else {
+    if (aff) tally ? eval<0, 1, 1, ROLL>() : eval<0, 1, 0, ROLL>();
+    else tally ? eval<0, 0, 1, ROLL>() : eval<0, 0, 0, ROLL>();
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -330,9 +383,9 @@ void PairTriaxContact::grow_thread_buffers(int nthr, int nall)
    function of its own (not a lambda capturing eval's locals): its pointers stay in
    registers, where a capture's would be reloaded after every store of a contact flag */
 
-template <int ROUGH, int AFFINE, int TALLY>
+template <int ROUGH, int AFFINE, int TALLY, int ROLL>
 void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *const to,
-                                  int *const cl, int &ncontact, int &nslide)
+                                  int *const cl, int &ncontact, int &nslide, int &nroll)
 {
   const double *const x = atom->x[0];
   const double *const v = atom->v[0];
@@ -362,7 +415,9 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
     rate2 = domain->h_rate[2] / domain->prd[2];
   }
 
-  constexpr int ES = FixTriaxContactHistory::ESTRIDE;
+  constexpr int ES = ROLL ? FixTriaxContactHistory::ESTRIDE_ROLL : FixTriaxContactHistory::ESTRIDE;
+  const double rk = roll_k, rgamma = roll_gamma, rmu = roll_mu;
+  const int rrel = roll_relative;
 
   int nc = 0;
   for (int ii = ii0; ii < ii1; ii++) {
@@ -389,6 +444,7 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
       if (touchall[k] > in) {    // the contact opened: it loses its history
         double *const h = ftall + ES * k;
         h[0] = h[1] = h[2] = h[3] = 0.0;
+        if (ROLL) h[4] = h[5] = h[6] = 0.0;
       }
       touchall[k] = (unsigned char) in;
     }
@@ -496,19 +552,47 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
       const double c3 = ny * h1 - nx * h2;
       const double di = radi - 0.5 * delta;
       const double dj = radj - 0.5 * delta;
+      double ti1 = di * c1, ti2 = di * c2, ti3 = di * c3;
+      double tj1 = dj * c1, tj2 = dj * c2, tj3 = dj * c3;
+
+      if (ROLL) {
+        // rolling resistance (contact_law.h rolling_law): R* (w_i - w_j) x n
+        const double rs = radi * radj / radsum;
+        const double n3[3] = {nx, ny, nz};
+        const double w1 = omega[3 * i] - omega[3 * j];
+        const double w2 = omega[3 * i + 1] - omega[3 * j + 1];
+        const double w3 = omega[3 * i + 2] - omega[3 * j + 2];
+        const double vrl[3] = {rs * (w2 * nz - w3 * ny), rs * (w3 * nx - w1 * nz),
+                               rs * (w1 * ny - w2 * nx)};
+        double fr[3];
+        const double frcrit = rmu * fn;
+        TriaxLaw::rolling_law(n3, vrl, rrel ? rk * kt : rk, rgamma, frcrit, dt, hist_update,
+                              h + 4, fr);
+        nroll += fr[0] * fr[0] + fr[1] * fr[1] + fr[2] * fr[2] >= frcrit * frcrit * (1.0 - 1e-12);
+        // torque R* n x F_r on i, its opposite on j
+        const double r1 = rs * (ny * fr[2] - nz * fr[1]);
+        const double r2 = rs * (nz * fr[0] - nx * fr[2]);
+        const double r3 = rs * (nx * fr[1] - ny * fr[0]);
+        ti1 += r1;
+        ti2 += r2;
+        ti3 += r3;
+        tj1 -= r1;
+        tj2 -= r2;
+        tj3 -= r3;
+      }
 
       fo[3 * i] += fx;
       fo[3 * i + 1] += fy;
       fo[3 * i + 2] += fz;
-      to[3 * i] += di * c1;
-      to[3 * i + 1] += di * c2;
-      to[3 * i + 2] += di * c3;
+      to[3 * i] += ti1;
+      to[3 * i + 1] += ti2;
+      to[3 * i + 2] += ti3;
       fo[3 * j] -= fx;
       fo[3 * j + 1] -= fy;
       fo[3 * j + 2] -= fz;
-      to[3 * j] += dj * c1;
-      to[3 * j + 1] += dj * c2;
-      to[3 * j + 2] += dj * c3;
+      to[3 * j] += tj1;
+      to[3 * j + 1] += tj2;
+      to[3 * j + 2] += tj3;
 
       if (TALLY) ev_tally_xyz(i, j, nlocal, 1, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
     }
@@ -516,7 +600,7 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
 
 }
 
-template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
+template <int ROUGH, int AFFINE, int TALLY, int ROLL> void PairTriaxContact::eval()
 {
   double *const f = atom->f[0];
   double *const torque = atom->torque[0];
@@ -533,10 +617,10 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
     memory->create(cand, 3 * maxcand, "pair:cand");
   }
 
-  int ncontact = 0, nslide = 0;
+  int ncontact = 0, nslide = 0, nroll = 0;
   const int nthr = threads_for(TALLY);
   if (nthr <= 1) {
-    eval_atoms<ROUGH, AFFINE, TALLY>(0, inum, f, torque, cand, ncontact, nslide);
+    eval_atoms<ROUGH, AFFINE, TALLY, ROLL>(0, inum, f, torque, cand, ncontact, nslide, nroll);
   } else {
     // threads: atoms split by neighbour entries; thread 0 adds into f and torque,
     // the others into their own zeroed buffers, summed in after the loop (and left
@@ -546,7 +630,7 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
     double *const buf = tbuf;
     const int stride = 6 * tbuf_atoms;
 #if defined(_OPENMP)
-#pragma omp parallel num_threads(nthr) reduction(+ : ncontact, nslide)
+#pragma omp parallel num_threads(nthr) reduction(+ : ncontact, nslide, nroll)
 #endif
     {
       const int t = thread_id();
@@ -563,12 +647,14 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
       const int ii0 = first(t), ii1 = first(t + 1);
       double *const fo = t ? buf + (long) (t - 1) * stride : f;
       double *const to = t ? fo + 3 * tbuf_atoms : torque;
-      int nct = 0, nsl = 0;
+      int nct = 0, nsl = 0, nrl = 0;
       if (ii1 > ii0)
-        eval_atoms<ROUGH, AFFINE, TALLY>(ii0, ii1, fo, to, cand + 3 * (long) offset[ilist[ii0]],
-                                         nct, nsl);
+        eval_atoms<ROUGH, AFFINE, TALLY, ROLL>(ii0, ii1, fo, to,
+                                               cand + 3 * (long) offset[ilist[ii0]], nct, nsl,
+                                               nrl);
       ncontact += nct;
       nslide += nsl;
+      nroll += nrl;
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
@@ -588,6 +674,7 @@ template <int ROUGH, int AFFINE, int TALLY> void PairTriaxContact::eval()
 
   pvector[0] = ncontact;
   pvector[1] = nslide;
+  pvector[5] = nroll;
 }
 
 /* ----------------------------------------------------------------------
@@ -639,6 +726,9 @@ void *PairTriaxContact::extract(const char *str, int &dim)
   if (strcmp(str, "Sq") == 0) return (void *) &mat.sq;
   if (strcmp(str, "sigma_star") == 0) return (void *) &sigma_star_value;
   if (strcmp(str, "estar") == 0) return (void *) &mat.estar;
+  if (strcmp(str, "k_roll") == 0) return (void *) &roll_k;
+  if (strcmp(str, "gamma_roll") == 0) return (void *) &roll_gamma;
+  if (strcmp(str, "mu_roll") == 0) return (void *) &roll_mu;
   return nullptr;
 }
 
@@ -647,26 +737,42 @@ void *PairTriaxContact::extract(const char *str, int &dim)
    with the atoms (fix TRIAX/CONTACT/HISTORY)
 ------------------------------------------------------------------------- */
 
+// the first flag holds sigma_sqrt2 (bit 0) and "a rolling record follows" (bit 1): with
+// rolling off the record is the one written before rolling existed
+static constexpr int ROLL_RECORD = 2;
+
 void PairTriaxContact::write_restart_settings(FILE *fp)
 {
   double d[4] = {mat.gmod, mat.poisson, mat.mu, mat.sq};
-  int flags[2] = {mat.sigma_sqrt2, affine};
+  int flags[2] = {mat.sigma_sqrt2 | (roll_on ? ROLL_RECORD : 0), affine};
   fwrite(d, sizeof(double), 4, fp);
   fwrite(flags, sizeof(int), 2, fp);
+  if (roll_on) {
+    double r[4] = {roll_k, roll_gamma, roll_mu, (double) roll_relative};
+    fwrite(r, sizeof(double), 4, fp);
+  }
 }
 
 void PairTriaxContact::read_restart_settings(FILE *fp)
 {
   double d[4] = {0.0, 0.0, 0.0, 0.0};
   int flags[2] = {1, 1};
+  double r[4] = {0.0, 0.0, 0.0, 0.0};
   if (comm->me == 0) {
     utils::sfread(FLERR, d, sizeof(double), 4, fp, nullptr, error);
     utils::sfread(FLERR, flags, sizeof(int), 2, fp, nullptr, error);
+    if (flags[0] & ROLL_RECORD) utils::sfread(FLERR, r, sizeof(double), 4, fp, nullptr, error);
   }
   MPI_Bcast(d, 4, MPI_DOUBLE, 0, world);
   MPI_Bcast(flags, 2, MPI_INT, 0, world);
-  set_material(d[0], d[1], d[2], d[3], flags[0]);
+  MPI_Bcast(r, 4, MPI_DOUBLE, 0, world);
+  set_material(d[0], d[1], d[2], d[3], flags[0] & 1);
   affine = flags[1];
+  roll_on = (flags[0] & ROLL_RECORD) ? 1 : 0;
+  roll_k = r[0];
+  roll_gamma = r[1];
+  roll_mu = r[2];
+  roll_relative = (int) r[3];
 }
 
 void PairTriaxContact::write_restart(FILE *fp)

@@ -16,6 +16,16 @@
                       the box rate domain->h_rate that fix triax sets) to the
                       relative contact velocity (default yes).  With no, the
                       law is stock pair granular's (see below).
+     rolling off | rolling k gamma mu_r
+                      rolling resistance (default off): a spring k (> 0), a
+                      dashpot gamma [N s/m] (>= 0) and a slider mu_r (>= 0) on
+                      the relative rolling displacement, with the kinematics of
+                      stock rolling sds (contact_law.h rolling_law).  mu_r = 0
+                      is off.  Its spring force is contact history like F_t.
+     rolling_stiffness absolute|kt
+                      k of rolling in N/m (absolute, default, as stock), or a
+                      multiple of the contact's tangential stiffness k_t (kt:
+                      k_roll = k k_t, which follows the overlap and the law).
 
    One material for all atom types: pair_coeff takes only the type ranges.
    Re-issuing pair_style triax/contact with new values (e.g. another mu)
@@ -47,6 +57,10 @@
    Like stock, the stored F_t is projected onto the new tangent plane (and
    rescaled), but not turned with the pair's spin about the normal: no such
    rotation correction is applied.
+   With rolling on, the torques gain R* n x F_r on i and -R* n x F_r on j, as
+   stock pair granular ... rolling sds; with it off, no operation of the loop
+   changes (the history keeps 3 values per contact, the rolling branch is not
+   compiled into the loop that runs).
    The virial is F.r summed over atoms (Pair::virial_fdotr_compute), stock
    pair granular tallies it pair by pair: equal up to rounding.
    The neighbour cutoff of a type pair is the sum of the largest radii of
@@ -58,8 +72,11 @@
      1 contacts, 2 sliding contacts (|F_t| = mu F_n), 3 contacts that existed
      before a neighbour-list rebuild but were not found after it (cumulative;
      0 unless history is lost), 4 atoms that arrived from another rank carrying
-     contact history (cumulative), 5 neighbour-list rebuilds (cumulative).
-   extract(): "G", "nu", "mu", "Sq", "sigma_star", "estar" (scalars).
+     contact history (cumulative), 5 neighbour-list rebuilds (cumulative),
+     6 contacts whose rolling force is at its slider, |F_r| = mu_r F_n (0 with
+     rolling off).
+   extract(): "G", "nu", "mu", "Sq", "sigma_star", "estar", "k_roll", "gamma_roll",
+   "mu_roll" (scalars; 0 with rolling off).
 
    Threads: the force loop runs on comm->nthreads OpenMP threads (OMP_NUM_THREADS, or
    package omp N), when the plugin is built with TRIAX_OPENMP.  Each thread takes the
@@ -85,7 +102,7 @@ namespace LAMMPS_NS {
 
 class PairTriaxContact : public Pair {
  public:
-  static constexpr int NEXTRA = 5;
+  static constexpr int NEXTRA = 6;
   static constexpr int NSINGLE = 6;
 
   PairTriaxContact(class LAMMPS *);
@@ -108,6 +125,9 @@ class PairTriaxContact : public Pair {
   int affine;           // keyword affine
   int affine_active;    // affine and a fix changes the box size
   double sigma_star_value;
+  int roll_on;          // rolling resistance (mu_roll > 0)
+  int roll_relative;    // rolling_stiffness kt: k_roll = roll_k k_t
+  double roll_k, roll_gamma, roll_mu;
   class FixTriaxContactHistory *history;
   double *onerad;    // per type: largest radius
   int *cand;         // the contacts found by pass 1 of the force loop: (i, j, entry)
@@ -119,9 +139,11 @@ class PairTriaxContact : public Pair {
   void set_material(double, double, double, double, int);
   int threads_for(int) const;
   void grow_thread_buffers(int, int);
-  template <int ROUGH, int AFFINE, int TALLY> void eval();
-  template <int ROUGH, int AFFINE, int TALLY>
-  void eval_atoms(int, int, double *, double *, int *, int &, int &);
+  int history_values() const { return roll_on ? 6 : 3; }    // per contact: F_t [, F_s]
+  template <int ROLL> void dispatch(int, int);
+  template <int ROUGH, int AFFINE, int TALLY, int ROLL> void eval();
+  template <int ROUGH, int AFFINE, int TALLY, int ROLL>
+  void eval_atoms(int, int, double *, double *, int *, int &, int &, int &);
 };
 
 }    // namespace LAMMPS_NS

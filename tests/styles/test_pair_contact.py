@@ -829,6 +829,7 @@ def test_reissuing_the_pair_style_keeps_history(triax_plugin, packing):
     lmp.commands_list(base_commands(triax_plugin, packing) + [
         f"variable G equal {G!r}", f"variable nu equal {NU}", "variable mu_now string 0.25",
         f"variable pair_words string \"{' '.join(registry.pair_words('smooth', {}))}\"",
+        'variable roll_now string "rolling off"',
         f"include {LMPDIR / 'contact.lmp'}"] + integrate() + [
         f"fix tx all triax path cv erate 5 {SERVO}",
         *pair_local("p2 p3"),

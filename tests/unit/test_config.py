@@ -24,7 +24,7 @@ def test_shipped_configs_load_and_fan_out():
         "run_id": "bm-rough-G1.46e9", "method": "BM", "contact": "rough",
         "shear_modulus": 1.46e9, "confining_stress": 1.5e5, "consolidation_stress": 1.5e5,
         "target": None, "crushing": 0, "preparation": "rough-G1.46e9",
-        "inertial_number": 2.0e-4}
+        "inertial_number": 2.0e-4, "rolling_friction": 0.0}
     assert p["drained-s3_3e5"]["inertial_number"] == 4.0e-4
     assert p["drained-s3_3e5"]["target"] == 3e5
 
@@ -328,3 +328,56 @@ def test_every_schema_leaf_has_a_description():
     for name, node in root["$defs"].items():
         walk(node, name)
     assert not missing, f"schema fields with no description: {missing}"
+
+
+def test_a_rolling_sweep_adds_runs_and_changes_no_other_stage():
+    """runs.<set>.rolling_frictions fans a set out over mu_roll: a run with mu_roll > 0 has
+    -mr<mu_roll> in its id, reads material.rolling and gets its pair style words; the runs
+    at mu_roll = 0 and every preparation read exactly what they read without rolling (so
+    nothing else reruns), and their pair style has rolling off."""
+    base = study.load_config(smoke())
+    raw = smoke()
+    raw["material"]["rolling"] = {"stiffness": 0.5, "damping": 1e-4}
+    raw["runs"]["drained"]["rolling_frictions"] = [0.0, 0.1, 0.25]
+    cfg = study.load_config(raw)
+    runs, base_runs = study.run_table(cfg), study.run_table(base)
+    drained = [r for r in base_runs if r.startswith("drained-")]
+    assert set(runs) == set(base_runs) | {f"{r}-mr{m}" for r in drained for m in ("1e-1", "2.5e-1")}
+    for rid, run in runs.items():
+        s = stages.shear_settings(cfg, run)
+        words = registry.rolling_words(s)
+        if rid in base_runs:
+            assert run["rolling_friction"] == 0.0 and words == ["rolling", "off"]
+            assert (config.canonical(s) == config.canonical(
+                stages.shear_settings(base, base_runs[rid])))
+            assert "rolling" not in s["material"]
+        else:
+            mr = run["rolling_friction"]
+            assert rid.endswith(f"-mr{config.fmt_value(mr)}") and mr in (0.1, 0.25)
+            assert words == ["rolling_stiffness", "kt", "rolling", "0.5", "0.0001", repr(mr)]
+            assert s["material"]["rolling"]["stiffness_of"] == "tangential"
+    for prep in study.preparations(cfg):
+        assert (config.canonical(stages.prepare_settings(cfg, prep))
+                == config.canonical(stages.prepare_settings(base, prep)))
+    # the material's own friction applies to every set without a sweep
+    raw["material"]["rolling"]["friction"] = 0.2
+    raw["material"]["rolling"]["stiffness_of"] = "absolute"
+    runs = study.run_table(study.load_config(raw))
+    assert "cv-smooth-G2.9e10-mr2e-1" in runs and "drained-s3_1.5e5-mr1e-1" in runs
+    s = stages.shear_settings(study.load_config(raw), runs["cv-smooth-G2.9e10-mr2e-1"])
+    assert registry.rolling_words(s)[:2] == ["rolling_stiffness", "absolute"]
+
+
+@pytest.mark.parametrize("path, value, message", [
+    (("material", "rolling", "friction"), -0.1, "material.rolling.friction: -0.1 is less than"),
+    (("material", "rolling", "stiffness"), 0.0, "material.rolling.stiffness: 0.0 is less than or "
+                                                "equal to the minimum"),
+    (("material", "rolling", "stiffness_of"), "normal", "material.rolling.stiffness_of: 'normal' "
+                                                        "is not one of"),
+    (("material", "rolling", "damping"), -1.0, "material.rolling.damping: -1.0 is less than"),
+    (("runs", "drained", "rolling_frictions"), [], "runs.drained.rolling_frictions"),
+    (("runs", "drained", "rolling_frictions"), [0.1, 0.1], "runs.drained.rolling_frictions"),
+])
+def test_bad_rolling_input_names_the_field(path, value, message):
+    with pytest.raises(ConfigError, match=message):
+        study.load_config(broken(path, value))

@@ -21,6 +21,11 @@ contacts, no crushing, CV, drained and constant-p' runs at the reference
 shear modulus (that of the drained and constant-p' runs, the study's
 preparation G); BM runs, rough contacts and other G lie beneath it (Fig. 11a).
 
+Rolling resistance (physics.md section 10) changes M: the study's CSL is fitted to
+the runs without it (mu_roll = 0); ``rolling_csl(...)`` fits M once per mu_roll of the
+study (``rolling_*`` attributes), and ``friction_for_angle`` reads off the mu_roll that
+gives a friction angle (about 30 degrees for laboratory sands).
+
 ``study_csl(...)`` returns the fit as flat ``csl_*`` attributes for study.nc.
 """
 
@@ -46,6 +51,8 @@ __all__ = [
     "csl_void_ratio",
     "select_runs",
     "study_csl",
+    "rolling_csl",
+    "friction_for_angle",
 ]
 
 DEFAULT_P_REF = 1.0e3  # Pa: Gamma is e on the CSL at p' = 1 kPa
@@ -191,8 +198,10 @@ def _reference_modulus(method, contact, g, usable):
 
 
 def select_runs(method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs, cs_reached=None,
-                require_reached: bool = False) -> dict:
-    """Masks of the end states used by the two fits (see the module docstring).
+                require_reached: bool = False, rolling_friction=None, rolling: float = 0.0) -> dict:
+    """Masks of the end states used by the two fits (see the module docstring): those of
+    the runs at `rolling` (mu_roll, 0 = without rolling resistance) if their
+    rolling_friction is given.
 
     Returns ``{"m": bool array, "e": bool array, "reference_G": float}``.
     """
@@ -206,6 +215,9 @@ def select_runs(method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs, cs_r
     usable = np.array([method[i] in SHEAR_METHODS and crush[i] == 0
                        and np.isfinite([p[i], q[i], e[i]]).all() and p[i] > 0
                        for i in range(n)], dtype=bool)
+    if rolling_friction is not None:
+        usable &= np.isclose(np.asarray(rolling_friction, dtype=float), rolling, rtol=1e-12,
+                             atol=0.0)
     if require_reached:
         usable &= reached
     g_ref = _reference_modulus(method, contact, g, usable)
@@ -256,7 +268,7 @@ def _replicate_intervals(attrs: dict, fits: dict, confidence: float) -> None:
 def study_csl(run_ids, method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs,
               cs_reached=None, confidence: float = DEFAULT_CONFIDENCE,
               weighting: str = "relative", p_ref: float = DEFAULT_P_REF,
-              require_reached: bool = False, replicate=None) -> dict:
+              require_reached: bool = False, replicate=None, rolling_friction=None) -> dict:
     """The CSL fit of a study as flat ``csl_*`` attributes (NaN where not determined).
 
     ``csl_status`` is "ok" when both fits were made, else it says which was
@@ -264,10 +276,12 @@ def study_csl(run_ids, method, contact, shear_modulus, crushing, p_cs, q_cs, e_c
     ``csl_not_reached`` those of them whose critical-state check failed.
     With ``replicate`` (the replicate of each end state) the intervals of M, lambda and
     Gamma are over the replicates' own fits (`replicate_fits`), not over the end states.
+    With ``rolling_friction`` (each run's mu_roll) only the runs without rolling
+    resistance count.
     """
     run_ids = [str(r) for r in run_ids]
     sel = select_runs(method, contact, shear_modulus, crushing, p_cs, q_cs, e_cs,
-                      cs_reached, require_reached)
+                      cs_reached, require_reached, rolling_friction)
     p, q, e = (np.asarray(a, dtype=float) for a in (p_cs, q_cs, e_cs))
     reached = (np.ones(len(run_ids)) if cs_reached is None
                else np.asarray(cs_reached, dtype=float))
@@ -283,7 +297,10 @@ def study_csl(run_ids, method, contact, shear_modulus, crushing, p_cs, q_cs, e_c
         "csl_not_reached": ",".join(r for r, k, ok in zip(run_ids, sel["m"], reached)
                                     if k and ok != 1),
         "csl_selection": ("M: end states of all sheared runs without crushing; "
-                          "e-log p': smooth CV, drained and constant-p' runs at the reference G"),
+                          "e-log p': smooth CV, drained and constant-p' runs at the reference G"
+                          + ("; both without rolling resistance (mu_roll = 0)"
+                             if rolling_friction is not None
+                             and np.any(np.asarray(rolling_friction, dtype=float) > 0) else "")),
     }
     status = []
     try:
@@ -321,3 +338,71 @@ def study_csl(run_ids, method, contact, shear_modulus, crushing, p_cs, q_cs, e_c
         attrs["csl_interval"] = "over the end states (one replicate: none over replicates)"
     attrs["csl_status"] = "ok" if not status else "; ".join(status)
     return attrs
+
+
+def rolling_csl(method, contact, shear_modulus, crushing, rolling_friction, p_cs, q_cs, e_cs,
+                cs_reached, replicate, confidence: float = DEFAULT_CONFIDENCE,
+                weighting: str = "relative") -> dict:
+    """M of the critical state once per rolling friction of the study, as ``rolling_*``
+    attributes (arrays over ``rolling_levels``, the distinct mu_roll): the fit through the
+    end states of the runs without crushing at that mu_roll, its interval over the
+    replicates' own fits (one per replicate sample), phi_cs with the interval's image, the
+    end states and how many of them did not reach critical state.  Empty without rolling
+    resistance in the study."""
+    from .stats import mean_ci  # noqa: PLC0415
+
+    mu = np.asarray(rolling_friction, dtype=float)
+    if mu.size == 0 or not np.any(mu > 0):
+        return {}
+    p, q, e = (np.asarray(a, dtype=float) for a in (p_cs, q_cs, e_cs))
+    reached = np.asarray(cs_reached, dtype=float)
+    replicate = np.asarray(replicate)
+    levels = sorted(set(mu.tolist()))
+    cols = {k: [] for k in ("M", "M_ci_low", "M_ci_high", "phi_cs_deg", "phi_ci_low",
+                            "phi_ci_high", "n", "replicates", "not_reached")}
+    for level in levels:
+        sel = select_runs(method, contact, shear_modulus, crushing, p, q, e, reached,
+                          rolling_friction=mu, rolling=level)
+        m = sel["m"]
+        try:
+            pooled = fit_stress_ratio(p[m], q[m], confidence, weighting)["M"]
+        except CSLError:
+            pooled = math.nan
+        per = replicate_fits(replicate, sel, p, q, e, weighting)["M"]
+        ci = mean_ci(per, confidence)
+        cols["M"].append(pooled)
+        cols["M_ci_low"].append(ci["ci_low"])
+        cols["M_ci_high"].append(ci["ci_high"])
+        cols["phi_cs_deg"].append(friction_angle_deg(pooled) if np.isfinite(pooled) else math.nan)
+        for bound in ("low", "high"):
+            v = ci[f"ci_{bound}"]
+            cols[f"phi_ci_{bound}"].append(friction_angle_deg(v) if np.isfinite(v) and v > 0
+                                           else math.nan)
+        cols["n"].append(int(m.sum()))
+        cols["replicates"].append(int(ci["n"]))
+        cols["not_reached"].append(int((m & (reached != 1)).sum()))
+    out = {"rolling_levels": np.asarray(levels, dtype=float)}
+    for k, v in cols.items():
+        out[f"rolling_{k}"] = np.asarray(v, dtype=float if k not in ("n", "replicates",
+                                                                      "not_reached") else int)
+    out["rolling_selection"] = ("M per mu_roll: end states of the sheared runs without crushing "
+                                "at that mu_roll; interval over the replicates' own fits")
+    return out
+
+
+def friction_for_angle(levels, phi, target_deg: float = 30.0) -> float:
+    """The mu_roll at which phi_cs(mu_roll), linear between the levels, first reaches
+    `target_deg`; NaN if it does not within them (no extrapolation)."""
+    x = np.asarray(levels, dtype=float)
+    y = np.asarray(phi, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    order = np.argsort(x)
+    x, y = x[order], y[order]
+    for k in range(len(x) - 1):
+        lo, hi = y[k], y[k + 1]
+        if (lo - target_deg) * (hi - target_deg) <= 0 and lo != hi:
+            return float(x[k] + (target_deg - lo) * (x[k + 1] - x[k]) / (hi - lo))
+    if len(x) and np.any(y == target_deg):
+        return float(x[np.argmax(y == target_deg)])
+    return math.nan

@@ -411,7 +411,7 @@ def _panels_by_path_and_g(ctx, idx) -> list[tuple[str, list[int]]]:
 
 
 def fig_stresses(ctx):
-    from .reference import paper_run  # noqa: PLC0415
+    from .reference import paper_run_of  # noqa: PLC0415
 
     idx = _main_runs(ctx, ("q", "p_eff"))
     ea = _strain_pct(ctx)
@@ -425,8 +425,7 @@ def fig_stresses(ctx):
         _plot_runs(ax_p, ctx, mine, ea, _values(ctx, "p_eff"), MPA, band="p_eff")
         _plot_runs(ax_q, ctx, mine, ea, _values(ctx, "q"), MPA, band="q")
         for i in mine:      # the paper's critical-state values (one realisation each)
-            run = paper_run(ctx.ref, str(ds["method"].values[i]), str(ds["contact"].values[i]),
-                            float(ds["shear_modulus"].values[i]))
+            run = paper_run_of(ctx.ref, ds, i)
             for ax, key in ((ax_p, "p_cs_Pa"), (ax_q, "q_cs_Pa")):
                 if run and key in run:
                     ax.plot([final], [float(run[key]) / MPA], marker="D", markersize=5,

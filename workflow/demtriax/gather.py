@@ -47,7 +47,11 @@ RUN_COORDS = {
     "shear_modulus": ("Pa", "particle shear modulus G"),
     "confining_stress": ("Pa", "confining stress sigma'_0 (or the path's target)"),
     "crushing": ("1", "particle crushing enabled (1) or not (0)"),
+    "rolling_friction": ("1", "rolling friction mu_roll while shearing (0: no rolling "
+                              "resistance)"),
 }
+# a run coordinate absent from run files written before it existed: its value then
+RUN_COORD_DEFAULTS = {"rolling_friction": 0.0}
 # per-run values from the run's metadata: attribute -> (name in study.nc, units, long name)
 RUN_RECORD = {
     "e0": ("e0", "1", "void ratio at the start of shearing (the stationary prepared state)"),
@@ -216,18 +220,22 @@ def _ensemble_vars(values: np.ndarray, name: str, dim: str, confidence: float) -
 def _csl_attrs(ds: xr.Dataset) -> dict:
     """The critical-state-line fit through every replicate's end state, its intervals over
     the replicates' own fits."""
-    from .csl import study_csl  # noqa: PLC0415
+    from .csl import rolling_csl, study_csl  # noqa: PLC0415
 
     if ds.sizes["run"] == 0:
         return study_csl([], [], [], [], [], [], [], [], [])
     stack = ds[["p_cs", "q_cs", "e_cs", "cs_reached"]].stack(end_state=("run", "replicate"))
     runs = [str(r) for r in stack["run"].values]
     reps = [int(k) for k in stack["replicate"].values]
-    coord = {name: ds[name].sel(run=runs).values for name in RUN_COORDS}
-    return study_csl([f"{r}/r{k}" for r, k in zip(runs, reps)], coord["method"],
-                     coord["contact"], coord["shear_modulus"], coord["crushing"],
-                     stack["p_cs"].values, stack["q_cs"].values, stack["e_cs"].values,
-                     stack["cs_reached"].values, replicate=reps)
+    coord = {name: (ds[name].sel(run=runs).values if name in ds
+                    else np.full(len(runs), RUN_COORD_DEFAULTS[name])) for name in RUN_COORDS}
+    args = (coord["method"], coord["contact"], coord["shear_modulus"], coord["crushing"])
+    ends = (stack["p_cs"].values, stack["q_cs"].values, stack["e_cs"].values)
+    return {**study_csl([f"{r}/r{k}" for r, k in zip(runs, reps)], *args, *ends,
+                        stack["cs_reached"].values, replicate=reps,
+                        rolling_friction=coord["rolling_friction"]),
+            **rolling_csl(*args, coord["rolling_friction"], *ends, stack["cs_reached"].values,
+                          reps)}
 
 
 def small_strain_outputs(run: xr.Dataset) -> list[float]:
@@ -373,6 +381,9 @@ def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
                     data[name][i, j] = vals
 
     def coord(key, dtype=float):
+        if key in RUN_COORD_DEFAULTS:
+            return np.array([first[r].attrs.get(key, RUN_COORD_DEFAULTS[key]) for r in order],
+                            dtype=dtype)
         return np.array([first[r].attrs[key] for r in order], dtype=dtype)
 
     coords = {
@@ -384,6 +395,7 @@ def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
         "shear_modulus": ("run", coord("shear_modulus")),
         "confining_stress": ("run", coord("confining_stress")),
         "crushing": ("run", coord("crushing", np.int8)),
+        "rolling_friction": ("run", coord("rolling_friction")),
     }
     data_vars = {name: (("run", "replicate", "axial_strain"), data[name]) for name in names}
     data_vars.update(_run_scalars(files, order, reps))
@@ -457,7 +469,8 @@ def _pair_vars(data_vars, coords, order, nk, confidence):
     (variables, coordinates on `pair`)."""
     found = pairs.find({r: {"method": coords["method"][1][i], "contact": coords["contact"][1][i],
                             "shear_modulus": coords["shear_modulus"][1][i],
-                            "crushing": int(coords["crushing"][1][i])}
+                            "crushing": int(coords["crushing"][1][i]),
+                            "rolling_friction": float(coords["rolling_friction"][1][i])}
                         for i, r in enumerate(order)})
     pc = {"pair": ("pair", np.array([pairs.pair_id(*p) for p in found], dtype=str)),
           "pair_kind": ("pair", np.array([p[0] for p in found], dtype=str)),

@@ -201,7 +201,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     """The ladder's quantities for one rung's study: `ds` is its study.nc as written (the run
     ids on `run`, the stress path on `method`), not demtriax.results.open_study's view."""
     from .csl import CSLError, fit_stress_ratio  # noqa: PLC0415
-    from .reference import paper_run  # noqa: PLC0415
+    from .reference import paper_run_of  # noqa: PLC0415
     from .report import run_labels  # noqa: PLC0415
     from .tables import paper_ratio  # noqa: PLC0415
 
@@ -214,8 +214,7 @@ def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     ref_runs = {}
     for r in runs:
         i = index[r]
-        ref_runs[r] = paper_run(ref, str(ds["method"].values[i]), str(ds["contact"].values[i]),
-                                float(ds["shear_modulus"].values[i]))
+        ref_runs[r] = paper_run_of(ref, ds, i)
     out = []
     for r in runs:
         for q in ("p_cs", "q_cs"):

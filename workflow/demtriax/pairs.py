@@ -2,7 +2,9 @@
 
 The paper's effects are ratios between two runs that differ in one setting: BM over CV
 (same contact and G), rough over smooth (same path and G), reduced G over G (same path
-and contact), crushed over uncrushed (same path, contact and G).  The two runs of a
+and contact), crushed over uncrushed (same path, contact and G); beyond the paper, with
+rolling resistance over without (same path, contact and G).  Every other pair has the
+same mu_roll in both runs.  The two runs of a
 replicate share its sample, so a ratio is taken per replicate and its interval across
 replicates (demtriax.stats): pairing cancels much of the sample-to-sample noise.
 """
@@ -12,7 +14,7 @@ from __future__ import annotations
 import math
 
 # kind: the sense of the ratio (numerator / denominator)
-KINDS = ("BM/CV", "rough/smooth", "reduced G/G", "crushed/uncrushed")
+KINDS = ("BM/CV", "rough/smooth", "reduced G/G", "crushed/uncrushed", "rolling/no rolling")
 # the quantities whose ratio each pair gets: name -> what it is
 QUANTITIES = {
     "p_cs": "p' at critical state",
@@ -27,10 +29,14 @@ UNDRAINED = ("CV", "BM")
 def find(runs: dict[str, dict]) -> list[tuple[str, str, str]]:
     """(kind, numerator id, denominator id) of every pair of runs that differ in one thing.
 
-    `runs`: run id -> method, contact, shear_modulus, crushing.
+    `runs`: run id -> method, contact, shear_modulus, crushing [, rolling_friction: 0 if
+    absent].
     """
     def same_g(a, b):
         return math.isclose(a["shear_modulus"], b["shear_modulus"], rel_tol=1e-9)
+
+    def roll(a):
+        return float(a.get("rolling_friction", 0.0))
 
     out = []
     ids = sorted(runs)
@@ -41,6 +47,12 @@ def find(runs: dict[str, dict]) -> list[tuple[str, str, str]]:
         for j in ids:
             b = runs[j]
             if j == i or b["method"] not in UNDRAINED:
+                continue
+            if roll(a) != roll(b):
+                if (roll(b) == 0 and not a["crushing"] and not b["crushing"]
+                        and a["method"] == b["method"] and a["contact"] == b["contact"]
+                        and same_g(a, b)):
+                    out.append(("rolling/no rolling", i, j))
                 continue
             if a["crushing"] or b["crushing"]:
                 if (a["crushing"] and not b["crushing"] and a["method"] == b["method"]

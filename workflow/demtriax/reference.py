@@ -65,12 +65,13 @@ def load_reference(path=None) -> dict:
 
 
 def paper_run(ref: dict, method: str, contact: str, shear_modulus: float,
-              crushing: int = 0) -> dict | None:
+              crushing: int = 0, rolling_friction: float = 0.0) -> dict | None:
     """The paper's run with this method, contact and G (rel. 1e-6), or None.
 
-    The reference runs are the eight without crushing, so a crushing run has none.
+    The reference runs are the eight without crushing and without rolling resistance, so
+    a crushing run, or one with mu_roll > 0, has none.
     """
-    if int(crushing):
+    if int(crushing) or float(rolling_friction) > 0:
         return None
     g = float(shear_modulus)
     for run in ref.get("runs", []):
@@ -78,6 +79,18 @@ def paper_run(ref: dict, method: str, contact: str, shear_modulus: float,
                 and math.isclose(float(run["G_Pa"]), g, rel_tol=1e-6)):
             return run
     return None
+
+
+def rolling_of(ds, i: int) -> float:
+    """mu_roll of run i of a study file (0 in one written before rolling resistance)."""
+    return float(ds["rolling_friction"].values[i]) if "rolling_friction" in ds else 0.0
+
+
+def paper_run_of(ref: dict, ds, i: int) -> dict | None:
+    """The paper's run matching run i of a study file (its method, contact, G and mu_roll;
+    crushing runs have their own comparison), or None."""
+    return paper_run(ref, str(ds["method"].values[i]), str(ds["contact"].values[i]),
+                     float(ds["shear_modulus"].values[i]), rolling_friction=rolling_of(ds, i))
 
 
 def bm_constants(attrs: dict, ref: dict) -> dict:

@@ -157,3 +157,20 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
 def pair_words(law: str, cfg: dict) -> list[str]:
     """The words of `pair_style triax/contact G nu mu ...` after mu, for a contact law."""
     return contact(law).pair_words(cfg)
+
+
+# material.rolling.stiffness_of -> the pair style's rolling_stiffness
+ROLLING_STIFFNESS = {"tangential": "kt", "absolute": "absolute"}
+
+
+def rolling_words(settings: dict) -> list[str]:
+    """The pair style's rolling-resistance words of a shear run (its settings: the run's
+    rolling_friction and material.rolling are there only when mu_roll > 0, see
+    demtriax.stages.shear_settings): `rolling off`, or `rolling_stiffness kt|absolute
+    rolling k gamma mu_roll` (lammps_styles/pair_triax_contact.h)."""
+    mr = settings["run"].get("rolling_friction", 0.0)
+    if not mr > 0:
+        return ["rolling", "off"]
+    roll = settings["material"]["rolling"]
+    return ["rolling_stiffness", ROLLING_STIFFNESS[roll["stiffness_of"]], "rolling",
+            repr(float(roll["stiffness"])), repr(float(roll["damping"])), repr(float(mr))]

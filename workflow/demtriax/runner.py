@@ -326,6 +326,8 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
                                        fraction=s["preparation"]["timestep_fraction"]),
         "triax_words": registry.triax_words(run, s, scene),
         "mu_shear": s["material"]["friction_shear"],
+        # rolling resistance while shearing (never while consolidating: shear.lmp)
+        "roll_shear": registry.rolling_words(s),
         # a consolidation to a run's own stress (tens of MPa at constant p') has its limit
         "overlap_limit": sh["overlap_limit"],
         # strain drives the stage (shear_stage.lmp): outputs every output_strain, the
@@ -499,7 +501,9 @@ def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, 
         "n_particles": prep["n"], "d_min": prep["d_min"], "d_max": prep["d_max"],
         "r_min": r_min(s, prep["d_min"], crush),
         "ranks": ranks, "threads": int(s["lammps"]["threads"]), "cpu_model": env.cpu_model(),
-        "contact_law": f"pair triax/contact {' '.join(variables['pair_words'])}",
+        "contact_law": f"pair triax/contact {' '.join(variables['pair_words'])}" + (
+            f" {' '.join(variables['roll_shear'])}" if run.get("rolling_friction") else ""),
+        "rolling_friction": float(run.get("rolling_friction", 0.0)),
         "affine_contact_loading": "streaming term: box rate times branch vector (pair triax/contact affine yes)",
         "fix_triax_args": " ".join(variables["triax_words"]),
         "cs_window": sh["cs_window"],

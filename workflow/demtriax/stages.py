@@ -38,10 +38,14 @@ STATIONARY_FIELDS = tuple(f"preparation.{k}" for k in (
 # the stationarity criteria are scaled by the shear (its rate where it starts, unless
 # preparation.stationary_rate is given, and its duration)
 SHEAR_RATE_FIELDS = ("shear.strain_rate", "shear.inertial_number", "shear.max_strain_rate")
+# the material but its rolling resistance, which only a shear run with mu_roll > 0 reads
+# (material.rolling then; a run without it has the settings it had before rolling existed)
+MATERIAL_FIELDS = ("material.density", "material.poisson_ratio", "material.friction_prep",
+                   "material.friction_shear", "material.local_damping")
 # the preload of a preparation (consolidations of drained and constant-p' runs have none)
-PREPARE_FIELDS = ("material", *STATIONARY_FIELDS, "preparation.preload_ratio",
+PREPARE_FIELDS = (*MATERIAL_FIELDS, *STATIONARY_FIELDS, "preparation.preload_ratio",
                   *SHEAR_RATE_FIELDS, "shear.final_strain", *LAMMPS_FIELDS)
-SHEAR_FIELDS = ("study", "material", "shear", *STATIONARY_FIELDS, *LAMMPS_FIELDS)
+SHEAR_FIELDS = ("study", *MATERIAL_FIELDS, "shear", *STATIONARY_FIELDS, *LAMMPS_FIELDS)
 PLUGIN_FIELDS = ("lammps.prefix", "lammps.executable")
 # not part of any stage's results
 WHERE_ONLY = ("slurm",)
@@ -96,9 +100,14 @@ def shear_settings(cfg: dict, run: dict, replicate: int = 0) -> dict:
     fields = [*SHEAR_FIELDS, *p.reads, *c.reads]
     if run["crushing"]:
         fields.append("crushing")
+    rolling = run["rolling_friction"] > 0
+    if rolling:
+        fields.append("material.rolling")
     out = restrict(cfg, fields)
     out["shear"] = copy.deepcopy(run_shear(cfg, run))   # with its set's inertial number
     out["run"] = copy.deepcopy(run)
+    if not rolling:     # (the runner reads no rolling resistance then: registry.rolling_words)
+        del out["run"]["rolling_friction"]
     out["replicate"] = int(replicate)
     out["seed"] = replicate_seed(cfg, replicate)         # of its sample, for the record
     out["run_file_format"] = RUN_FILE_FORMAT

@@ -174,27 +174,39 @@ def run_table(cfg: dict) -> dict[str, dict]:
                               "with different inertial numbers; give it one")
         runs[run_id] = {"run_id": run_id, **kw}
 
+    default_roll = cfg["material"]["rolling"]["friction"]
+
+    def rolling(sec):
+        """The set's rolling frictions, each with its run-id suffix (none for 0)."""
+        for mr in sec.get("rolling_frictions") or [default_roll]:
+            yield mr, (f"-mr{fmt_value(mr)}" if mr > 0 else "")
+
     und = spec.get("undrained")
     for und in (und if isinstance(und, list) else [und] if und else []):
         for method in und["methods"]:
             for contact in und["contacts"]:
                 for g in und["shear_moduli"]:
-                    add(f"{registry.path(method).prefix}-{contact}-G{fmt_value(g)}",
-                        "undrained", und, method=method, contact=contact, shear_modulus=g,
-                        confining_stress=sigma0, consolidation_stress=sigma0, target=None)
+                    for mr, tag in rolling(und):
+                        add(f"{registry.path(method).prefix}-{contact}-G{fmt_value(g)}{tag}",
+                            "undrained", und, method=method, contact=contact, shear_modulus=g,
+                            confining_stress=sigma0, consolidation_stress=sigma0, target=None,
+                            rolling_friction=mr)
     for p in registry.targeted_paths():
         sec = spec.get(p.runs_section)
         if sec:
             for target in sec[p.target_key]:
-                add(f"{p.prefix}-{p.target_tag}{fmt_value(target)}", p.runs_section, sec,
-                    method=p.name, contact=sec["contact"], shear_modulus=sec["shear_modulus"],
-                    confining_stress=target, consolidation_stress=target, target=target)
+                for mr, tag in rolling(sec):
+                    add(f"{p.prefix}-{p.target_tag}{fmt_value(target)}{tag}", p.runs_section,
+                        sec, method=p.name, contact=sec["contact"],
+                        shear_modulus=sec["shear_modulus"], confining_stress=target,
+                        consolidation_stress=target, target=target, rolling_friction=mr)
     cr = spec.get("crushing")
     if cr:
         m = cr["method"]
-        add(f"crush-{registry.path(m).prefix}-{cr['contact']}-G{fmt_value(cr['shear_modulus'])}",
-            "crushing", cr, method=m, contact=cr["contact"], shear_modulus=cr["shear_modulus"],
-            confining_stress=sigma0, consolidation_stress=sigma0, target=None, crushing=1)
+        add(f"crush-{registry.path(m).prefix}-{cr['contact']}-G{fmt_value(cr['shear_modulus'])}"
+            + next(rolling({}))[1], "crushing", cr, method=m, contact=cr["contact"],
+            shear_modulus=cr["shear_modulus"], confining_stress=sigma0,
+            consolidation_stress=sigma0, target=None, crushing=1, rolling_friction=default_roll)
     for run in runs.values():
         run["preparation"] = preparation_id(run["contact"], run["shear_modulus"])
     return runs

@@ -31,7 +31,7 @@ from . import comparison, pairs
 from .csl import SHEAR_METHODS, friction_angle_deg
 from .figures import display_order
 from .paths import REPO
-from .reference import paper_run
+from .reference import paper_run, paper_run_of, rolling_of
 from .stats import verdict
 
 __all__ = ["Table", "fmt", "critical_state_table", "micro_table", "ratio_table", "csl_table",
@@ -99,8 +99,11 @@ def _ens(ds, name, i):
 # --------------------------------------------------------------------------- #
 # the paper's value of a run's quantity
 # --------------------------------------------------------------------------- #
-def _paper_cs(ref, quantity, method, contact, g, crushing):
-    """(value, low, high, relation, source) of the paper for one run's quantity, or None."""
+def _paper_cs(ref, quantity, method, contact, g, crushing, rolling=0.0):
+    """(value, low, high, relation, source) of the paper for one run's quantity, or None
+    (always for a run with rolling resistance: the paper has none)."""
+    if rolling > 0:
+        return None
     trends = ref.get("trends", {})
     undrained = method in pairs.UNDRAINED and not crushing
     if quantity in ("p_cs", "q_cs"):
@@ -210,7 +213,7 @@ def _per_run_table(key, title, quantities, ds, labels, ref, notes) -> Table:
         row = [labels[i]]
         for q, _, scale, unit in quantities:
             mean, lo, hi, k = _ens(ds, q, i)
-            p = _paper_cs(ref, q, method[i], contact[i], g[i], crush[i])
+            p = _paper_cs(ref, q, method[i], contact[i], g[i], crush[i], rolling_of(ds, i))
             v, c = _verdict_of(p, lo, hi, ds, q, i, scale)
             row += [fmt_ci(mean, lo, hi, scale), _paper_text(p, scale), v]
             pv, plo, phi, rel, src = p if p is not None else (math.nan,) * 3 + ("", "")
@@ -314,10 +317,7 @@ def paper_ratio(ref, ds, kind, num, den, quantity):
         return math.nan, ""
     runs = {str(r): i for i, r in enumerate(ds["run"].values)}
     a, b = runs[num], runs[den]
-    pa = paper_run(ref, str(ds["method"].values[a]), str(ds["contact"].values[a]),
-                   float(ds["shear_modulus"].values[a]))
-    pb = paper_run(ref, str(ds["method"].values[b]), str(ds["contact"].values[b]),
-                   float(ds["shear_modulus"].values[b]))
+    pa, pb = paper_run_of(ref, ds, a), paper_run_of(ref, ds, b)
     key = f"{quantity}_Pa"
     if pa is not None and pb is not None and key in pa and key in pb:
         return float(pa[key]) / float(pb[key]), f"runs[].{key}"

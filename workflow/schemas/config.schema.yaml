@@ -64,6 +64,22 @@ properties:
       friction_prep: {type: number, minimum: 0, maximum: 2, description: "mu during isotropic preparation"}
       friction_shear: {type: number, minimum: 0, maximum: 2, description: "mu during shearing"}
       local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping coefficient"}
+      rolling:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >
+          Rolling resistance while shearing (physics.md section 10; never in the preparation):
+          a spring, a dashpot and a slider on the relative rolling displacement of each
+          contact, with the kinematics of stock LAMMPS pair granular rolling sds. The torque
+          is R* n x F_r, R* = R_i R_j/(R_i + R_j), so the rolling moment is at most
+          friction x R* x F_n. Off by default (friction 0, the paper's freely rotating
+          spheres). A set of runs can sweep it (runs.<set>.rolling_frictions).
+        properties:
+          friction: {type: number, minimum: 0, maximum: 2, default: 0.0, description: "rolling friction mu_roll [-]: |F_r| <= mu_roll F_n, the moment at most mu_roll R* F_n; 0 = no rolling resistance"}
+          stiffness: {type: number, exclusiveMinimum: 0, default: 1.0, description: "rolling spring stiffness: a multiple of the contact's tangential stiffness k_t [-] (stiffness_of: tangential; the rolling moment stiffness is then stiffness x k_t R*^2) or in N/m (stiffness_of: absolute)"}
+          stiffness_of: {enum: [tangential, absolute], default: tangential, description: "tangential: k_roll = stiffness x k_t, following the overlap and the contact law, updated incrementally as the tangential force; absolute: k_roll = stiffness [N/m] for every contact, as stock rolling sds"}
+          damping: {type: number, minimum: 0, default: 0.0, description: "rolling dashpot gamma_roll [N s/m], in F_r = F_spring - gamma_roll v_roll; 0 = none (as the contact law has no dashpots)"}
   sample:
     type: object
     additionalProperties: false
@@ -186,6 +202,7 @@ properties:
           sigma3: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e9, quantity: stress}, description: "the effective confining stresses sigma'_3 [Pa] of the drained runs, one run each (each consolidated from its preparation to it)"}
           shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, quantity: modulus, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
           contact: {enum: [smooth, rough], default: smooth, description: "contact law of these runs: smooth (Hertz-Mindlin) or rough (Otsubo et al. 2017, section rough)"}
+          rolling_frictions: &set_rolling_frictions {type: [array, "null"], minItems: 1, uniqueItems: true, items: {type: number, minimum: 0, maximum: 2}, default: null, description: "rolling frictions mu_roll these runs sweep, one run each (material.rolling for the rest of the model); null = [material.rolling.friction]. A run with mu_roll > 0 has -mr<mu_roll> in its id"}
           # one set's own inertial number: the same field in every set of runs (YAML alias)
           inertial_number: &set_inertial_number {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 0.1, default: null, description: "the inertial number these runs hold (shear.inertial_number for them alone, e.g. a faster one on the paths an accuracy benchmark covers; the preparations they start from are still made stationary for shear.inertial_number); null: shear.inertial_number"}
       constant_p:
@@ -196,6 +213,7 @@ properties:
           p: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e10, quantity: stress}, description: "the mean effective stresses p' [Pa] the constant-p' runs hold, one run each"}
           shear_modulus: {type: [number, "null"], exclusiveMinimum: 0, maximum: 1.0e12, default: null, quantity: modulus, description: "G of these runs [Pa]; null = preparation.shear_modulus"}
           contact: {enum: [smooth, rough], default: smooth, description: "contact law of these runs: smooth (Hertz-Mindlin) or rough (Otsubo et al. 2017, section rough)"}
+          rolling_frictions: *set_rolling_frictions
           inertial_number: *set_inertial_number
       crushing:
         type: object
@@ -548,4 +566,5 @@ $defs:
       methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}, description: "stress paths: CV (constant volume) and/or BM (bulk modulus, air in the pore fluid)"}
       contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}, description: "contact laws: smooth (Hertz-Mindlin) and/or rough (section rough)"}
       shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus}, description: "particle shear moduli G [Pa]; every method x contact runs at each"}
+      rolling_frictions: *set_rolling_frictions
       inertial_number: *set_inertial_number
