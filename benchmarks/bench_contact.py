@@ -19,6 +19,12 @@ one MPI rank.  The same scene is timed with each contact law:
     ours smooth         pair triax/contact, Sq = 0, affine yes (production setting)
     ours smooth, no aff pair triax/contact, Sq = 0, affine no (for reference)
     ours rough          pair triax/contact, Sq = 0.5 um (the paper's value), affine yes
+    ours smooth, rolling
+                        ours smooth with rolling resistance as the workflow sets it
+                        (material.rolling: k_roll = 1.0 k_t, no dashpot, mu_roll 0.1)
+    stock granular, rolling
+                        stock granular with `rolling sds` (k_roll = 1.7e5 N/m, the k_t of
+                        a typical contact of this scene, no dashpot, mu_roll 0.1)
 
 Each law runs `--repeats` times (interleaved, fresh LAMMPS instance each time,
 200 warm-up steps, then `--steps` timed steps).  Times are the CPU time of the
@@ -28,7 +34,8 @@ the whole loop ("total", what a run costs: pair, neighbour lists, communication,
 integration, damping, fix triax) and of the Pair section (the force loop alone)
 in ns per particle-step, and the ratios the project asks for:
 ours smooth / stock granular <= 0.55, ours smooth / stock hertz/history <= 1.1,
-ours rough / ours smooth <= 1.15.  `--check` exits 1 if a ratio of the totals
+ours rough / ours smooth <= 1.15, ours smooth, rolling / ours smooth <= 1.15 (and ours
+with rolling against stock with rolling, for the record).  `--check` exits 1 if a ratio of the totals
 misses its target.  No timing is asserted in the test suite.
 
 The dense packing is built once and cached in build/bench/ (delete it to rebuild).
@@ -67,21 +74,27 @@ SIZE_RANGE = (0.3e-3, 1.0e-3)
 SKIN_FRACTION = 0.3
 ERATE = 50.0
 SEED = 20200401
+MU_ROLL = 0.1
+K_ROLL = 1.7e5    # N/m: 4 G a/(2 - nu) at a = sqrt(R* delta), R* = 0.17 mm, delta/R* = 2.6e-4
 
 TARGETS = {  # (numerator, denominator): largest allowed ratio of total costs
     ("ours smooth", "stock granular"): 0.55,
     ("ours smooth", "stock hertz/history"): 1.1,
     ("ours rough", "ours smooth"): 1.15,
+    ("ours smooth, rolling", "ours smooth"): 1.15,
 }
+RECORD = (("ours smooth, rolling", "stock granular, rolling"),
+          ("stock granular, rolling", "stock granular"))   # ratios printed beside the targets
 
 
 def pair_commands(law: str) -> list[str]:
     emod = 2.0 * G * (1.0 + NU)
     estar = G / (1.0 - NU)
-    if law == "stock granular":
+    if law in ("stock granular", "stock granular, rolling"):
+        roll = f" rolling sds {K_ROLL!r} 0.0 {MU_ROLL}" if law.endswith("rolling") else ""
         return ["pair_style granular",
                 f"pair_coeff * * hertz/material {emod!r} 0.0 {NU} tangential mindlin/force "
-                f"NULL 0.0 {MU} damping viscoelastic"]
+                f"NULL 0.0 {MU} damping viscoelastic{roll}"]
     if law == "stock hertz/history":
         # F_n = Kn delta sqrt(R* delta), F_t = Kt a xi: Kn = 4/3 E*, Kt = 4G/(2-nu)
         return [f"pair_style gran/hertz/history {4.0 / 3.0 * estar!r} {4.0 * G / (2.0 - NU)!r} "
@@ -92,11 +105,14 @@ def pair_commands(law: str) -> list[str]:
         return [f"pair_style triax/contact {G!r} {NU} {MU} 0 affine no", "pair_coeff * *"]
     if law == "ours rough":
         return [f"pair_style triax/contact {G!r} {NU} {MU} {SQ!r}", "pair_coeff * *"]
+    if law == "ours smooth, rolling":
+        return [f"pair_style triax/contact {G!r} {NU} {MU} 0 rolling_stiffness kt "
+                f"rolling 1.0 0.0 {MU_ROLL}", "pair_coeff * *"]
     raise ValueError(law)
 
 
 LAWS = ("stock granular", "stock hertz/history", "ours smooth", "ours smooth, no aff",
-        "ours rough")
+        "ours rough", "ours smooth, rolling", "stock granular, rolling")
 
 
 def new_lammps(log: str | None = None):
@@ -246,6 +262,9 @@ def main(argv=None) -> int:
         flag = "ok" if rt <= target else "MISSED"
         ok &= rt <= target
         print(f"{num + ' / ' + den:42s} {rt:7.3f} {rp:7.3f} {target:7.2f}  {flag}")
+    for num, den in RECORD:
+        print(f"{num + ' / ' + den:42s} {med[num]['total'] / med[den]['total']:7.3f} "
+              f"{med[num]['pair'] / med[den]['pair']:7.3f}")
     return 0 if (ok or not a.check) else 1
 
 

@@ -271,6 +271,16 @@ inline double contact_law(const Material &m, double delta, double rstar, double 
   return hertz_law(m, delta, rstar, dfn, kt);
 }
 
+/* 1/|F_t| kept beside F_t in the pair style's per-contact entries: the rescale
+   after the frame rotation needs it, and stored it is off the critical path of
+   the next step.  0 for F_t = 0 (it is then never used). */
+
+inline double inv_norm(double h1, double h2, double h3)
+{
+  const double m2 = h1 * h1 + h2 * h2 + h3 * h3;
+  return m2 > 0.0 ? 1.0 / std::sqrt(m2) : 0.0;
+}
+
 /* Rolling resistance (physics.md section 10): a spring-dashpot-slider on the
    relative rolling displacement, with the kinematics of stock pair granular
    `rolling sds k gamma mu_r` (Wang et al. 2015, Particuology 23, Eq. 31):
@@ -288,7 +298,14 @@ inline double contact_law(const Material &m, double delta, double rstar, double 
    one: the first force evaluation of a run (update = 0: F_s is not updated)
    gives the last step's F_r again (with gamma = 0), and caps it only if it
    exceeds mu_r F_n by more than rounding (mu_r lowered between runs).
-   fs, fr: 3 doubles each; n the unit normal, vrl the rolling velocity. */
+   Written for speed with changes of rounding only (as the tangential law in the pair
+   style): the rescale after the projection is 1/sqrt(1-e), e = (F_s.n)^2/|F_s|^2, by its
+   series below e = 1e-6, with 1/|F_s| kept beside F_s (fs[3], computed at the end of the
+   previous step, off the critical path of this one), and the slider is branch-free
+   (selects, not jumps: in a sheared packing the contacts at the slider and below it are
+   mixed, and a mispredicted jump per contact cost more than the rest of the law).
+   fs: F_s and 1/|F_s| (0 for F_s = 0), fr: F_r; n the unit normal, vrl the rolling
+   velocity. */
 
 static constexpr double ROLL_EPSILON = 1e-10;    // stock: skip the frame rotation below this
 
@@ -299,12 +316,20 @@ inline void rolling_law(const double *n, const double *vrl, double k, double gam
   if (update) {
     const double sdotn = s0 * n[0] + s1 * n[1] + s2 * n[2];
     if (std::fabs(sdotn) > ROLL_EPSILON * frcrit) {
-      const double mag = std::sqrt(s0 * s0 + s1 * s1 + s2 * s2);
+      const double rn = sdotn * fs[3];
+      const double e = rn * rn;
+      double scale;
+      if (e < 1e-6) {
+        scale = 1.0 + e * (0.5 + 0.375 * e);
+      } else {
+        const double mag2 = s0 * s0 + s1 * s1 + s2 * s2;
+        const double p0 = s0 - sdotn * n[0], p1 = s1 - sdotn * n[1], p2 = s2 - sdotn * n[2];
+        const double prj2 = p0 * p0 + p1 * p1 + p2 * p2;
+        scale = prj2 > 0.0 ? std::sqrt(mag2 / prj2) : 0.0;
+      }
       s0 -= sdotn * n[0];
       s1 -= sdotn * n[1];
       s2 -= sdotn * n[2];
-      const double prj = std::sqrt(s0 * s0 + s1 * s1 + s2 * s2);
-      const double scale = prj > 0.0 ? mag / prj : 0.0;
       s0 *= scale;
       s1 *= scale;
       s2 *= scale;
@@ -317,35 +342,27 @@ inline void rolling_law(const double *n, const double *vrl, double k, double gam
   fr[0] = s0 - gamma * vrl[0];
   fr[1] = s1 - gamma * vrl[1];
   fr[2] = s2 - gamma * vrl[2];
-  const double magfr = std::sqrt(fr[0] * fr[0] + fr[1] * fr[1] + fr[2] * fr[2]);
-  if (magfr > (update ? frcrit : frcrit * (1.0 + 1e-12))) {
-    if (s0 != 0.0 || s1 != 0.0 || s2 != 0.0) {
-      const double c = frcrit / magfr;
-      fr[0] *= c;
-      fr[1] *= c;
-      fr[2] *= c;
-      s0 = fr[0] + gamma * vrl[0];
-      s1 = fr[1] + gamma * vrl[1];
-      s2 = fr[2] + gamma * vrl[2];
-    } else {
-      fr[0] = fr[1] = fr[2] = 0.0;    // as stock: no spring, no rolling force
-    }
-  }
+  // the slider: c = mu_r F_n/|F_r| where |F_r| exceeds it (at a run's first evaluation by
+  // more than rounding), else exactly 1; as stock, no spring (F_s = 0) gives no force there
+  const double mag = std::sqrt(fr[0] * fr[0] + fr[1] * fr[1] + fr[2] * fr[2]);
+  const double lim = update ? frcrit : frcrit * (1.0 + 1e-12);
+  const bool slide = mag > lim;
+  const bool spring = (s0 != 0.0) | (s1 != 0.0) | (s2 != 0.0);
+  const double c = frcrit / ((slide ? mag : frcrit) + 1e-300);
+  const double cf = (slide && !spring) ? 0.0 : c;
+  fr[0] *= cf;
+  fr[1] *= cf;
+  fr[2] *= cf;
+  const bool reset = slide && spring;
+  s0 = reset ? fr[0] + gamma * vrl[0] : s0;
+  s1 = reset ? fr[1] + gamma * vrl[1] : s1;
+  s2 = reset ? fr[2] + gamma * vrl[2] : s2;
   if (update) {
     fs[0] = s0;
     fs[1] = s1;
     fs[2] = s2;
+    fs[3] = inv_norm(s0, s1, s2);
   }
-}
-
-/* 1/|F_t| kept beside F_t in the pair style's per-contact entries: the rescale
-   after the frame rotation needs it, and stored it is off the critical path of
-   the next step.  0 for F_t = 0 (it is then never used). */
-
-inline double inv_norm(double h1, double h2, double h3)
-{
-  const double m2 = h1 * h1 + h2 * h2 + h3 * h3;
-  return m2 > 0.0 ? 1.0 / std::sqrt(m2) : 0.0;
 }
 
 }    // namespace TriaxLaw

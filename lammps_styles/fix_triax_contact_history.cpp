@@ -288,6 +288,7 @@ void FixTriaxContactHistory::post_neighbor()
       if (m < np) {
         for (int d = 0; d < values; d++) h[entry_slot(d)] = pv[values * m + d];
         h[3] = TriaxLaw::inv_norm(h[0], h[1], h[2]);
+        if (values == 6) h[7] = TriaxLaw::inv_norm(h[4], h[5], h[6]);
         touch[k] = 1;
         found += 1.0;
       } else {

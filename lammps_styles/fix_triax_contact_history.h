@@ -55,7 +55,7 @@ class FixTriaxContactHistory : public Fix {
   static constexpr const char *ID = "TRIAX_CONTACT_HISTORY";
   static constexpr const char *STYLE = "TRIAX/CONTACT/HISTORY";
   static constexpr int ESTRIDE = 4;         // doubles per entry: F_t x y z, 1/|F_t|
-  static constexpr int ESTRIDE_ROLL = 8;    // with rolling: ..., F_s x y z, unused
+  static constexpr int ESTRIDE_ROLL = 8;    // with rolling: ..., F_s x y z, 1/|F_s|
 
   FixTriaxContactHistory(class LAMMPS *, int, char **);
   ~FixTriaxContactHistory() override;
@@ -122,7 +122,7 @@ class FixTriaxContactHistory : public Fix {
   int file_values;    // values per contact of the restart file being read
 
   int stride() const { return values == 3 ? ESTRIDE : ESTRIDE_ROLL; }
-  // the entry slot of list value d: F_t in 0-2, 1/|F_t| in 3, F_s in 4-6
+  // the entry slot of list value d: F_t in 0-2, 1/|F_t| in 3, F_s in 4-6 (1/|F_s| in 7)
   static int entry_slot(int d) { return d < 3 ? d : d + 1; }
   int pool_get(int n);
   int pack_partners(int, double *) const;    // one atom's list as a record

@@ -444,7 +444,7 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
       if (touchall[k] > in) {    // the contact opened: it loses its history
         double *const h = ftall + ES * k;
         h[0] = h[1] = h[2] = h[3] = 0.0;
-        if (ROLL) h[4] = h[5] = h[6] = 0.0;
+        if (ROLL) h[4] = h[5] = h[6] = h[7] = 0.0;
       }
       touchall[k] = (unsigned char) in;
     }
@@ -557,7 +557,7 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
 
       if (ROLL) {
         // rolling resistance (contact_law.h rolling_law): R* (w_i - w_j) x n
-        const double rs = radi * radj / radsum;
+        const double rs = reff;    // R* = R_i R_j/(R_i + R_j), as the normal law's
         const double n3[3] = {nx, ny, nz};
         const double w1 = omega[3 * i] - omega[3 * j];
         const double w2 = omega[3 * i + 1] - omega[3 * j + 1];

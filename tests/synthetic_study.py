@@ -40,22 +40,25 @@ FULL_RUNS = [
     ("drained-s3_1.5e5", "drained", "smooth", 2.9e10, 1.5e5, 0.2e6, 0),
     ("drained-s3_3e5", "drained", "smooth", 2.9e10, 3.0e5, 0.4e6, 0),
     ("drained-s3_5e5", "drained", "smooth", 2.9e10, 5.0e5, 0.65e6, 0),
+    ("drained-s3_3e5-mr2e-1", "drained", "smooth", 2.9e10, 3.0e5, 0.4e6, 0),
     ("constp-p4e7", "constant_p", "smooth", 2.9e10, 4.0e7, 40e6, 0),
     ("constp-p4.7e7", "constant_p", "smooth", 2.9e10, 4.7e7, 47e6, 0),
 ]
-DRAINED_ONLY = [r for r in FULL_RUNS if r[1] == "drained"]
+# runs with rolling resistance: run id -> (mu_roll, M at critical state over M_TRUE)
+ROLLING = {"drained-s3_3e5-mr2e-1": (0.2, 1.35)}
+DRAINED_ONLY = [r for r in FULL_RUNS if r[1] == "drained" and r[0] not in ROLLING]
 
 
 def e_on_line(p):
     return GAMMA - LAMBDA * math.log(p / P_REF)
 
 
-def _series(method, contact, g, sigma0, p_cs, n=251, offset_e=0.0):
+def _series(method, contact, g, sigma0, p_cs, n=251, offset_e=0.0, m_cs=M_TRUE):
     ea = np.linspace(0.0, FINAL, n)
     fast = np.exp(-ea / 0.004)
     p0 = sigma0
     p = p_cs + (p0 - p_cs) * fast
-    q = M_TRUE * p_cs * (1 - fast) * (1 + 0.4 * np.exp(-ea / 0.01) * (1 - fast))
+    q = m_cs * p_cs * (1 - fast) * (1 + 0.4 * np.exp(-ea / 0.01) * (1 - fast))
     q = q * (1 - np.exp(-ea / 0.0005))
     e_cs = e_on_line(p_cs) + offset_e
     e0 = e_cs if method == "CV" else e_cs - 0.03
@@ -155,7 +158,8 @@ def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
     for rid, method, contact, g, s0, p_cs, crush in runs:
         # runs off the reference line (BM, rough, other G, crushing) lie beneath it
         off = 0.0 if (contact == "smooth" and method != "BM" and g > 1e10 and not crush) else -0.02
-        df = _series(method, contact, g, s0, p_cs, offset_e=off)
+        mu_roll, m_factor = ROLLING.get(rid, (0.0, 1.0))
+        df = _series(method, contact, g, s0, p_cs, offset_e=off, m_cs=M_TRUE * m_factor)
         meta = {
             "run_id": rid, "method": method, "contact": contact, "shear_modulus": g,
             "confining_stress": s0, "crushing": crush, "strain_rate": 50.0, "d50": 7.2e-4,
@@ -164,6 +168,7 @@ def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
             "package_version": "0.1.0", "git_commit": "deadbeef", "study": "synthetic",
             "final_strain": FINAL, "n_particles": 1000, "d_min": 3.0e-4, "d_max": 1.0e-3,
             "cs_window": 0.05,
+            **({"rolling_friction": mu_roll} if mu_roll else {}),
         }
         s, m, nc = work / f"{rid}.series.txt", work / f"{rid}.json", work / f"{rid}.nc"
         _write_series(s, df)

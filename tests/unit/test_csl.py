@@ -211,3 +211,43 @@ def test_intervals_of_fitted_quantities_are_over_the_replicates():
     assert attrs["csl_M_ci_low"] == pytest.approx(0.775 - half, rel=1e-9)
     assert attrs["csl_M_ci_high"] == pytest.approx(0.775 + half, rel=1e-9)
     assert attrs["csl_interval"].startswith("over the replicates")
+
+
+def test_rolling_csl_fits_m_per_rolling_friction():
+    """Two mu_roll levels, three replicates, three drained end states each: M per level is
+    the fit through that level's end states alone, its interval the t interval of the
+    replicates' own fits (by hand); the study's CSL leaves the rolling runs out."""
+    m_of = {0.0: 0.72, 0.2: 1.05}
+    noise = {0: 0.01, 1: -0.02, 2: 0.005}
+    rows = []
+    for mu, m in m_of.items():
+        for k, dn in noise.items():
+            for p in (2e5, 4e5, 7e5):
+                rows.append(("drained", "smooth", 2.9e10, 0, mu, p, (m + dn) * p, 0.6, 1, k))
+    method, contact, g, crush, mu, p, q, e, reached, rep = (list(c) for c in zip(*rows))
+    out = csl.rolling_csl(method, contact, g, crush, mu, p, q, e, reached, rep)
+    assert list(out["rolling_levels"]) == [0.0, 0.2]
+    for i, m in enumerate(m_of.values()):
+        per = [m + dn for dn in noise.values()]
+        ci = stats.mean_ci(per)
+        assert out["rolling_M"][i] == pytest.approx(np.mean(per), rel=1e-12)
+        assert out["rolling_M_ci_low"][i] == pytest.approx(ci["ci_low"], rel=1e-12)
+        assert out["rolling_M_ci_high"][i] == pytest.approx(ci["ci_high"], rel=1e-12)
+        assert out["rolling_phi_cs_deg"][i] == pytest.approx(csl.friction_angle_deg(np.mean(per)))
+        assert out["rolling_n"][i] == 9 and out["rolling_replicates"][i] == 3
+        assert out["rolling_not_reached"][i] == 0
+    whole = csl.study_csl([f"r{i}" for i in range(len(rows))], method, contact, g, crush, p, q,
+                          e, reached, replicate=rep, rolling_friction=mu)
+    assert whole["csl_M"] == pytest.approx(0.72 + np.mean(list(noise.values())), rel=1e-12)
+    assert "without rolling resistance" in whole["csl_selection"]
+    # no rolling in the study: no rolling attributes
+    assert csl.rolling_csl(method, contact, g, crush, [0.0] * len(rows), p, q, e, reached,
+                           rep) == {}
+
+
+def test_friction_for_angle_interpolates_and_does_not_extrapolate():
+    assert csl.friction_for_angle([0.0, 0.1, 0.2], [19.0, 25.0, 31.0], 30.0) == pytest.approx(
+        0.2 - 1.0 / 60.0)
+    assert math.isnan(csl.friction_for_angle([0.0, 0.1], [19.0, 25.0], 30.0))
+    assert csl.friction_for_angle([0.2, 0.0, 0.1], [31.0, 19.0, 25.0], 30.0) == pytest.approx(
+        0.2 - 1.0 / 60.0)

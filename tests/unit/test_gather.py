@@ -291,3 +291,41 @@ def test_the_rate_and_time_step_series_are_on_the_grid(tmp_path):
         assert out[name].dims == ("run", "replicate", "axial_strain")
         assert out[name].attrs["units"] == units
         np.testing.assert_allclose(out[name].sel(run="cv", replicate=0).values, cols[name][0])
+
+
+def test_rolling_runs_get_their_own_m_and_a_pair(tmp_path):
+    """A drained run without and one with rolling resistance (mu_roll 0.2) on 3 replicates:
+    study.nc holds rolling_friction per run, the CSL is fitted to the run without rolling,
+    M per mu_roll comes from each run's own end states, and the two runs form a
+    rolling/no rolling pair; a run file written before rolling existed counts as 0."""
+    paths = []
+    for k, scale in enumerate((1.0, 1.1, 0.95)):
+        for rid, mu in (("d", None), ("d-mr2e-1", 0.2)):
+            d = tmp_path / f"{rid}{k}"
+            d.mkdir()
+            extra = {} if mu is None else {"rolling_friction": mu}
+            path, _ = make_run(d, rid, method="drained", replicate=k, seed=100 + k, **extra)
+            with xr.open_dataset(path) as ds:
+                ds = ds.load()
+            if mu is not None:
+                ds.attrs["q_cs"] = float(ds.attrs["q_cs"]) * 1.4 * scale
+            ds.to_netcdf(d / "run.nc")
+            paths.append(d / "run.nc")
+    out = gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", tmp_path / "e.csv",
+                        expected_runs=["d", "d-mr2e-1"], replicates=[0, 1, 2],
+                        axial_grid_points=11)
+    assert list(out["rolling_friction"].values) == [0.0, 0.2]
+    m0 = (out["q_cs"] / out["p_cs"]).sel(run="d").values
+    m1 = (out["q_cs"] / out["p_cs"]).sel(run="d-mr2e-1").values
+    assert out.attrs["csl_M"] == pytest.approx(m0.mean(), rel=1e-12)
+    assert "d-mr2e-1" not in out.attrs["csl_M_runs"]
+    np.testing.assert_allclose(out.attrs["rolling_levels"], [0.0, 0.2])
+    np.testing.assert_allclose(out.attrs["rolling_M"], [m0.mean(), m1.mean()], rtol=1e-12)
+    ci = stats.mean_ci(m1)
+    assert out.attrs["rolling_M_ci_low"][1] == pytest.approx(ci["ci_low"], rel=1e-12)
+    assert list(out["pair"].values) == ["d-mr2e-1/d"]
+    assert str(out["pair_kind"].values[0]) == "rolling/no rolling"
+    np.testing.assert_allclose(out["ratio_q_cs"].sel(pair="d-mr2e-1/d").values,
+                               1.4 * np.array([1.0, 1.1, 0.95]), rtol=1e-12)
+    with xr.open_dataset(tmp_path / "s.nc") as ds:      # and it survives the file
+        np.testing.assert_allclose(ds.attrs["rolling_M"], out.attrs["rolling_M"])

@@ -153,9 +153,11 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
                         pd.read_csv(table_dir / "table_micro.csv")], ignore_index=True)
         given = {(r["method"], r["contact"], float(r["G_Pa"])): r for r in ref["runs"]}
         with xr.open_dataset(nc) as ds:
-            meta = {str(r): (str(m), str(c), float(g), int(k)) for r, m, c, g, k in zip(
-                ds.run.values, ds.method.values, ds.contact.values, ds.shear_modulus.values,
-                ds.crushing.values)}
+            # a run with rolling resistance has no paper values, as a crushing run
+            meta = {str(r): (str(m), str(c), float(g), int(k) or mr > 0) for r, m, c, g, k, mr
+                    in zip(ds.run.values, ds.method.values, ds.contact.values,
+                           ds.shear_modulus.values, ds.crushing.values,
+                           ds.rolling_friction.values)}
         n_matched = 0
         for _, row in cs.iterrows():
             method, contact, g, crush = meta[row["run"]]
@@ -203,7 +205,7 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
     assert f'<td class="paper">{float(cv["q_cs_Pa"]) / 1e6:.4g}</td>' in page
     lo, hi = ref["trends"]["coordination_cs_range"]
     assert f'<td class="paper">{lo:.4g}–{hi:.4g}</td>' in page
-    assert len(cs) == (len(tables._CS_QUANTITIES) + len(tables._MICRO_QUANTITIES)) * 14
+    assert len(cs) == (len(tables._CS_QUANTITIES) + len(tables._MICRO_QUANTITIES)) * len(syn.FULL_RUNS)
 
     # another reference file: the report follows the file, not constants in the code
     alt = yaml.safe_load(REFERENCE.read_text())

@@ -44,6 +44,9 @@ from .study import run_shear, run_timestep, sample_psd
 from .timestep import shear_rate, steps_for_strain
 
 PARALLEL_EFFICIENCY = 0.85
+# a run with rolling resistance against one without, per particle-step (whole loop,
+# benchmarks/bench_contact.py: ours smooth, rolling / ours smooth; docs/performance.md)
+ROLLING_COST = 1.25
 # a drained or constant-p' run's consolidation from its preparation to its own stress,
 # in stationarity checks
 CONSOLIDATION_CHECKS = 10
@@ -101,19 +104,26 @@ def consolidation_steps(cfg: dict, run: dict) -> int:
     return CONSOLIDATION_CHECKS * cfg["preparation"]["check_every"]
 
 
-def run_cpu_seconds(n_particles: int, steps: int, law: str, cores: int = 1) -> float:
+def run_cpu_seconds(n_particles: int, steps: int, law: str, cores: int = 1,
+                    rolling: bool = False) -> float:
     """CPU time (core-seconds) of `steps` steps of `n_particles` with contact law `law`
-    on `cores` cores (ranks x threads)."""
+    (with rolling resistance: ROLLING_COST times it) on `cores` cores (ranks x threads)."""
     eff = 1.0 if cores == 1 else PARALLEL_EFFICIENCY
-    return n_particles * steps * registry.contact(law).cost_per_particle_step / eff
+    per = registry.contact(law).cost_per_particle_step * (ROLLING_COST if rolling else 1.0)
+    return n_particles * steps * per / eff
 
 
 def _cores(cfg: dict) -> int:
     return int(cfg["lammps"]["ranks"]) * int(cfg["lammps"]["threads"])
 
 
-def _wall_seconds(cfg: dict, n: int, steps: int, law: str) -> float:
-    return run_cpu_seconds(n, steps, law, _cores(cfg)) / _cores(cfg)
+def _wall_seconds(cfg: dict, n: int, steps: int, law: str, rolling: bool = False) -> float:
+    return run_cpu_seconds(n, steps, law, _cores(cfg), rolling) / _cores(cfg)
+
+
+def rolls(run: dict) -> bool:
+    """Whether a run shears with rolling resistance (mu_roll > 0)."""
+    return run.get("rolling_friction", 0.0) > 0
 
 
 def expected_p(run: dict, strain: np.ndarray) -> np.ndarray:
@@ -156,7 +166,7 @@ def predict_run(cfg: dict, run: dict) -> dict:
     shear, rate, dt = shear_steps(sh, cfg["material"]["density"], run, dt_r, psd.d50, g)
     steps = shear + consolidation_steps(cfg, run)
     n = particles(cfg)
-    sec = _wall_seconds(cfg, n, steps, run["contact"])
+    sec = _wall_seconds(cfg, n, steps, run["contact"], rolls(run))
     return {"run": run["run_id"], "particles": n, "timestep_s": float(dt[0]),
             "timestep_end_s": float(dt[-1]), "rate_start": float(rate[0]),
             "rate_end": float(rate[-1]), "shear_steps": shear, "steps": steps,

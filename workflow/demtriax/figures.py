@@ -752,6 +752,52 @@ def fig_contact_normals(ctx):
                  "packing (1 = isotropic), the axial direction up; pooled over the replicates"]
 
 
+def fig_rolling(ctx):
+    """M and phi_cs against the rolling friction (csl.rolling_csl): the fits per mu_roll with
+    their intervals over the replicates, the paper's M and the laboratory range of phi_cs."""
+    from .csl import friction_angle_deg, friction_for_angle  # noqa: PLC0415
+
+    if ctx.ds.sizes.get("run", 0) == 0:
+        raise Skip("no runs in the study")
+    levels = np.atleast_1d(np.asarray(ctx.csl.get("rolling_levels", []), dtype=float))
+    if levels.size == 0:
+        raise Skip("no rolling resistance in the study")
+    get = lambda k: np.atleast_1d(np.asarray(ctx.csl[f"rolling_{k}"], dtype=float))  # noqa: E731
+    m, lo, hi = get("M"), get("M_ci_low"), get("M_ci_high")
+    phi = get("phi_cs_deg")
+    reached_all = get("not_reached") == 0
+    fig, (ax_m, ax_phi) = _new_figure(2, width=3.9, height=3.4)
+    err = np.vstack([m - lo, hi - m])
+    for ax, y, yerr, name in ((ax_m, m, err, "M"),
+                              (ax_phi, phi, np.vstack([phi - get("phi_ci_low"),
+                                                       get("phi_ci_high") - phi]), "φ_cs")):
+        bars = ax.errorbar(levels, y, yerr=np.where(np.isfinite(yerr), yerr, 0.0), color="k",
+                           marker="o", capsize=3, linewidth=1, markerfacecolor="none",
+                           label=f"{name}, 95 % interval over the replicates")
+        bars[0].set_gid(DATA_GID)
+        ax.plot(levels[reached_all], y[reached_all], "o", color="k",
+                label="every end state at critical state")
+    m_paper = _ref(ctx, "trends", "stress_ratio_cs_M")
+    if m_paper is not None:
+        ax_m.plot([0.0], [float(m_paper)], marker="D", linestyle="none", markerfacecolor="none",
+                  color="0.35", label=f"paper (μ_roll = 0) M = {float(m_paper):.3g}")
+        ax_phi.plot([0.0], [friction_angle_deg(float(m_paper))], marker="D", linestyle="none",
+                    markerfacecolor="none", color="0.35", label="paper (μ_roll = 0)")
+    ax_phi.axhspan(30.0, 35.0, color="0.85", zorder=0, label="laboratory sands, 30–35°")
+    target = friction_for_angle(levels, phi, 30.0)
+    if math.isfinite(target):
+        ax_phi.axvline(target, **_PAPER)
+        ax_phi.annotate(f"30° at μ_roll ≈ {target:.2g}", (target, 30.0), xytext=(4, -14),
+                        textcoords="offset points", fontsize=7)
+    ax_m.set(xlabel="rolling friction μ_roll [-]", ylabel="critical-state stress ratio M [-]",
+             title="(a) M")
+    ax_phi.set(xlabel="rolling friction μ_roll [-]", ylabel="φ_cs [°]", title="(b) φ_cs")
+    for ax in (ax_m, ax_phi):
+        ax.legend(fontsize=6.5, loc="lower right")
+    return fig, ([] if reached_all.all() else
+                 ["open markers: some end states did not pass the critical-state test"])
+
+
 def axes_with_data(fig, labels) -> tuple[int, int]:
     """(panels that draw a run's data, panels): a panel counts when one of its lines,
     markers or point sets labelled with a run label (`labels`), or marked as a run's data
@@ -840,6 +886,12 @@ FIGURES: list[FigureSpec] = [
                "against the angle from the axial direction (up), one panel per kind of run "
                "(columns) and distribution strain (rows; not a figure of the paper).",
                "Micro-scale", fig_contact_normals),
+    FigureSpec("figS5", "S5", "figS5_rolling", "Rolling resistance and M",
+               "(a) The critical-state stress ratio M and (b) φ_cs against the rolling "
+               "friction μ_roll, one fit per μ_roll through its runs' end states, with the 95 % "
+               "interval over the replicates' own fits, the paper's freely rotating spheres and "
+               "the laboratory range of φ_cs (not a figure of the paper).", "Critical state",
+               fig_rolling),
 ]
 
 

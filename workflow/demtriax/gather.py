@@ -470,7 +470,8 @@ def _pair_vars(data_vars, coords, order, nk, confidence):
     found = pairs.find({r: {"method": coords["method"][1][i], "contact": coords["contact"][1][i],
                             "shear_modulus": coords["shear_modulus"][1][i],
                             "crushing": int(coords["crushing"][1][i]),
-                            "rolling_friction": float(coords["rolling_friction"][1][i])}
+                            "rolling_friction": float(coords["rolling_friction"][1][i]),
+                            "confining_stress": float(coords["confining_stress"][1][i])}
                         for i, r in enumerate(order)})
     pc = {"pair": ("pair", np.array([pairs.pair_id(*p) for p in found], dtype=str)),
           "pair_kind": ("pair", np.array([p[0] for p in found], dtype=str)),

@@ -30,7 +30,8 @@ def find(runs: dict[str, dict]) -> list[tuple[str, str, str]]:
     """(kind, numerator id, denominator id) of every pair of runs that differ in one thing.
 
     `runs`: run id -> method, contact, shear_modulus, crushing [, rolling_friction: 0 if
-    absent].
+    absent, confining_stress].  The paper's pairs are of undrained runs; a rolling pair may
+    be of any path (a drained or constant-p' pair at the same stress).
     """
     def same_g(a, b):
         return math.isclose(a["shear_modulus"], b["shear_modulus"], rel_tol=1e-9)
@@ -42,17 +43,19 @@ def find(runs: dict[str, dict]) -> list[tuple[str, str, str]]:
     ids = sorted(runs)
     for i in ids:
         a = runs[i]
-        if a["method"] not in UNDRAINED:
-            continue
         for j in ids:
             b = runs[j]
-            if j == i or b["method"] not in UNDRAINED:
+            if j == i:
                 continue
             if roll(a) != roll(b):
-                if (roll(b) == 0 and not a["crushing"] and not b["crushing"]
+                if (roll(a) > 0 and roll(b) == 0 and not a["crushing"] and not b["crushing"]
                         and a["method"] == b["method"] and a["contact"] == b["contact"]
-                        and same_g(a, b)):
+                        and same_g(a, b) and math.isclose(a.get("confining_stress", 0.0),
+                                                          b.get("confining_stress", 0.0),
+                                                          rel_tol=1e-9)):
                     out.append(("rolling/no rolling", i, j))
+                continue
+            if a["method"] not in UNDRAINED or b["method"] not in UNDRAINED:
                 continue
             if a["crushing"] or b["crushing"]:
                 if (a["crushing"] and not b["crushing"] and a["method"] == b["method"]

@@ -53,7 +53,7 @@ __all__ = ["FIGURES", "TABLE_KEYS", "PAGES", "output_names", "make_report", "bui
 
 DPI = 150
 FIGURES = figs.FIGURES
-TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "provenance")
+TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "rolling", "provenance")
 PAGES = ("report.html", "report.md", "index.html")
 _REQUIRED = ("axial_strain", "method", "contact", "shear_modulus", "confining_stress", "crushing")
 
@@ -145,7 +145,7 @@ def run_labels(ds: xr.Dataset) -> list[str]:
 # --------------------------------------------------------------------------- #
 def study_csl_attrs(ds: xr.Dataset) -> tuple[dict, str]:
     """(csl_* attributes, where they came from)."""
-    stored = {k: v for k, v in ds.attrs.items() if k.startswith("csl_")}
+    stored = {k: v for k, v in ds.attrs.items() if k.startswith(("csl_", "rolling_"))}
     if "csl_M" in stored and "csl_status" in stored and "csl_interval" in stored:
         return stored, "study file attributes (fitted at gather)"
     if ds.sizes.get("run", 0) == 0:

@@ -493,7 +493,7 @@ def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, 
         # beside the measured CPU time (docs/performance.md "Cost model")
         "predicted_cpu_time_s": cost.run_cpu_seconds(
             prep["n"], done["steps"] + int(start["steps"]), law.name,
-            ranks * int(s["lammps"]["threads"])),
+            ranks * int(s["lammps"]["threads"]), cost.rolls(run)),
         "resumed": int(resumed),
         "seed": s["seed"], "settings_digest": digest(s),
         "lammps_version": lammps_version(log), "package_version": __version__,

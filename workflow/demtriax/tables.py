@@ -491,6 +491,57 @@ def csl_table(csl: dict, ref, n_particles: int | None = None) -> Table:
     return Table("csl", "Critical-state line", header, rows, data, notes)
 
 
+def rolling_table(csl: dict) -> Table:
+    """M and phi_cs per rolling friction (csl.rolling_csl), the mu_roll at phi_cs = 30
+    degrees; empty in a study without rolling resistance."""
+    from .csl import friction_for_angle  # noqa: PLC0415
+
+    header = ["μ_roll", "M", "95 % interval", "φ_cs [°]", "95 % interval [°]",
+              "end states", "replicates", "not at critical state"]
+    levels = np.atleast_1d(np.asarray(csl.get("rolling_levels", []), dtype=float))
+    if levels.size == 0:
+        return Table("rolling", "Rolling resistance and M", header, [], pd.DataFrame(),
+                     ["No rolling resistance in this study (material.rolling.friction and "
+                      "runs.<set>.rolling_frictions are 0)."])
+    col = {k: np.atleast_1d(np.asarray(csl[f"rolling_{k}"], dtype=float))
+           for k in ("M", "M_ci_low", "M_ci_high", "phi_cs_deg", "phi_ci_low", "phi_ci_high",
+                     "n", "replicates", "not_reached")}
+    rows = [[fmt(levels[i], digits=3), fmt(col["M"][i]),
+             f"[{fmt(col['M_ci_low'][i])}, {fmt(col['M_ci_high'][i])}]",
+             fmt(col["phi_cs_deg"][i], digits=3),
+             f"[{fmt(col['phi_ci_low'][i], digits=3)}, {fmt(col['phi_ci_high'][i], digits=3)}]",
+             fmt(col["n"][i]), fmt(col["replicates"][i]), fmt(col["not_reached"][i])]
+            for i in range(levels.size)]
+    data = pd.DataFrame({"rolling_friction": levels, **col})
+    at = {name: friction_for_angle(levels, col[key], ROLLING_TARGET_DEG)
+          for name, key in (("mean", "phi_cs_deg"), ("from_high", "phi_ci_high"),
+                            ("from_low", "phi_ci_low"))}
+    if math.isfinite(at["mean"]):
+        rng = [v for v in (at["from_high"], at["from_low"]) if math.isfinite(v)]
+        span = (f" ({fmt(min(rng), digits=2)}–{fmt(max(rng), digits=2)} where the interval's "
+                "bounds reach it)" if len(rng) == 2 else "")
+        target = (f"φ_cs = {ROLLING_TARGET_DEG:g}° (laboratory sands: about 30–35°) at μ_roll ≈ "
+                  f"{fmt(at['mean'], digits=2)}{span}, linear between the levels.")
+    else:
+        target = (f"φ_cs does not reach {ROLLING_TARGET_DEG:g}° within the levels run "
+                  f"(largest {fmt(np.nanmax(col['phi_cs_deg']), digits=3)}°).")
+    notes = [target,
+             "M per μ_roll: the fit q = M p' through the end states of the sheared runs without "
+             "crushing at that μ_roll; its interval over the replicates' own fits (one per "
+             "replicate sample, Student t with K − 1 degrees of freedom); φ_cs from "
+             "sin φ = 3M/(6 + M), its interval the image of M's.",
+             "The rolling spring is material.rolling (stiffness, stiffness_of, damping); the "
+             "paper's spheres rotate freely (μ_roll = 0, its M = 0.72).",
+             f"{int(np.nansum(col['not_reached']))} of {int(np.nansum(col['n']))} end states "
+             "did not pass the critical-state test (their final-window means are used): an M "
+             "from them is a lower bound where q is still rising, an upper one past a peak."]
+    data.attrs["rolling_friction_at_target"] = at["mean"]
+    return Table("rolling", "Rolling resistance and M", header, rows, data, notes)
+
+
+ROLLING_TARGET_DEG = 30.0
+
+
 def _span(values, scale=1.0, digits=4):
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v)]
@@ -617,5 +668,5 @@ def all_tables(ds, labels, ref, csl) -> list[Table]:
     return [csl_table(csl, ref, study_particles(ds) if ds.sizes.get("run", 0) else None),
             critical_state_table(ds, labels, ref),
             micro_table(ds, labels, ref), ratio_table(ds, labels, ref), bm_table(ds, labels, ref),
-            scale_table(ds, ref),
+            scale_table(ds, ref), rolling_table(csl),
             provenance_table(ds, labels)]
