@@ -51,7 +51,8 @@ static constexpr const char *DUMMY_ID = "TRIAX_CONTACT_HISTORY_DUMMY";
 PairTriaxContact::PairTriaxContact(LAMMPS *lmp) :
     Pair(lmp), affine(1), affine_active(0), sigma_star_value(0.0), roll_on(0), roll_relative(0),
     roll_k(0.0), roll_gamma(0.0), roll_mu(0.0), history(nullptr), onerad(nullptr),
-    cand(nullptr), maxcand(0), tbuf(nullptr), tbuf_atoms(0), tbuf_threads(0)
+    cand(nullptr), maxcand(0), rollbuf(nullptr), maxroll(0), tbuf(nullptr), tbuf_atoms(0),
+    tbuf_threads(0)
 {
   single_enable = 1;
   restartinfo = 1;
@@ -85,6 +86,7 @@ PairTriaxContact::~PairTriaxContact()
   }
   memory->destroy(onerad);
   memory->destroy(cand);
+  memory->destroy(rollbuf);
   memory->sfree(tbuf);
 }
 
@@ -385,7 +387,8 @@ void PairTriaxContact::grow_thread_buffers(int nthr, int nall)
 
 template <int ROUGH, int AFFINE, int TALLY, int ROLL>
 void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *const to,
-                                  int *const cl, int &ncontact, int &nslide, int &nroll)
+                                  int *const cl, double *const rb, int &ncontact, int &nslide,
+                                  int &nroll)
 {
   const double *const x = atom->x[0];
   const double *const v = atom->v[0];
@@ -552,52 +555,65 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
       const double c3 = ny * h1 - nx * h2;
       const double di = radi - 0.5 * delta;
       const double dj = radj - 0.5 * delta;
-      double ti1 = di * c1, ti2 = di * c2, ti3 = di * c3;
-      double tj1 = dj * c1, tj2 = dj * c2, tj3 = dj * c3;
-
-      if (ROLL) {
-        // rolling resistance (contact_law.h rolling_law): R* (w_i - w_j) x n
-        const double rs = reff;    // R* = R_i R_j/(R_i + R_j), as the normal law's
-        const double n3[3] = {nx, ny, nz};
-        const double w1 = omega[3 * i] - omega[3 * j];
-        const double w2 = omega[3 * i + 1] - omega[3 * j + 1];
-        const double w3 = omega[3 * i + 2] - omega[3 * j + 2];
-        const double vrl[3] = {rs * (w2 * nz - w3 * ny), rs * (w3 * nx - w1 * nz),
-                               rs * (w1 * ny - w2 * nx)};
-        double fr[3];
-        const double frcrit = rmu * fn;
-        TriaxLaw::rolling_law(n3, vrl, rrel ? rk * kt : rk, rgamma, frcrit, dt, hist_update,
-                              h + 4, fr);
-        nroll += fr[0] * fr[0] + fr[1] * fr[1] + fr[2] * fr[2] >= frcrit * frcrit * (1.0 - 1e-12);
-        // torque R* n x F_r on i, its opposite on j
-        const double r1 = rs * (ny * fr[2] - nz * fr[1]);
-        const double r2 = rs * (nz * fr[0] - nx * fr[2]);
-        const double r3 = rs * (nx * fr[1] - ny * fr[0]);
-        ti1 += r1;
-        ti2 += r2;
-        ti3 += r3;
-        tj1 -= r1;
-        tj2 -= r2;
-        tj3 -= r3;
-      }
 
       fo[3 * i] += fx;
       fo[3 * i + 1] += fy;
       fo[3 * i + 2] += fz;
-      to[3 * i] += ti1;
-      to[3 * i + 1] += ti2;
-      to[3 * i + 2] += ti3;
+      to[3 * i] += di * c1;
+      to[3 * i + 1] += di * c2;
+      to[3 * i + 2] += di * c3;
       fo[3 * j] -= fx;
       fo[3 * j + 1] -= fy;
       fo[3 * j + 2] -= fz;
-      to[3 * j] += tj1;
-      to[3 * j + 1] += tj2;
-      to[3 * j + 2] += tj3;
+      to[3 * j] += dj * c1;
+      to[3 * j + 1] += dj * c2;
+      to[3 * j + 2] += dj * c3;
+
+      if (ROLL) {    // what the rolling pass needs of this contact
+        double *const q = rb + 6 * c;
+        q[0] = nx;
+        q[1] = ny;
+        q[2] = nz;
+        q[3] = reff;    // R* = R_i R_j/(R_i + R_j)
+        q[4] = rmu * fn;
+        q[5] = rrel ? rk * kt : rk;
+      }
 
       if (TALLY) ev_tally_xyz(i, j, nlocal, 1, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
     }
   }
 
+  // pass 3, rolling resistance (contact_law.h rolling_law) over the same contacts: a loop
+  // of its own keeps pass 2 as it is without rolling and gives this short body the
+  // registers (in pass 2 its values spilled to the stack)
+  if (ROLL) {
+    for (int c = 0; c < nc; c++) {
+      const int i = cl[3 * c];
+      const int j = cl[3 * c + 1];
+      double *const h = ftall + ES * cl[3 * c + 2];
+      const double *const q = rb + 6 * c;
+      const double nx = q[0], ny = q[1], nz = q[2], rs = q[3], frcrit = q[4];
+      // rolling velocity R* (w_i - w_j) x n
+      const double w1 = omega[3 * i] - omega[3 * j];
+      const double w2 = omega[3 * i + 1] - omega[3 * j + 1];
+      const double w3 = omega[3 * i + 2] - omega[3 * j + 2];
+      const double vrl[3] = {rs * (w2 * nz - w3 * ny), rs * (w3 * nx - w1 * nz),
+                             rs * (w1 * ny - w2 * nx)};
+      double fr[3];
+      TriaxLaw::rolling_law(q, vrl, q[5], rgamma, frcrit, dt, hist_update, h + 4, fr);
+      nroll += fr[0] * fr[0] + fr[1] * fr[1] + fr[2] * fr[2] >= frcrit * frcrit * (1.0 - 1e-12);
+      // torque R* n x F_r on i, its opposite on j
+      const double r1 = rs * (ny * fr[2] - nz * fr[1]);
+      const double r2 = rs * (nz * fr[0] - nx * fr[2]);
+      const double r3 = rs * (nx * fr[1] - ny * fr[0]);
+      to[3 * i] += r1;
+      to[3 * i + 1] += r2;
+      to[3 * i + 2] += r3;
+      to[3 * j] -= r1;
+      to[3 * j + 1] -= r2;
+      to[3 * j + 2] -= r3;
+    }
+  }
 }
 
 template <int ROUGH, int AFFINE, int TALLY, int ROLL> void PairTriaxContact::eval()
@@ -616,11 +632,18 @@ template <int ROUGH, int AFFINE, int TALLY, int ROLL> void PairTriaxContact::eva
     memory->destroy(cand);
     memory->create(cand, 3 * maxcand, "pair:cand");
   }
+  // and for the rolling pass's 6 values per contact
+  if (ROLL && maxcand > maxroll) {
+    maxroll = maxcand;
+    memory->destroy(rollbuf);
+    memory->create(rollbuf, 6 * maxroll, "pair:rollbuf");
+  }
 
   int ncontact = 0, nslide = 0, nroll = 0;
   const int nthr = threads_for(TALLY);
   if (nthr <= 1) {
-    eval_atoms<ROUGH, AFFINE, TALLY, ROLL>(0, inum, f, torque, cand, ncontact, nslide, nroll);
+    eval_atoms<ROUGH, AFFINE, TALLY, ROLL>(0, inum, f, torque, cand, rollbuf, ncontact, nslide,
+                                           nroll);
   } else {
     // threads: atoms split by neighbour entries; thread 0 adds into f and torque,
     // the others into their own zeroed buffers, summed in after the loop (and left
@@ -649,9 +672,9 @@ template <int ROUGH, int AFFINE, int TALLY, int ROLL> void PairTriaxContact::eva
       double *const to = t ? fo + 3 * tbuf_atoms : torque;
       int nct = 0, nsl = 0, nrl = 0;
       if (ii1 > ii0)
-        eval_atoms<ROUGH, AFFINE, TALLY, ROLL>(ii0, ii1, fo, to,
-                                               cand + 3 * (long) offset[ilist[ii0]], nct, nsl,
-                                               nrl);
+        eval_atoms<ROUGH, AFFINE, TALLY, ROLL>(
+            ii0, ii1, fo, to, cand + 3 * (long) offset[ilist[ii0]],
+            ROLL ? rollbuf + 6 * (long) offset[ilist[ii0]] : nullptr, nct, nsl, nrl);
       ncontact += nct;
       nslide += nsl;
       nroll += nrl;
@@ -795,6 +818,6 @@ void PairTriaxContact::read_restart(FILE *fp)
 
 double PairTriaxContact::memory_usage()
 {
-  return Pair::memory_usage() + 3.0 * maxcand * sizeof(int) +
+  return Pair::memory_usage() + 3.0 * maxcand * sizeof(int) + 6.0 * maxroll * sizeof(double) +
       6.0 * tbuf_threads * tbuf_atoms * sizeof(double);
 }

@@ -132,6 +132,8 @@ class PairTriaxContact : public Pair {
   double *onerad;    // per type: largest radius
   int *cand;         // the contacts found by pass 1 of the force loop: (i, j, entry)
   int maxcand;
+  double *rollbuf;   // with rolling: per contact of pass 1, n, R*, mu_r F_n, k_roll (pass 3)
+  int maxroll;
   double *tbuf;      // per extra thread: forces then torques of tbuf_atoms atoms, zeroed
   int tbuf_atoms, tbuf_threads;
 
@@ -143,7 +145,7 @@ class PairTriaxContact : public Pair {
   template <int ROLL> void dispatch(int, int);
   template <int ROUGH, int AFFINE, int TALLY, int ROLL> void eval();
   template <int ROUGH, int AFFINE, int TALLY, int ROLL>
-  void eval_atoms(int, int, double *, double *, int *, int &, int &, int &);
+  void eval_atoms(int, int, double *, double *, int *, double *, int &, int &, int &);
 };
 
 }    // namespace LAMMPS_NS
