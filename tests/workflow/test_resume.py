@@ -67,11 +67,12 @@ def test_the_run_log_reports_progress_to_the_final_strain(unbroken):
                            and not any(w.startswith("f_") for w in h) for h in headers)
 
 
-def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
-    work = new_study(tmp_path / "killed")
-    snakemake(work, "results/resume/samples/r0/smooth-G1e8.json")
-    proc = snakemake(work, TARGET, wait=False)
-    workdir = work / "results" / "resume" / "runs" / RUN / "r0.work"
+def kill_and_resume(work, target, run, prep_json):
+    """Start the run, SIGKILL Snakemake, its job and LAMMPS after its first checkpoint,
+    then resume it; returns the step it was killed at."""
+    snakemake(work, prep_json)
+    proc = snakemake(work, target, wait=False)
+    workdir = work / Path(target).parent / "r0.work"
     deadline = time.time() + 120
     killed_at = None
     while time.time() < deadline and proc.poll() is None:
@@ -83,16 +84,56 @@ def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
         time.sleep(0.02)
     proc.wait()
     assert killed_at is not None, "the run finished or stalled before a checkpoint was seen"
-    assert not (work / TARGET).exists()
+    assert not (work / target).exists()
     snakemake(work, "--unlock")
-    snakemake(work, TARGET, "--rerun-incomplete")
-    out = work / "results" / "resume" / "runs" / RUN
+    snakemake(work, target, "--rerun-incomplete")
+    assert not (workdir).exists()
+    return killed_at
+
+
+def assert_same_run(res, ref):
+    assert res.attrs["resumed"] == 1 and ref.attrs["resumed"] == 0
+    assert res.sizes == ref.sizes
+    np.testing.assert_array_equal(res.step.values, ref.step.values)
+    # bit for bit on the same rank count: the resumed run takes the same steps
+    for name in ("p_eff", "q", "void_ratio", "coordination", "axial_strain"):
+        np.testing.assert_array_equal(res[name].values, ref[name].values, err_msg=name)
+
+
+def test_sigkill_then_resume_matches_unbroken(unbroken, tmp_path):
+    work = new_study(tmp_path / "killed")
+    killed_at = kill_and_resume(work, TARGET, RUN, "results/resume/samples/r0/smooth-G1e8.json")
     with xr.open_dataset(work / TARGET) as res, xr.open_dataset(unbroken / TARGET) as ref:
-        assert res.attrs["resumed"] == 1 and ref.attrs["resumed"] == 0
-        assert res.sizes == ref.sizes
-        np.testing.assert_array_equal(res.step.values, ref.step.values)
-        # bit for bit on the same rank count: the resumed run takes the same steps
-        for name in ("p_eff", "q", "void_ratio", "coordination", "axial_strain"):
-            np.testing.assert_array_equal(res[name].values, ref[name].values, err_msg=name)
-    assert killed_at < int(res.step.values[-1])
-    assert not (out / "r0.work").exists()
+        assert_same_run(res, ref)
+        assert killed_at < int(res.step.values[-1])
+
+
+ROLL_RUN = "drained-s3_2e5-mr2e-1"
+ROLL_TARGET = f"results/resume-rolling/runs/{ROLL_RUN}/r0.nc"
+ROLL_CONFIG = tiny.config(
+    "resume-rolling", 5, {"drained": {"sigma3": [2.0e5], "rolling_frictions": [0.2]}},
+    shear={"strain_rate": 1.0, "output_strain": 0.0005, "checkpoint_strain": 0.003})
+
+
+def test_a_rolling_run_consolidates_without_it_and_resumes_bit_for_bit(tmp_path):
+    """A drained run with rolling resistance (material.rolling's defaults, mu_roll 0.2):
+    consolidated to its own stress without rolling, sheared with it (the pair style's
+    words in its log and record), killed after a checkpoint and resumed: the same series
+    as the unbroken run, bit for bit (the rolling springs go through the checkpoint)."""
+    runs = {}
+    for name in ("unbroken", "killed"):
+        work = tiny.study_dir(tmp_path / name, ROLL_CONFIG)
+        if name == "unbroken":
+            snakemake(work, ROLL_TARGET)
+        else:
+            kill_and_resume(work, ROLL_TARGET, ROLL_RUN,
+                            "results/resume-rolling/samples/r0/smooth-G1e8.json")
+        runs[name] = work
+    log = (runs["unbroken"] / "results" / "resume-rolling" / "logs" / "r0"
+           / f"{ROLL_RUN}.log").read_text()
+    assert "rolling_stiffness kt rolling 1.0 0.0 0.2" in log and "rolling off" in log
+    with (xr.open_dataset(runs["killed"] / ROLL_TARGET) as res,
+          xr.open_dataset(runs["unbroken"] / ROLL_TARGET) as ref):
+        assert_same_run(res, ref)
+        assert ref.attrs["rolling_friction"] == 0.2
+        assert "rolling 1.0 0.0 0.2" in ref.attrs["contact_law"]
