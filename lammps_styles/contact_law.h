@@ -281,6 +281,31 @@ inline double inv_norm(double h1, double h2, double h3)
   return m2 > 0.0 ? 1.0 / std::sqrt(m2) : 0.0;
 }
 
+/* a stored contact force (f1, f2, f3) projected onto the tangent plane of the new normal
+   n, its magnitude kept: F <- (F - (F.n) n) / sqrt(1 - e), e = (F.n)^2/|F|^2 = (dot inv)^2
+   with dot = F.n and inv = 1/|F| kept from the previous step; the factor by its series
+   below e = 1e-6 (a step turns the plane by a small angle: e ~ 1e-10), exactly above.
+   The tangential force and the rolling spring use it. */
+
+inline void project_keeping_magnitude(double &f1, double &f2, double &f3, double dot, double inv,
+                                      double nx, double ny, double nz)
+{
+  const double rn = dot * inv;
+  const double e = rn * rn;
+  double scale;
+  if (e < 1e-6) {
+    scale = 1.0 + e * (0.5 + 0.375 * e);
+  } else {
+    const double shr2 = f1 * f1 + f2 * f2 + f3 * f3;
+    const double p1 = f1 - dot * nx, p2 = f2 - dot * ny, p3 = f3 - dot * nz;
+    const double prj2 = p1 * p1 + p2 * p2 + p3 * p3;
+    scale = (prj2 > 0.0) ? std::sqrt(shr2 / prj2) : 0.0;
+  }
+  f1 = (f1 - dot * nx) * scale;
+  f2 = (f2 - dot * ny) * scale;
+  f3 = (f3 - dot * nz) * scale;
+}
+
 /* Rolling resistance (physics.md section 10): a spring-dashpot-slider on the
    relative rolling displacement, with the kinematics of stock pair granular
    `rolling sds k gamma mu_r` (Wang et al. 2015, Particuology 23, Eq. 31):
@@ -315,25 +340,8 @@ inline void rolling_law(const double *n, const double *vrl, double k, double gam
   double s0 = fs[0], s1 = fs[1], s2 = fs[2];
   if (update) {
     const double sdotn = s0 * n[0] + s1 * n[1] + s2 * n[2];
-    if (std::fabs(sdotn) > ROLL_EPSILON * frcrit) {
-      const double rn = sdotn * fs[3];
-      const double e = rn * rn;
-      double scale;
-      if (e < 1e-6) {
-        scale = 1.0 + e * (0.5 + 0.375 * e);
-      } else {
-        const double mag2 = s0 * s0 + s1 * s1 + s2 * s2;
-        const double p0 = s0 - sdotn * n[0], p1 = s1 - sdotn * n[1], p2 = s2 - sdotn * n[2];
-        const double prj2 = p0 * p0 + p1 * p1 + p2 * p2;
-        scale = prj2 > 0.0 ? std::sqrt(mag2 / prj2) : 0.0;
-      }
-      s0 -= sdotn * n[0];
-      s1 -= sdotn * n[1];
-      s2 -= sdotn * n[2];
-      s0 *= scale;
-      s1 *= scale;
-      s2 *= scale;
-    }
+    if (std::fabs(sdotn) > ROLL_EPSILON * frcrit)
+      project_keeping_magnitude(s0, s1, s2, sdotn, fs[3], n[0], n[1], n[2]);
     const double kdt = k * dt;
     s0 -= kdt * vrl[0];
     s1 -= kdt * vrl[1];

@@ -504,22 +504,8 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
           // rotate the stored force onto the new tangent plane, keeping |F_t|:
           // factor 1/sqrt(1-e), e = (F.n)^2/|F|^2 (~1e-10 per step), by its series
           const double rsht = h1 * nx + h2 * ny + h3 * nz;
-          if (fabs(rsht) > EPSILON * fscrit) {
-            const double rn = rsht * h[3];
-            const double e = rn * rn;
-            double scale;
-            if (e < 1e-6) {
-              scale = 1.0 + e * (0.5 + 0.375 * e);
-            } else {
-              const double shr2 = h1 * h1 + h2 * h2 + h3 * h3;
-              const double p1 = h1 - rsht * nx, p2 = h2 - rsht * ny, p3 = h3 - rsht * nz;
-              const double prj2 = p1 * p1 + p2 * p2 + p3 * p3;
-              scale = (prj2 > 0.0) ? sqrt(shr2 / prj2) : 0.0;
-            }
-            h1 = (h1 - rsht * nx) * scale;
-            h2 = (h2 - rsht * ny) * scale;
-            h3 = (h3 - rsht * nz) * scale;
-          }
+          if (fabs(rsht) > EPSILON * fscrit)
+            TriaxLaw::project_keeping_magnitude(h1, h2, h3, rsht, h[3], nx, ny, nz);
           // incremental elastic update
           const double inc = -kt * dt;
           h1 += inc * vtr1;
