@@ -232,3 +232,23 @@ def test_the_paper_studys_predicted_cost(paper):
     # the rate line names each inertial number once, with the kinds of run that hold it
     assert ("rate: I = 0.0004 (drained), I = 0.0002 (BM, CV), I = 0.0001 (constant p, "
             "crushing);") in text
+
+
+def test_a_rolling_run_costs_the_measured_factor_more():
+    """A run with rolling resistance takes the same steps as without it, each
+    cost.ROLLING_COST times dearer (benchmarks/bench_contact.py); its twin at mu_roll = 0
+    is predicted as before."""
+    import yaml  # noqa: PLC0415
+
+    raw = yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
+    raw["runs"]["drained"]["rolling_frictions"] = [0.0, 0.2]
+    cfg = study.load_config(raw)
+    runs = study.run_table(cfg)
+    plain, rolled = cost.predict_run(cfg, runs["drained-s3_5e5"]), cost.predict_run(
+        cfg, runs["drained-s3_5e5-mr2e-1"])
+    assert rolled["steps"] == plain["steps"]
+    assert rolled["core_hours"] == pytest.approx(cost.ROLLING_COST * plain["core_hours"])
+    assert cost.ROLLING_COST > 1.0
+    base = study.run_table(study.load_config(REPO / "configs" / "smoke.yaml"))
+    assert plain == cost.predict_run(study.load_config(REPO / "configs" / "smoke.yaml"),
+                                     base["drained-s3_5e5"])
