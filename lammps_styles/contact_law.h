@@ -369,7 +369,9 @@ inline void rolling_law(const double *n, const double *vrl, double k, double gam
     fs[0] = s0;
     fs[1] = s1;
     fs[2] = s2;
-    fs[3] = inv_norm(s0, s1, s2);
+    // 1/|F_s|: without a dashpot F_s is F_r, whose magnitude is known (mu_r F_n where it
+    // slid): no second square root (huge, and unused, at F_s = 0)
+    fs[3] = gamma == 0.0 ? 1.0 / ((slide ? frcrit : mag) + 1e-300) : inv_norm(s0, s1, s2);
   }
 }
 
