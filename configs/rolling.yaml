@@ -1,7 +1,8 @@
 # Rolling resistance and M (physics.md section 10): the validation study's scene (N = 4,200,
 # the paper's grading, K = 3 replicates, the same samples and preparations), drained runs at
 # sigma'_3 = 300 kPa for mu_roll in {0, 0.05, 0.1, 0.2, 0.3}, and CV runs of smooth spheres
-# at G = 29 and 1.46 GPa without rolling and at mu_roll = 0.2; M with its interval per
+# at G = 29 and 1.46 GPa without rolling and at mu_roll = 0.2 and 0.3 (about where phi_cs
+# reaches 30 degrees); M with its interval per
 # mu_roll and the mu_roll at phi_cs = 30 degrees go to the report (rolling_* attributes of
 # study.nc, Fig. S5 and its table) and docs/validation.md.
 # [choice] One drained stress, not three: the three cost 5.5 core-hours predicted (2.7 h on
@@ -56,7 +57,7 @@ runs:
     methods: [CV]
     contacts: [smooth]
     shear_moduli: [2.9e10, 1.46e9]
-    rolling_frictions: [0.0, 0.2]
+    rolling_frictions: [0.0, 0.2, 0.3]
   drained:
     sigma3: [3.0e5]
     rolling_frictions: [0.0, 0.05, 0.1, 0.2, 0.3]

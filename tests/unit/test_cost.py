@@ -2,6 +2,7 @@
 import math
 
 import pytest
+import yaml
 
 from demtriax import cost, resources, study, timestep
 from demtriax.paths import REPO
@@ -238,8 +239,6 @@ def test_a_rolling_run_costs_the_measured_factor_more():
     """A run with rolling resistance takes the same steps as without it, each
     cost.ROLLING_COST times dearer (benchmarks/bench_contact.py); its twin at mu_roll = 0
     is predicted as before."""
-    import yaml  # noqa: PLC0415
-
     raw = yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
     raw["runs"]["drained"]["rolling_frictions"] = [0.0, 0.2]
     cfg = study.load_config(raw)

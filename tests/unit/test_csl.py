@@ -224,9 +224,11 @@ def test_rolling_csl_fits_m_per_rolling_friction():
         for k, dn in noise.items():
             for p in (2e5, 4e5, 7e5):
                 rows.append(("drained", "smooth", 2.9e10, 0, mu, p, (m + dn) * p, 0.6, 1, k))
+    # a CV run at one level alone: not a path run at every level, so not in its M
+    rows += [("CV", "smooth", 2.9e10, 0, 0.2, 5e7, 2.5e8, 0.5, 1, k) for k in noise]
     method, contact, g, crush, mu, p, q, e, reached, rep = (list(c) for c in zip(*rows))
     out = csl.rolling_csl(method, contact, g, crush, mu, p, q, e, reached, rep)
-    assert list(out["rolling_levels"]) == [0.0, 0.2]
+    assert list(out["rolling_levels"]) == [0.0, 0.2] and out["rolling_paths"] == "drained"
     for i, m in enumerate(m_of.values()):
         per = [m + dn for dn in noise.values()]
         ci = stats.mean_ci(per)

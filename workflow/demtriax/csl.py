@@ -345,7 +345,8 @@ def rolling_csl(method, contact, shear_modulus, crushing, rolling_friction, p_cs
                 weighting: str = "relative") -> dict:
     """M of the critical state once per rolling friction of the study, as ``rolling_*``
     attributes (arrays over ``rolling_levels``, the distinct mu_roll): the fit through the
-    end states of the runs without crushing at that mu_roll, its interval over the
+    end states of the runs without crushing at that mu_roll, of the stress paths run at
+    every mu_roll (so that each level's M is of the same kind of run), its interval over the
     replicates' own fits (one per replicate sample), phi_cs with the interval's image, the
     end states and how many of them did not reach critical state.  Empty without rolling
     resistance in the study."""
@@ -358,11 +359,15 @@ def rolling_csl(method, contact, shear_modulus, crushing, rolling_friction, p_cs
     reached = np.asarray(cs_reached, dtype=float)
     replicate = np.asarray(replicate)
     levels = sorted(set(mu.tolist()))
+    method = np.asarray([str(m) for m in method])
+    common = set.intersection(*(set(method[mu == level].tolist()) for level in levels))
+    paths = sorted(common)
     cols = {k: [] for k in ("M", "M_ci_low", "M_ci_high", "phi_cs_deg", "phi_ci_low",
                             "phi_ci_high", "n", "replicates", "not_reached")}
     for level in levels:
         sel = select_runs(method, contact, shear_modulus, crushing, p, q, e, reached,
                           rolling_friction=mu, rolling=level)
+        sel["m"] = sel["m"] & np.isin(method, paths)
         m = sel["m"]
         try:
             pooled = fit_stress_ratio(p[m], q[m], confidence, weighting)["M"]
@@ -385,8 +390,11 @@ def rolling_csl(method, contact, shear_modulus, crushing, rolling_friction, p_cs
     for k, v in cols.items():
         out[f"rolling_{k}"] = np.asarray(v, dtype=float if k not in ("n", "replicates",
                                                                       "not_reached") else int)
+    out["rolling_paths"] = ",".join(paths)
     out["rolling_selection"] = ("M per mu_roll: end states of the sheared runs without crushing "
-                                "at that mu_roll; interval over the replicates' own fits")
+                                "at that mu_roll, of the paths run at every mu_roll ("
+                                + (", ".join(paths) or "none") + "); interval over the "
+                                "replicates' own fits")
     return out
 
 

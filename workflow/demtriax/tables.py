@@ -527,7 +527,8 @@ def rolling_table(csl: dict) -> Table:
                   f"(largest {fmt(np.nanmax(col['phi_cs_deg']), digits=3)}°).")
     notes = [target,
              "M per μ_roll: the fit q = M p' through the end states of the sheared runs without "
-             "crushing at that μ_roll; its interval over the replicates' own fits (one per "
+             f"crushing at that μ_roll, of the stress paths run at every μ_roll "
+             f"({csl.get('rolling_paths', 'n/a') or 'none'}); its interval over the replicates' own fits (one per "
              "replicate sample, Student t with K − 1 degrees of freedom); φ_cs from "
              "sin φ = 3M/(6 + M), its interval the image of M's.",
              "The rolling spring is material.rolling (stiffness, stiffness_of, damping); the "
