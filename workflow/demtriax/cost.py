@@ -46,7 +46,7 @@ from .timestep import shear_rate, steps_for_strain
 PARALLEL_EFFICIENCY = 0.85
 # a run with rolling resistance against one without, per particle-step (whole loop,
 # benchmarks/bench_contact.py: ours smooth, rolling / ours smooth; docs/performance.md)
-ROLLING_COST = 1.25
+ROLLING_COST = 1.28
 # a drained or constant-p' run's consolidation from its preparation to its own stress,
 # in stationarity checks
 CONSOLIDATION_CHECKS = 10

@@ -775,8 +775,9 @@ def fig_rolling(ctx):
                            marker="o", capsize=3, linewidth=1, markerfacecolor="none",
                            label=f"{name}, 95 % interval over the replicates")
         bars[0].set_gid(DATA_GID)
-        ax.plot(levels[reached_all], y[reached_all], "o", color="k",
-                label="every end state at critical state")
+        if reached_all.any():
+            ax.plot(levels[reached_all], y[reached_all], "o", color="k",
+                    label="every end state at critical state")
     m_paper = _ref(ctx, "trends", "stress_ratio_cs_M")
     if m_paper is not None:
         ax_m.plot([0.0], [float(m_paper)], marker="D", linestyle="none", markerfacecolor="none",
@@ -795,7 +796,8 @@ def fig_rolling(ctx):
     for ax in (ax_m, ax_phi):
         ax.legend(fontsize=6.5, loc="lower right")
     return fig, ([] if reached_all.all() else
-                 ["open markers: some end states did not pass the critical-state test"])
+                 ["open markers: not every end state at that μ_roll passed the critical-state "
+                  "test"])
 
 
 def axes_with_data(fig, labels) -> tuple[int, int]:
