@@ -122,7 +122,10 @@ def other_value(key: str, value, node: dict):
                 "sample.size_range_mm": [[0.45, 0.6]], "sample.cell_size": [],
                 "shear.distribution_strains": [[0.01]],
                 **{f"runs.{k}.inertial_number": [1e-3]
-                   for k in ("undrained", "drained", "constant_p", "crushing")}}.get(key, [])
+                   for k in ("undrained", "drained", "constant_p", "crushing")},
+                # a rolling sweep: the runs at mu_roll = 0 are the same runs, one more each
+                **{f"runs.{k}.rolling_frictions": [[0.0, 0.1]]
+                   for k in ("undrained", "drained", "constant_p")}}.get(key, [])
     if isinstance(value, str):
         # a number or the named default (bm.max_dilatancy_rate: paper_scene,
         # preparation.preload_ratio: auto)
