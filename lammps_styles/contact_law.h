@@ -51,6 +51,9 @@ static constexpr double FOURTHIRDS = 1.33333333333333333333;    // as in stock p
 static constexpr double D1_FACTOR = 0.82;                       // delta_1 / sigma*
 static constexpr double D2_FACTOR = 1.24;                       // delta_2 / sigma*
 static constexpr double LOAD_RATIO = 100.0;                     // N_T2 / N_T1 (T = 200 vs T = 2)
+// as stock: a stored force is turned onto the new tangent plane only where its normal
+// part exceeds this fraction of its Coulomb limit (tangential and rolling alike)
+static constexpr double FRAME_EPSILON = 1e-10;
 
 /* x^q for x > 0 with a small exponent |q| < 1, to a few ulp:
    x = 2^e m, m in [1,2); m = c_i (1+r) with c_i the centre of one of 256
@@ -332,7 +335,6 @@ inline void project_keeping_magnitude(double &f1, double &f2, double &f3, double
    fs: F_s and 1/|F_s| (0 for F_s = 0), fr: F_r; n the unit normal, vrl the rolling
    velocity. */
 
-static constexpr double ROLL_EPSILON = 1e-10;    // stock: skip the frame rotation below this
 
 inline void rolling_law(const double *n, const double *vrl, double k, double gamma,
                         double frcrit, double dt, int update, double *fs, double *fr)
@@ -340,7 +342,7 @@ inline void rolling_law(const double *n, const double *vrl, double k, double gam
   double s0 = fs[0], s1 = fs[1], s2 = fs[2];
   if (update) {
     const double sdotn = s0 * n[0] + s1 * n[1] + s2 * n[2];
-    if (std::fabs(sdotn) > ROLL_EPSILON * frcrit)
+    if (std::fabs(sdotn) > FRAME_EPSILON * frcrit)
       project_keeping_magnitude(s0, s1, s2, sdotn, fs[3], n[0], n[1], n[2]);
     const double kdt = k * dt;
     s0 -= kdt * vrl[0];

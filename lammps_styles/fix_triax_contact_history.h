@@ -90,6 +90,7 @@ class FixTriaxContactHistory : public Fix {
   // the per-entry stride is ESTRIDE or ESTRIDE_ROLL
   int values;
   void set_values(int);    // switch, keeping F_t; F_s starts at zero
+  int stride() const { return values == 3 ? ESTRIDE : ESTRIDE_ROLL; }    // doubles per entry
 
   // per neighbour entry of the pair's list, valid when entries_valid
   int *offset;             // per local atom: first entry
@@ -121,7 +122,6 @@ class FixTriaxContactHistory : public Fix {
 
   int file_values;    // values per contact of the restart file being read
 
-  int stride() const { return values == 3 ? ESTRIDE : ESTRIDE_ROLL; }
   // the entry slot of list value d: F_t in 0-2, 1/|F_t| in 3, F_s in 4-6 (1/|F_s| in 7)
   static int entry_slot(int d) { return d < 3 ? d : d + 1; }
   int pool_get(int n);

@@ -43,7 +43,6 @@ static inline void store_scaled(double *h, double &h1, double &h2, double &h3, d
   h[3] = inv_mag;
 }
 
-static constexpr double EPSILON = 1e-10;    // stock: skip the frame rotation below this
 static constexpr const char *DUMMY_ID = "TRIAX_CONTACT_HISTORY_DUMMY";
 
 /* ---------------------------------------------------------------------- */
@@ -504,7 +503,7 @@ void PairTriaxContact::eval_atoms(int ii0, int ii1, double *const fo, double *co
           // rotate the stored force onto the new tangent plane, keeping |F_t|:
           // factor 1/sqrt(1-e), e = (F.n)^2/|F|^2 (~1e-10 per step), by its series
           const double rsht = h1 * nx + h2 * ny + h3 * nz;
-          if (fabs(rsht) > EPSILON * fscrit)
+          if (fabs(rsht) > TriaxLaw::FRAME_EPSILON * fscrit)
             TriaxLaw::project_keeping_magnitude(h1, h2, h3, rsht, h[3], nx, ny, nz);
           // incremental elastic update
           const double inc = -kt * dt;
@@ -716,7 +715,7 @@ double PairTriaxContact::single(int i, int j, int /*itype*/, int /*jtype*/, doub
       sign = -1.0;
     }
     if (k >= 0 && history->touch[k]) {
-      const double *h = history->ft + FixTriaxContactHistory::ESTRIDE * k;
+      const double *h = history->ft + history->stride() * k;
       svector[3] = sign * h[0];
       svector[4] = sign * h[1];
       svector[5] = sign * h[2];

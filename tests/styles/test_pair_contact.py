@@ -774,16 +774,17 @@ def test_streaming_term_stiffens_small_strain_response(triax_plugin, packing, ca
 
 # ------------------------------------------------------------ interfaces
 
-@pytest.mark.parametrize("sq", [0.0, 2.0e-7])
-def test_single_and_pair_local_give_the_applied_forces(triax_plugin, packing, sq):
+@pytest.mark.parametrize("sq, extra", [(0.0, ""), (2.0e-7, ""), (0.0, "rolling 2000.0 0.0 0.1")])
+def test_single_and_pair_local_give_the_applied_forces(triax_plugin, packing, sq, extra):
     """compute pair/local through single(): delta, F_n (the law: smooth, or rough with
-    contacts in all three regimes) and F_t (the stored history); summed per atom they
-    give the forces the pair style applied.  compute contact/stats counts the same
-    contacts."""
+    contacts in all three regimes) and F_t (the stored history, also with rolling
+    resistance, whose history entries are twice as long); summed per atom they give the
+    forces the pair style applied.  compute contact/stats counts the same contacts."""
     from demtriax import contact_law
 
     lmp = new_lammps()
-    lmp.commands_list(base_commands(triax_plugin, packing) + ours(sq=sq) + integrate(damping=False) + [
+    lmp.commands_list(base_commands(triax_plugin, packing) + ours(sq=sq, extra=extra) +
+                      integrate(damping=False) + [
         *pair_local("dist p1 p2 p3 p4 p5 p6"),
         "compute cp all pair triax/contact", "compute st all contact/stats",
         "thermo_style custom step c_cp[1] c_st[7]"])
