@@ -236,9 +236,9 @@ def test_the_paper_studys_predicted_cost(paper):
 
 
 def test_a_rolling_run_costs_the_measured_factor_more():
-    """A run with rolling resistance takes the same steps as without it, each
-    cost.ROLLING_COST times dearer (benchmarks/bench_contact.py); its twin at mu_roll = 0
-    is predicted as before."""
+    """A run with rolling resistance takes the same steps as without it, each shear step
+    cost.ROLLING_COST times dearer (benchmarks/bench_contact.py), its consolidation (without
+    rolling) not; its twin at mu_roll = 0 is predicted as before."""
     raw = yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
     raw["runs"]["drained"]["rolling_frictions"] = [0.0, 0.2]
     cfg = study.load_config(raw)
@@ -246,7 +246,10 @@ def test_a_rolling_run_costs_the_measured_factor_more():
     plain, rolled = cost.predict_run(cfg, runs["drained-s3_5e5"]), cost.predict_run(
         cfg, runs["drained-s3_5e5-mr2e-1"])
     assert rolled["steps"] == plain["steps"]
-    assert rolled["core_hours"] == pytest.approx(cost.ROLLING_COST * plain["core_hours"])
+    # the shear steps at the rolling cost, the consolidation's (without rolling) as before
+    assert cost.consolidation_steps(cfg, runs["drained-s3_5e5-mr2e-1"]) > 0
+    shear = cost.run_cpu_seconds(cost.particles(cfg), plain["shear_steps"], "smooth")
+    assert rolled["seconds"] == pytest.approx(plain["seconds"] + (cost.ROLLING_COST - 1) * shear)
     assert cost.ROLLING_COST > 1.0
     base = study.run_table(study.load_config(REPO / "configs" / "smoke.yaml"))
     assert plain == cost.predict_run(study.load_config(REPO / "configs" / "smoke.yaml"),

@@ -164,9 +164,12 @@ def predict_run(cfg: dict, run: dict) -> dict:
     g = float(run["shear_modulus"])
     dt_r = run_timestep(cfg, psd.d_min, g, bool(run["crushing"]), fraction=1.0)
     shear, rate, dt = shear_steps(sh, cfg["material"]["density"], run, dt_r, psd.d50, g)
-    steps = shear + consolidation_steps(cfg, run)
+    consolidation = consolidation_steps(cfg, run)
+    steps = shear + consolidation
     n = particles(cfg)
-    sec = _wall_seconds(cfg, n, steps, run["contact"], rolls(run))
+    # a consolidation runs without rolling resistance, the shear with the run's
+    sec = (_wall_seconds(cfg, n, shear, run["contact"], rolls(run))
+           + _wall_seconds(cfg, n, consolidation, run["contact"]))
     return {"run": run["run_id"], "particles": n, "timestep_s": float(dt[0]),
             "timestep_end_s": float(dt[-1]), "rate_start": float(rate[0]),
             "rate_end": float(rate[-1]), "shear_steps": shear, "steps": steps,

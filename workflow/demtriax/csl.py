@@ -398,7 +398,12 @@ def rolling_csl(method, contact, shear_modulus, crushing, rolling_friction, p_cs
     return out
 
 
-def friction_for_angle(levels, phi, target_deg: float = 30.0) -> float:
+# laboratory sands' phi_cs [deg] (physics.md section 10): the range the rolling figure
+# shades, and its lower end the angle the mu_roll for "phi_cs about 30 degrees" is read at
+LAB_PHI_CS_DEG = (30.0, 35.0)
+
+
+def friction_for_angle(levels, phi, target_deg: float = LAB_PHI_CS_DEG[0]) -> float:
     """The mu_roll at which phi_cs(mu_roll), linear between the levels, first reaches
     `target_deg`; NaN if it does not within them (no extrapolation)."""
     x = np.asarray(levels, dtype=float)

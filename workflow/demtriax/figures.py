@@ -755,7 +755,7 @@ def fig_contact_normals(ctx):
 def fig_rolling(ctx):
     """M and phi_cs against the rolling friction (csl.rolling_csl): the fits per mu_roll with
     their intervals over the replicates, the paper's M and the laboratory range of phi_cs."""
-    from .csl import friction_angle_deg, friction_for_angle  # noqa: PLC0415
+    from .csl import LAB_PHI_CS_DEG, friction_angle_deg, friction_for_angle  # noqa: PLC0415
 
     if ctx.ds.sizes.get("run", 0) == 0:
         raise Skip("no runs in the study")
@@ -784,11 +784,13 @@ def fig_rolling(ctx):
                   color="0.35", label=f"paper (μ_roll = 0) M = {float(m_paper):.3g}")
         ax_phi.plot([0.0], [friction_angle_deg(float(m_paper))], marker="D", linestyle="none",
                     markerfacecolor="none", color="0.35", label="paper (μ_roll = 0)")
-    ax_phi.axhspan(30.0, 35.0, color="0.85", zorder=0, label="laboratory sands, 30–35°")
-    target = friction_for_angle(levels, phi, 30.0)
+    lo_deg, hi_deg = LAB_PHI_CS_DEG
+    ax_phi.axhspan(lo_deg, hi_deg, color="0.85", zorder=0,
+                   label=f"laboratory sands, {lo_deg:g}–{hi_deg:g}°")
+    target = friction_for_angle(levels, phi)
     if math.isfinite(target):
         ax_phi.axvline(target, **_PAPER)
-        ax_phi.annotate(f"30° at μ_roll ≈ {target:.2g}", (target, 30.0), xytext=(4, -14),
+        ax_phi.annotate(f"{lo_deg:g}° at μ_roll ≈ {target:.2g}", (target, lo_deg), xytext=(4, -14),
                         textcoords="offset points", fontsize=7)
     ax_m.set(xlabel="rolling friction μ_roll [-]", ylabel="critical-state stress ratio M [-]",
              title="(a) M")

@@ -491,9 +491,11 @@ def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, 
         "preload_ratio": float(prep.get("preload_ratio", 1.0)),
         "wall_time_s": wall_s, "cpu_time_s": cpu_s,
         # beside the measured CPU time (docs/performance.md "Cost model")
+        # (the consolidation's steps without rolling resistance, the shear's with the run's)
         "predicted_cpu_time_s": cost.run_cpu_seconds(
-            prep["n"], done["steps"] + int(start["steps"]), law.name,
-            ranks * int(s["lammps"]["threads"]), cost.rolls(run)),
+            prep["n"], done["steps"], law.name, ranks * int(s["lammps"]["threads"]),
+            cost.rolls(run)) + cost.run_cpu_seconds(
+            prep["n"], int(start["steps"]), law.name, ranks * int(s["lammps"]["threads"])),
         "resumed": int(resumed),
         "seed": s["seed"], "settings_digest": digest(s),
         "lammps_version": lammps_version(log), "package_version": __version__,

@@ -494,7 +494,9 @@ def csl_table(csl: dict, ref, n_particles: int | None = None) -> Table:
 def rolling_table(csl: dict) -> Table:
     """M and phi_cs per rolling friction (csl.rolling_csl), the mu_roll at phi_cs = 30
     degrees; empty in a study without rolling resistance."""
-    from .csl import friction_for_angle  # noqa: PLC0415
+    from .csl import LAB_PHI_CS_DEG, friction_for_angle  # noqa: PLC0415
+
+    target_deg, lab_high = LAB_PHI_CS_DEG
 
     header = ["μ_roll", "M", "95 % interval", "φ_cs [°]", "95 % interval [°]",
               "end states", "replicates", "not at critical state"]
@@ -513,17 +515,18 @@ def rolling_table(csl: dict) -> Table:
              fmt(col["n"][i]), fmt(col["replicates"][i]), fmt(col["not_reached"][i])]
             for i in range(levels.size)]
     data = pd.DataFrame({"rolling_friction": levels, **col})
-    at = {name: friction_for_angle(levels, col[key], ROLLING_TARGET_DEG)
+    at = {name: friction_for_angle(levels, col[key], target_deg)
           for name, key in (("mean", "phi_cs_deg"), ("from_high", "phi_ci_high"),
                             ("from_low", "phi_ci_low"))}
     if math.isfinite(at["mean"]):
         rng = [v for v in (at["from_high"], at["from_low"]) if math.isfinite(v)]
         span = (f" ({fmt(min(rng), digits=2)}–{fmt(max(rng), digits=2)} where the interval's "
                 "bounds reach it)" if len(rng) == 2 else "")
-        target = (f"φ_cs = {ROLLING_TARGET_DEG:g}° (laboratory sands: about 30–35°) at μ_roll ≈ "
+        target = (f"φ_cs = {target_deg:g}° (laboratory sands: about {target_deg:g}–"
+                  f"{lab_high:g}°) at μ_roll ≈ "
                   f"{fmt(at['mean'], digits=2)}{span}, linear between the levels.")
     else:
-        target = (f"φ_cs does not reach {ROLLING_TARGET_DEG:g}° within the levels run "
+        target = (f"φ_cs does not reach {target_deg:g}° within the levels run "
                   f"(largest {fmt(np.nanmax(col['phi_cs_deg']), digits=3)}°).")
     notes = [target,
              "M per μ_roll: the fit q = M p' through the end states of the sheared runs without "
@@ -536,11 +539,8 @@ def rolling_table(csl: dict) -> Table:
              f"{int(np.nansum(col['not_reached']))} of {int(np.nansum(col['n']))} end states "
              "did not pass the critical-state test (their final-window means are used): an M "
              "from them is a lower bound where q is still rising, an upper one past a peak."]
-    data.attrs["rolling_friction_at_target"] = at["mean"]
     return Table("rolling", "Rolling resistance and M", header, rows, data, notes)
 
-
-ROLLING_TARGET_DEG = 30.0
 
 
 def _span(values, scale=1.0, digits=4):
