@@ -36,6 +36,7 @@ sys.path.insert(0, str(REPO / "workflow"))
 from demtriax import stats, study  # noqa: E402
 from demtriax.bench import variants as variants_mod  # noqa: E402
 from demtriax.paths import shown  # noqa: E402
+from demtriax.results import read_study  # noqa: E402
 
 DEFAULT = "default"
 QUANTITIES = {
@@ -63,14 +64,11 @@ def variant_config(raw: dict, overrides: dict) -> dict:
 
 
 def summarise(name: str, overrides: dict, nc: Path) -> list[dict]:
-    import xarray as xr  # noqa: PLC0415
-
-    with xr.open_dataset(nc) as ds:
-        ds = ds.load()
+    ds = read_study(nc)
     rows = []
     runs = [str(r) for r in ds["run"].values]
     for i, rid in enumerate(runs):
-        if str(ds["method"].values[i]) != "BM":
+        if str(ds["stress_path"].values[i]) != "BM":
             continue
         row = {"variant": name, "overrides": json.dumps(overrides, sort_keys=True),
                "run": rid, "shear_modulus": float(ds["shear_modulus"].values[i]),

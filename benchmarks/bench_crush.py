@@ -37,6 +37,7 @@ sys.path.insert(0, str(REPO / "workflow"))
 from demtriax import config, reference, stats, study  # noqa: E402
 from demtriax.bench import variants as variants_mod  # noqa: E402
 from demtriax.paths import shown  # noqa: E402
+from demtriax.results import read_study  # noqa: E402
 
 DEFAULT = "default"
 WHERE = "benchmark.crush.variants"
@@ -53,10 +54,7 @@ RATIOS = {"ratio_p_eff_at_15pct": "p' crushed/uncrushed at 15 %",
 
 def measures(nc: Path) -> dict:
     """The crushing run's measures, its paired ratios and its cost, per replicate."""
-    import xarray as xr  # noqa: PLC0415
-
-    with xr.open_dataset(nc) as ds:
-        ds = ds.load()
+    ds = read_study(nc)
     runs = [str(r) for r in ds["run"].values]
     crushed = [r for r, c in zip(runs, ds["crushing"].values) if int(c)]
     if len(crushed) != 1:

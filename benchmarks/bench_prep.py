@@ -41,6 +41,7 @@ sys.path.insert(0, str(REPO / "workflow"))
 from demtriax import config, stats, study  # noqa: E402
 from demtriax.bench import variants as variants_mod  # noqa: E402
 from demtriax.paths import shown  # noqa: E402
+from demtriax.results import read_study  # noqa: E402
 
 REFERENCE = "reference"
 WHERE = "benchmark.prep.variants"
@@ -60,10 +61,7 @@ COST = ("preparation_steps", "preparation_cpu_time_s")
 
 def per_run(nc: Path) -> dict:
     """run -> quantity -> values per replicate (NaN where a replicate lacks it)."""
-    import xarray as xr  # noqa: PLC0415
-
-    with xr.open_dataset(nc) as ds:
-        ds = ds.load()
+    ds = read_study(nc)
     out = {}
     for i, rid in enumerate(str(r) for r in ds["run"].values):
         row = {q: np.asarray(ds[q].values[i], dtype=float)

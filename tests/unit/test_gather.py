@@ -8,6 +8,7 @@ import pytest
 import xarray as xr
 
 from demtriax import __version__, gather, open_study, stats
+from demtriax.results import read_study
 from run_files import make_run
 
 BM_COLUMNS = {"fluid_pressure_abs": "Pa", "fluid_bulk_modulus": "Pa", "bm_stored_strain": "1",
@@ -33,7 +34,7 @@ def test_gather(tmp_path):
         assert ds.attrs[key]
     grid = ds["axial_strain"].values
     np.testing.assert_allclose(grid, np.linspace(0, 0.3, 61))
-    assert list(ds["method"].values) == ["CV", "CV", "drained"]
+    assert list(ds["stress_path"].values) == ["CV", "CV", "drained"]
     assert list(ds["contact"].values) == ["smooth", "rough", "smooth"]
     assert ds["confining_stress"].sel(run="dr_c") == 100e3
     for name in gather.STUDY_SERIES:
@@ -279,6 +280,30 @@ def test_open_study_selects_runs_by_path_contact_and_g(tmp_path):
     xr.Dataset({"x": ("t", [1.0])}).to_netcdf(tmp_path / "other.nc")
     with pytest.raises(ValueError, match="not a study file"):
         open_study(tmp_path / "other.nc")
+
+
+def test_plain_xarray_selects_runs_by_path(tmp_path):
+    """study.nc as written: a plain xr.open_dataset selects by stress path and by a list of
+    run ids, and there is no `method` (a keyword of sel) to fall into."""
+    paths = [make_run(tmp_path, rid, method=m)[0]
+             for rid, m in (("a", "CV"), ("b", "BM"), ("c", "CV"))]
+    gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=11)
+    with xr.open_dataset(tmp_path / "s.nc") as ds:
+        assert "method" not in ds.variables
+        assert list(ds.sel(stress_path="CV")["run"].values) == ["a", "c"]
+        assert list(ds.sel(run=["b", "c"])["stress_path"].values) == ["BM", "CV"]
+        assert ds["stress_path"].attrs["long_name"].startswith("stress path")
+    assert "stress_path" in pd.read_csv(tmp_path / "s.csv").columns
+
+
+def test_a_study_file_with_the_older_method_coordinate_still_reads(tmp_path):
+    """Files gathered before the rename (their path coordinate is `method`) read the same."""
+    paths = [make_run(tmp_path, rid, method=m)[0] for rid, m in (("a", "CV"), ("b", "BM"))]
+    gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=11)
+    with xr.open_dataset(tmp_path / "s.nc") as ds:
+        ds.load().rename_vars({"stress_path": "method"}).to_netcdf(tmp_path / "old.nc")
+    assert list(read_study(tmp_path / "old.nc")["stress_path"].values) == ["CV", "BM"]
+    assert list(open_study(tmp_path / "old.nc").sel(stress_path="BM")["run_id"].values) == ["b"]
 
 
 def test_the_rate_and_time_step_series_are_on_the_grid(tmp_path):

@@ -15,6 +15,7 @@ from demtriax.config import ConfigError
 from demtriax.csl import fit_stress_ratio
 from demtriax.paths import REPO
 from demtriax.reference import load_reference
+from demtriax.results import read_study
 
 LADDER = REPO / "configs" / "validation-ladder.yaml"
 VALIDATION_NC = REPO / "results" / "validation" / "study.nc"
@@ -90,8 +91,7 @@ def test_a_rung_is_current_only_when_gathered_complete_from_its_config(tmp_path,
 def test_the_summary_of_a_rung_is_the_study_s_own_ensemble(tmp_path):
     rung = ladder.rung_configs(ladder.read_ladder(LADDER))[0]
     ref = load_reference()
-    with xr.open_dataset(VALIDATION_NC) as ds:
-        ds = ds.load()
+    ds = read_study(VALIDATION_NC)
     records = ladder.summarise(ds, 4200, rung["runs"], ref)
     by = {(r["quantity"], r["subject"]): r for r in records}
     ens = pd.read_csv(REPO / "results" / "validation" / "ensemble_summary.csv").set_index("run")

@@ -53,7 +53,7 @@ def test_labels():
     def dataset(rs):
         n = len(rs)
         return xr.Dataset(coords={
-            "run": ("run", [r[0] for r in rs]), "method": ("run", [r[1] for r in rs]),
+            "run": ("run", [r[0] for r in rs]), "stress_path": ("run", [r[1] for r in rs]),
             "contact": ("run", [r[2] for r in rs]), "shear_modulus": ("run", [r[3] for r in rs]),
             "confining_stress": ("run", [r[4] for r in rs]), "crushing": ("run", np.zeros(n, int))})
 
@@ -155,7 +155,7 @@ def test_paper_values_are_the_reference_files(full, tmp_path):
         with xr.open_dataset(nc) as ds:
             # a run with rolling resistance has no paper values, as a crushing run
             meta = {str(r): (str(m), str(c), float(g), int(k) or mr > 0) for r, m, c, g, k, mr
-                    in zip(ds.run.values, ds.method.values, ds.contact.values,
+                    in zip(ds.run.values, ds.stress_path.values, ds.contact.values,
                            ds.shear_modulus.values, ds.crushing.values,
                            ds.rolling_friction.values)}
         n_matched = 0

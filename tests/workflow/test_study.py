@@ -33,7 +33,7 @@ def test_study_nc_follows_the_contract(tiny_study):
         for name in CONTRACT:
             assert name in ds, name
             assert "units" in ds[name].attrs, name
-        for coord in ("method", "contact", "shear_modulus", "confining_stress", "crushing"):
+        for coord in ("stress_path", "contact", "shear_modulus", "confining_stress", "crushing"):
             assert coord in ds.coords
         for attr in ("package_version", "lammps_version", "git_commit", "config_hash"):
             assert ds.attrs.get(attr), attr

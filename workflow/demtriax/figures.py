@@ -100,7 +100,7 @@ def run_styles(ds) -> list[dict]:
     """Line styles per run: colour by method family (darker = larger G), linestyle by
     contact (smooth solid, rough dashed; crushing dash-dotted)."""
     n = ds.sizes.get("run", 0)
-    method = [str(m) for m in ds["method"].values]
+    method = [str(m) for m in ds["stress_path"].values]
     contact = [str(c) for c in ds["contact"].values]
     g = ds["shear_modulus"].values.astype(float)
     s0 = ds["confining_stress"].values.astype(float)
@@ -121,7 +121,7 @@ def display_order(ds) -> list[int]:
     """Run indices in the order of the paper's legends: CV, BM, drained, constant p'; then
     smooth before rough, larger G first, lower stress first."""
     order = {m: k for k, m in enumerate(registry.PATHS)}
-    method = [str(m) for m in ds["method"].values]
+    method = [str(m) for m in ds["stress_path"].values]
     contact = [str(c) for c in ds["contact"].values]
     g = ds["shear_modulus"].values.astype(float)
     s0 = ds["confining_stress"].values.astype(float)
@@ -181,7 +181,7 @@ def _main_runs(ctx, needs=()) -> list[int]:
     ds = ctx.ds
     if ds.sizes.get("run", 0) == 0:
         raise Skip("no runs in the study")
-    method = [str(m) for m in ds["method"].values]
+    method = [str(m) for m in ds["stress_path"].values]
     crush = ds["crushing"].values.astype(int)
     idx = [i for i in display_order(ds) if method[i] in SHEAR_METHODS and not crush[i]]
     if not idx:
@@ -287,7 +287,7 @@ def fig_crushing(ctx):
     if ds.sizes.get("run", 0) == 0:
         raise Skip("no runs in the study")
     crush = ds["crushing"].values.astype(int)
-    method = [str(m) for m in ds["method"].values]
+    method = [str(m) for m in ds["stress_path"].values]
     contact = [str(c) for c in ds["contact"].values]
     g = ds["shear_modulus"].values.astype(float)
     p = _values(ctx, "p_eff")
@@ -396,7 +396,7 @@ def _panels_by_path_and_g(ctx, idx) -> list[tuple[str, list[int]]]:
     """Small multiples: the undrained runs one panel per G (larger first), then the drained
     and the constant-p' runs a panel each, so that a panel's runs share a scale."""
     ds = ctx.ds
-    method = [str(m) for m in ds["method"].values]
+    method = [str(m) for m in ds["stress_path"].values]
     g = ds["shear_modulus"].values.astype(float)
     undrained = [i for i in idx if method[i] in registry.undrained_paths()]
     panels = []
@@ -488,7 +488,7 @@ def fig_void_ratio_volume(ctx):
     ax_v.set(xlabel="axial strain ε_a [%]", ylabel="volumetric strain ε_v [%]",
              title="(b) negative = dilation")
     rng = _ref(ctx, "trends", "bm_dilation_cs_range")
-    if rng is not None and "BM" in [str(m) for m in ctx.ds["method"].values]:
+    if rng is not None and "BM" in [str(m) for m in ctx.ds["stress_path"].values]:
         ax_v.axhspan(-100 * float(rng[1]), -100 * float(rng[0]), label="paper BM at CS", **_BAND)
     _finish(fig, ctx)
     return fig, []
@@ -506,7 +506,7 @@ def fig_csl(ctx):
     p, q, e = (np.atleast_2d(ds[n].values.astype(float).reshape(len(run_ids), -1))
                for n in ("p_cs", "q_cs", "e_cs"))
     reps = [int(k) for k in ds["replicate"].values] if "replicate" in ds.dims else [0]
-    method = [str(m) for m in ds["method"].values]
+    method = [str(m) for m in ds["stress_path"].values]
     crush = ds["crushing"].values.astype(int)
     pts = [i for i in range(len(run_ids)) if method[i] in SHEAR_METHODS
            and (np.isfinite(p[i]) & np.isfinite(q[i]) & np.isfinite(e[i]) & (p[i] > 0)).any()]
@@ -642,7 +642,7 @@ def fig_stress_paths(ctx):
 def fig_excess_pore_pressure(ctx):
     idx = _main_runs(ctx, ("excess_pore_pressure",))
     du = _values(ctx, "excess_pore_pressure")
-    method = [str(m) for m in ctx.ds["method"].values]
+    method = [str(m) for m in ctx.ds["stress_path"].values]
     idx = [i for i in idx if method[i] in ("CV", "BM")]
     if not idx:
         raise Skip("no undrained (CV or BM) run in the study")
@@ -717,7 +717,7 @@ def fig_contact_normals(ctx):
 
     panels = _strain_panels(strains)
     # one column per kind of run (stress path), one row per strain: a few roses a panel
-    method = [str(m) for m in ctx.ds["method"].values]
+    method = [str(m) for m in ctx.ds["stress_path"].values]
     kinds = [m for m in registry.PATHS if any(method[i] == m for i in idx)
              and any(method[i] == m for k in panels for i, _ in _with_counts(counts, idx, k))]
     if not kinds:

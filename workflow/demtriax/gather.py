@@ -42,7 +42,7 @@ OPTIONAL_SERIES = ("fluid_pressure_abs fluid_bulk_modulus bm_stored_strain bm_bo
                    "pore_volume bm_bound_active_share bm_air_volume bm_dilatancy_bound "
                    "bm_air_bound_share axial_strain_rate dt_s particle_step_min_s").split()
 RUN_COORDS = {
-    "method": ("1", "stress path (" + "|".join(registry.PATHS) + ")"),
+    "stress_path": ("1", "stress path (" + "|".join(registry.PATHS) + ")"),
     "contact": ("1", "contact law (" + "|".join(registry.CONTACTS) + ")"),
     "shear_modulus": ("Pa", "particle shear modulus G"),
     "confining_stress": ("Pa", "confining stress sigma'_0 (or the path's target)"),
@@ -116,7 +116,7 @@ STAT_SUFFIXES = {"mean": "ensemble mean of", "se": "standard error of the mean o
 REPRODUCIBILITY = ("bit-identical for the same config, seed, rank count, CPU and build; on "
                    "another CPU or rank count a run diverges by chaos and agrees only "
                    "statistically, as ensembles (docs/workflow.md \"Reproducibility\")")
-CS_SUMMARY_COLUMNS = ("run replicate seed method contact shear_modulus confining_stress e0 Z0 "
+CS_SUMMARY_COLUMNS = ("run replicate seed stress_path contact shear_modulus confining_stress e0 Z0 "
                       "consolidation_steps p_cs q_cs M_cs e_cs cs_reached window strain_end "
                       "stopped_at_cs").split()
 DEFAULT_GRID_POINTS = 1001
@@ -229,7 +229,7 @@ def _csl_attrs(ds: xr.Dataset) -> dict:
     reps = [int(k) for k in stack["replicate"].values]
     coord = {name: (ds[name].sel(run=runs).values if name in ds
                     else np.full(len(runs), RUN_COORD_DEFAULTS[name])) for name in RUN_COORDS}
-    args = (coord["method"], coord["contact"], coord["shear_modulus"], coord["crushing"])
+    args = (coord["stress_path"], coord["contact"], coord["shear_modulus"], coord["crushing"])
     ends = (stack["p_cs"].values, stack["q_cs"].values, stack["e_cs"].values)
     return {**study_csl([f"{r}/r{k}" for r, k in zip(runs, reps)], *args, *ends,
                         stack["cs_reached"].values, replicate=reps,
@@ -390,7 +390,7 @@ def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
         "run": ("run", np.array(order, dtype=str)),
         "replicate": ("replicate", np.array(reps, dtype=np.int64)),
         "axial_strain": ("axial_strain", grid),
-        "method": ("run", coord("method", str)),
+        "stress_path": ("run", coord("method", str)),   # the run file's `method`
         "contact": ("run", coord("contact", str)),
         "shear_modulus": ("run", coord("shear_modulus")),
         "confining_stress": ("run", coord("confining_stress")),
@@ -467,7 +467,7 @@ def _psd_vars(files, order, reps, first) -> dict:
 def _pair_vars(data_vars, coords, order, nk, confidence):
     """The paired ratios, per replicate (the two runs share its sample), then summarised:
     (variables, coordinates on `pair`)."""
-    found = pairs.find({r: {"method": coords["method"][1][i], "contact": coords["contact"][1][i],
+    found = pairs.find({r: {"method": coords["stress_path"][1][i], "contact": coords["contact"][1][i],
                             "shear_modulus": coords["shear_modulus"][1][i],
                             "crushing": int(coords["crushing"][1][i]),
                             "rolling_friction": float(coords["rolling_friction"][1][i]),
@@ -591,7 +591,7 @@ def _summaries(out: xr.Dataset, present: np.ndarray) -> tuple[pd.DataFrame, pd.D
             if not present[i, j]:
                 continue
             row = {"run": r, "replicate": k, "seed": int(out["seed"].values[j]),
-                   **{c: out[c].values[i] for c in ("method", "contact", "shear_modulus",
+                   **{c: out[c].values[i] for c in ("stress_path", "contact", "shear_modulus",
                                                     "confining_stress")}}
             for c in ("e0", "Z0", "consolidation_steps", "p_cs", "q_cs", "M_cs", "e_cs",
                       "cs_reached", "strain_end", "stopped_at_cs"):
@@ -600,7 +600,7 @@ def _summaries(out: xr.Dataset, present: np.ndarray) -> tuple[pd.DataFrame, pd.D
             rows.append(row)
     summary = pd.DataFrame(rows, columns=CS_SUMMARY_COLUMNS)
     ensemble = pd.DataFrame({
-        "run": order, **{c: out[c].values for c in ("method", "contact", "shear_modulus",
+        "run": order, **{c: out[c].values for c in ("stress_path", "contact", "shear_modulus",
                                                     "confining_stress", "crushing")},
         **{f"{q}_{s}": out[f"{q}_{s}"].values for q in ("p_cs", "q_cs", "M_cs", "e_cs", "e0",
                                                          "Z0", "G_sec_initial")

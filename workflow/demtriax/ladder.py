@@ -34,6 +34,7 @@ from . import stages, study
 from .comparison import KIND_OF, N_PAPER, at_critical_state, compare
 from .config import ConfigError
 from .paths import REPO, shown
+from .results import read_study
 
 __all__ = ["read_ladder", "rung_configs", "rung_is_current", "summarise", "write_report",
            "main"]
@@ -199,7 +200,7 @@ def _record(n, quantity, subject, label, values, paper, reached=True):
 
 def summarise(ds, n: int, runs: list[str], ref: dict) -> list[dict]:
     """The ladder's quantities for one rung's study: `ds` is its study.nc as written (the run
-    ids on `run`, the stress path on `method`), not demtriax.results.open_study's view."""
+    ids on `run`, the stress path on `stress_path`; demtriax.results.read_study), not demtriax.results.open_study's view."""
     from .csl import CSLError, fit_stress_ratio  # noqa: PLC0415
     from .reference import paper_run_of  # noqa: PLC0415
     from .report import run_labels  # noqa: PLC0415
@@ -407,12 +408,10 @@ def write_report(ladder: dict, rungs: list[dict], out_dir: Path, ref: dict,
     from `rungs`; `left_out` names the rungs not in it, and why, and `as_recorded` those used
     as recorded under an earlier config (the report says so)."""
     import pandas as pd  # noqa: PLC0415
-    import xarray as xr  # noqa: PLC0415
 
     records = []
     for rung in rungs:
-        with xr.open_dataset(study_nc(rung)) as ds:
-            records += summarise(ds.load(), rung["n"], rung["runs"], ref)
+        records += summarise(read_study(study_nc(rung)), rung["n"], rung["runs"], ref)
     add_changes(records)
     order = {q: i for i, q in enumerate(QUANTITY_TEXT)}
     records.sort(key=lambda r: (order[r["quantity"]], r["subject"], r["n_particles"]))

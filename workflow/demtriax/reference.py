@@ -89,7 +89,7 @@ def rolling_of(ds, i: int) -> float:
 def paper_run_of(ref: dict, ds, i: int) -> dict | None:
     """The paper's run matching run i of a study file (its method, contact, G and mu_roll;
     crushing runs have their own comparison), or None."""
-    return paper_run(ref, str(ds["method"].values[i]), str(ds["contact"].values[i]),
+    return paper_run(ref, str(ds["stress_path"].values[i]), str(ds["contact"].values[i]),
                      float(ds["shear_modulus"].values[i]), rolling_friction=rolling_of(ds, i))
 
 

@@ -42,6 +42,7 @@ from . import registry
 from . import figures as figs
 from .files import atomic_output
 from .reference import bm_constants, load_reference
+from .results import read_study
 
 if TYPE_CHECKING:   # xarray and pandas (tables) are imported when a report is made
     import xarray as xr
@@ -55,7 +56,7 @@ DPI = 150
 FIGURES = figs.FIGURES
 TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "rolling", "provenance")
 PAGES = ("report.html", "report.md", "index.html")
-_REQUIRED = ("axial_strain", "method", "contact", "shear_modulus", "confining_stress", "crushing")
+_REQUIRED = ("axial_strain", "stress_path", "contact", "shear_modulus", "confining_stress", "crushing")
 
 
 def output_names(svg: bool = True) -> list[str]:
@@ -101,7 +102,7 @@ def run_labels(ds: xr.Dataset) -> list[str]:
     n = ds.sizes.get("run", 0)
     if n == 0:
         return []
-    method = [str(v) for v in ds["method"].values]
+    method = [str(v) for v in ds["stress_path"].values]
     contact = [str(v) for v in ds["contact"].values]
     g = ds["shear_modulus"].values.astype(float)
     s0 = ds["confining_stress"].values.astype(float)
@@ -224,14 +225,7 @@ _INDEX = """<!DOCTYPE html>
 # the report
 # --------------------------------------------------------------------------- #
 def _load_study(study_nc: Path):
-    import xarray as xr  # noqa: PLC0415
-
-    if not study_nc.exists():
-        raise FileNotFoundError(f"study file not found: {study_nc}")
-    with xr.open_dataset(study_nc, engine="netcdf4") as ds:
-        ds = ds.load()
-    if "run" not in ds.dims:
-        raise ValueError(f"{study_nc}: no 'run' dimension; not a study file")
+    ds = read_study(study_nc)
     for name in _REQUIRED:
         if name not in ds.variables:
             raise ValueError(f"{study_nc}: missing variable {name!r}")

@@ -8,11 +8,13 @@
     ds.q.sel(run_id="cv-smooth-G2.9e10").plot.line(x="axial_strain")
 
 In the file the runs are a dimension `run` with the run id as its coordinate and the run's
-path, contact law, G, confining stress and crushing flag as further coordinates on it.
-`open_study` makes them one multi-index on `run` with the levels RUN_LEVELS, so that
-`sel` takes any of them, alone or together.  The path is the level `stress_path`, not
-`method` as in the file: `method` is a keyword of xarray's `sel` (for inexact matches), and
-`ds.sel(method="CV")` would select nothing and return every run.
+stress path, contact law, G, confining stress, crushing flag and mu_roll as further
+coordinates on it, so that a plain `xr.open_dataset(path).sel(stress_path="CV")` selects the
+CV runs.  `open_study` makes them one multi-index on `run` with the levels RUN_LEVELS, so
+that `sel` takes any of them, alone or together, and a list of run ids (`run_id=[...]`).
+Files gathered before the coordinate was named `stress_path` call it `method` (a keyword
+of xarray's `sel`, for inexact matches: `ds.sel(method="CV")` selects nothing and returns
+every run); `read_study` renames it.
 """
 
 from __future__ import annotations
@@ -22,24 +24,34 @@ from pathlib import Path
 import xarray as xr
 
 # the levels of the run index: (name in the file, name in open_study's dataset)
-RUN_LEVELS = (("run", "run_id"), ("method", "stress_path"), ("contact", "contact"),
+RUN_LEVELS = (("run", "run_id"), ("stress_path", "stress_path"), ("contact", "contact"),
               ("shear_modulus", "shear_modulus"), ("confining_stress", "confining_stress"),
               ("crushing", "crushing"))
+
+
+def read_study(path) -> xr.Dataset:
+    """The study file at `path`, loaded into memory as written (the run ids on `run`), the
+    coordinate `method` of a file gathered before it was named `stress_path` renamed.
+    Raises FileNotFoundError or ValueError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no study file at {path} (a study writes "
+                                "results/<study>/study.nc; `make smoke` writes results/smoke)")
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    if "method" in ds.coords and "stress_path" not in ds.coords:
+        ds = ds.rename_vars({"method": "stress_path"})
+    missing = [name for name, _ in RUN_LEVELS if name not in ds.coords]
+    if "run" not in ds.dims or missing:
+        raise ValueError(f"{path} is not a study file: it lacks the run dimension or its "
+                         f"coordinates {', '.join(missing) or 'run'}")
+    return ds
 
 
 def open_study(path) -> xr.Dataset:
     """The study file at `path` (results/<study>/study.nc), loaded into memory, with the run
     index of RUN_LEVELS.  Raises FileNotFoundError or ValueError naming the file."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"open_study: no study file at {path} (a study writes "
-                                "results/<study>/study.nc; `make smoke` writes results/smoke)")
-    with xr.open_dataset(path) as ds:
-        ds = ds.load()
-    missing = [name for name, _ in RUN_LEVELS if name not in ds.coords]
-    if "run" not in ds.dims or missing:
-        raise ValueError(f"open_study: {path} is not a study file: it lacks the run "
-                         f"dimension or its coordinates {', '.join(missing) or 'run'}")
+    ds = read_study(path)
     attrs = {new: dict(ds[old].attrs) for old, new in RUN_LEVELS}
     ds = ds.rename_vars({old: new for old, new in RUN_LEVELS if old != new})
     ds = ds.set_index(run=[new for _, new in RUN_LEVELS])

@@ -86,7 +86,7 @@ def _col(ds, name, n, dtype=float):
 
 def _runs(ds):
     n = ds.sizes.get("run", 0)
-    return (n, [str(r) for r in ds["run"].values], [str(m) for m in ds["method"].values],
+    return (n, [str(r) for r in ds["run"].values], [str(m) for m in ds["stress_path"].values],
             [str(c) for c in ds["contact"].values], ds["shear_modulus"].values.astype(float),
             ds["crushing"].values.astype(int))
 
@@ -305,7 +305,7 @@ def paper_ratio(ref, ds, kind, num, den, quantity):
         key = {"rough/smooth": "rough_initial_stiffness_reduction",
                "reduced G/G": "reduced_G_initial_stiffness_reduction"}.get(kind)
         i = {str(r): j for j, r in enumerate(ds["run"].values)}[num]
-        method, contact = str(ds["method"].values[i]), str(ds["contact"].values[i])
+        method, contact = str(ds["stress_path"].values[i]), str(ds["contact"].values[i])
         g = float(ds["shear_modulus"].values[i])
         given = method == "CV" and (
             (kind == "rough/smooth" and math.isclose(g, PAPER_G, rel_tol=1e-6))
@@ -558,7 +558,7 @@ def scale_table(ds, ref) -> Table:
     n = ds.sizes.get("run", 0)
     smp = ref.get("sample", {})
     col = lambda name: _col(ds, name, n)  # noqa: E731
-    sheared = np.array([str(m) in SHEAR_METHODS for m in ds["method"].values], dtype=bool) \
+    sheared = np.array([str(m) in SHEAR_METHODS for m in ds["stress_path"].values], dtype=bool) \
         if n else np.zeros(0, bool)
     n_txt, *_ = _span(col("sample_n_particles"), digits=6)
     _, dmin, _ = _span(col("sample_d_min"), 1e-3, 3)
