@@ -34,7 +34,7 @@ $(STAMP): requirements.txt pyproject.toml
 	$(BIN)/pip install --quiet --no-deps --editable .
 	touch $@
 
-# the checkout's plugin (tests, demtriax.plugin_lib), against the lammps wheel, through the
+# the checkout's plugin (tests, demtriax.styles.plugin_lib), against the lammps wheel, through the
 # plugin cache build/styles/<key>/ that the studies use too (no Snakemake: it never locks)
 plugin: $(STAMP)
 	PYTHONPATH=workflow $(BIN)/python -m demtriax.styles --out $(PLUGIN) --jobs $(CORES)
@@ -45,10 +45,10 @@ smoke: $(STAMP)
 study: $(STAMP)
 	$(BIN)/snakemake --cores $(CORES) --keep-going --configfile $(CONFIG)
 
-# every rung of the ladder (a study each, resumable), then its report (demtriax/ladder.py)
+# every rung of the ladder (a study each, resumable), then its report (demtriax/bench/ladder.py)
 LADDER ?= configs/validation-ladder.yaml
 ladder: $(STAMP)
-	PYTHONPATH=workflow $(BIN)/python -m demtriax.ladder $(LADDER) --cores $(CORES)
+	PYTHONPATH=workflow $(BIN)/python -m demtriax.bench.ladder $(LADDER) --cores $(CORES)
 
 test: plugin system-deps
 	$(BIN)/pytest

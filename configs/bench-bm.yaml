@@ -4,7 +4,7 @@
 # scene's CV and BM runs, smooth, both G, 5 replicates) is the variant `default`: the
 # paper's constants with its air-volume criterion.  Each variant runs it again with its
 # overrides; a variant that changes only bm.* reruns only the BM runs.
-#   .venv/bin/python benchmarks/bench_bm.py            (report: reports/bench-bm/)
+#   .venv/bin/python -m demtriax.bench.bm            (report: reports/bench-bm/)
 study: bench-bm
 seed: 20200401
 lammps:

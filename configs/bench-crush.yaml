@@ -1,4 +1,4 @@
-# The crushing benchmark (benchmarks/bench_crush.py --config this file): the paper's
+# The crushing benchmark (demtriax/bench/crush.py --config this file): the paper's
 # crushing run (CV, smooth, G = 29 GPa; its sigma_0 = 760 MPa, m = 4.2, d0 = 1.29 mm,
 # r_lim = 50 um) at the validation scale (the paper's grading at N = 4,200, as
 # configs/validation.yaml), with its uncrushed twin, on 3 replicate samples.  The study
@@ -8,7 +8,7 @@
 # Christensen's criterion with a weaker strength factor than the code family's example,
 # and sigma_0 swept below the paper's; and the defaults again on 6 samples (the first 3
 # shared), where 3 leave the crushed/uncrushed p' at 15 % unresolved.
-#   .venv/bin/python benchmarks/bench_crush.py --config configs/bench-crush.yaml \
+#   .venv/bin/python -m demtriax.bench.crush --config configs/bench-crush.yaml \
 #       --out reports/bench-crush
 study: bench-crush
 seed: 20200401

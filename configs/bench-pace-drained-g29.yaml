@@ -1,4 +1,4 @@
-# The rate benchmark on the drained path at the paper's G (benchmarks/bench_pace.py --config
+# The rate benchmark on the drained path at the paper's G (demtriax/bench/pace.py --config
 # this file): configs/bench-pace-drained.yaml at G = 29 GPa, the G of the paper study's drained
 # runs, on 4 replicates (its reference costs about 6.4 million steps, 15 CPU-min, per run;
 # 12 replicates would take about 2 h on 2 cores).  With 4 replicates the intervals are about
@@ -7,7 +7,7 @@
 # this G.  The reference holds I = 1e-4 at the fixed step 0.2 dt_Rayleigh; its
 # variants are the paper study's drained mode, the stiffness step, alone and at I = 2e-4 and
 # 4e-4.
-#   .venv/bin/python benchmarks/bench_pace.py --config configs/bench-pace-drained-g29.yaml \
+#   .venv/bin/python -m demtriax.bench.pace --config configs/bench-pace-drained-g29.yaml \
 #       --out reports/bench-pace-drained-g29
 study: bench-pace-drained-g29
 seed: 20200401

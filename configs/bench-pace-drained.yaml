@@ -1,4 +1,4 @@
-# The rate benchmark on the drained path (benchmarks/bench_pace.py --config this file): the
+# The rate benchmark on the drained path (demtriax/bench/pace.py --config this file): the
 # paper study's drained runs (configs/paper.yaml: sigma3 150-500 kPa at G = 29 GPa, 55 % of
 # its predicted cost) hold I = 1e-4 with the time step from the contact stiffness.  The
 # study below is their reference: a drained run at sigma3 = 150 kPa on 12 replicates of 600
@@ -9,7 +9,7 @@
 # benchmark's budget does not hold (configs/bench-pace-drained-g29.yaml runs it at 29 GPa on 4
 # replicates).  Its variants are the paper study's drained mode, the stiffness step, alone
 # and at I = 2e-4 and 4e-4 (the preparations are stationary for 9.5 /s in every variant).
-#   .venv/bin/python benchmarks/bench_pace.py --config configs/bench-pace-drained.yaml \
+#   .venv/bin/python -m demtriax.bench.pace --config configs/bench-pace-drained.yaml \
 #       --out reports/bench-pace-drained
 study: bench-pace-drained
 seed: 20200401

@@ -3,9 +3,9 @@
 # The study below is the reference (variant `reference`): the smoke scene's undrained runs
 # (CV and BM, smooth, both G; 600 particles on 16 replicates) quasi-static throughout, the
 # axial rate holding I = 1e-4 from start to end, at the fixed step 0.2 dt_Rayleigh.  Each
-# variant runs it again with its overrides (benchmarks/bench_pace.py); its errors are
+# variant runs it again with its overrides (demtriax/bench/pace.py); its errors are
 # paired differences from the reference, replicate by replicate (the same samples).
-#   .venv/bin/python benchmarks/bench_pace.py           (report: reports/bench-pace/)
+#   .venv/bin/python -m demtriax.bench.pace           (report: reports/bench-pace/)
 study: bench-pace
 seed: 20200401
 lammps:

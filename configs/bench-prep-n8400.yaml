@@ -1,6 +1,6 @@
 # The preparation benchmark at N = 8,400 (configs/bench-prep.yaml at twice the particles, on
 # 3 replicates): how the steps of each preparation grow with N.  Run with
-# configs/bench-prep.yaml (benchmarks/bench_prep.py takes both; one report).
+# configs/bench-prep.yaml (demtriax/bench/prep.py takes both; one report).
 study: bench-prep-n8400
 seed: 20200401
 lammps:

@@ -1,4 +1,4 @@
-# The preparation benchmark (benchmarks/bench_prep.py --config this file): the paper's
+# The preparation benchmark (demtriax/bench/prep.py --config this file): the paper's
 # grading at N = 4,200 (configs/validation.yaml's sample, material and shear) on 10 replicate
 # samples.  The study itself is the reference preparation, the one every study used before
 # preparation.preload_ratio (compression to sigma'_0 alone); each variant prepares the same
@@ -9,7 +9,7 @@
 # the preparations.
 # The default preparation.preload_ratio, auto, is the variant preload10 at 29 GPa (k = 10.0)
 # and the reference at 1.46 GPa (no preload).
-#   .venv/bin/python benchmarks/bench_prep.py --config configs/bench-prep.yaml \
+#   .venv/bin/python -m demtriax.bench.prep --config configs/bench-prep.yaml \
 #       --out reports/bench-prep
 # (with --config configs/bench-prep-n8400.yaml as well for the steps' growth with N)
 study: bench-prep

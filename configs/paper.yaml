@@ -39,7 +39,7 @@ shear:
   output_strain: 0.001
   cs_window: 0.05
 bm: {}   # the paper's constants and its air-volume criterion (workflow/schemas/config.schema.yaml)
-crushing: {}   # the paper's constants (Hanley et al. 2015; demtriax/crushing.py DEFAULTS)
+crushing: {}   # the paper's constants (Hanley et al. 2015; demtriax/physics/crushing.py DEFAULTS)
 runs:
   undrained:
     methods: [CV, BM]

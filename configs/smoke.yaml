@@ -55,7 +55,7 @@ shear:
   stop_at_cs: false
   cs_min_strain: 0.15     # with stop_at_cs: the crushing comparison is at 15 %
 bm: {}   # the paper's constants and its air-volume criterion (workflow/schemas/config.schema.yaml)
-# Crushing at reduced scale (physics.md section 5; defaults in demtriax/crushing.py). With the
+# Crushing at reduced scale (physics.md section 5; defaults in demtriax/physics/crushing.py). With the
 # paper's sigma_0 = 760 MPa (at d0 = 1.29 mm) this sample hardly crushes: its p' stays near
 # 50 MPa (paper ~95 MPa) and contact forces scale with p' d^2, on smaller particles. So
 # sigma_0 is cut to 1/10 here so that crushing actually happens. The fines are r_lim = 0.15 mm,

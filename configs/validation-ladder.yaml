@@ -7,7 +7,7 @@
 # (results/validation-n<N>/, resumable like any study); the rung whose N, replicates and runs
 # the base study already has is the base study itself (results/validation/).
 # What it trades: N starts at 4,200, the smallest count whose cell is 4 d_max across with the
-# paper's grading (demtriax.study); 8,400 doubles it (a cell 1.26x wider) and costs about
+# paper's grading (demtriax.plan.study); 8,400 doubles it (a cell 1.26x wider) and costs about
 # twice as much per step.  The paper's 28,309 is beyond 2 cores (see docs/validation.md).
 ladder: validation-ladder
 base: validation.yaml            # relative to this file

@@ -6,7 +6,7 @@
 # The preparations are stationary by the kinetic energy of the force network (the default
 # preparation.ke_of: network): at this grading about 45 % of the particles are rattlers,
 # which hold almost all the kinetic energy of a static packing (docs/physics.md, Preparation).
-# What it trades (the cost model, demtriax.cost):
+# What it trades (the cost model, demtriax.plan.cost):
 #   - N = 4,200 instead of 28,309: the smallest count whose cell (4.0 mm) is 4 d_max across
 #     with the full grading (fewer particles need the fines cut, as the smoke study does);
 #   - I = 9e-4 instead of the paper's limit 1e-4: the rate benchmark (reports/bench-pace/)

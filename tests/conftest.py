@@ -2,7 +2,7 @@
 import ctypes
 import os
 
-from demtriax import env
+from demtriax.styles import env
 
 # The lammps wheel's liblammps needs the mpich wheel's libmpi, which is not on the
 # loader's default path.  LD_LIBRARY_PATH only counts at process start, so load

@@ -17,7 +17,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from demtriax import distributions, gather, runfile
+from demtriax.data import gather, runfile
+from demtriax.physics import distributions
 
 M_TRUE = 0.71
 LAMBDA = 0.012

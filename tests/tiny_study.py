@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from demtriax import env
+from demtriax.styles import env
 
 REPO = Path(__file__).resolve().parents[1]
 PLUGIN = REPO / "build" / "styles" / "triaxstyles.so"

@@ -2,7 +2,7 @@
 #   snakemake --profile profiles/slurm --configfile configs/paper.yaml
 #   snakemake -n --profile profiles/slurm --configfile configs/paper.yaml   # jobs + resources
 # Each LAMMPS job (prepare, one per shear run) is one sbatch job; its resources come
-# from workflow/demtriax/resources.py: tasks = lammps.ranks (MPI ranks, 1 CPU each, one
+# from workflow/demtriax/plan/resources.py: tasks = lammps.ranks (MPI ranks, 1 CPU each, one
 # node), mem_mb, runtime [min], and slurm_partition / slurm_account from the config's
 # `slurm:` section.  Without them in the config, give them here or on the command line:
 #   --default-resources slurm_partition=compute slurm_account=myproject

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 import slurm_cluster  # tests/cluster/, put on sys.path by conftest.py
-import tiny_study as tiny
 import xarray as xr
 
-from demtriax import env
+from demtriax.styles import env
+
+import tiny_study as tiny
 
 REPO = tiny.REPO
 

@@ -22,10 +22,11 @@ import time
 from pathlib import Path
 
 import pytest
-import tiny_study as tiny
 from test_slurm import sacct, wait_for_accounting  # tests/cluster/, on sys.path by conftest.py
 
-from demtriax import env
+from demtriax.styles import env
+
+import tiny_study as tiny
 
 REPO = tiny.REPO
 STUDY = "timelimit"

@@ -1,7 +1,7 @@
 """Running the venv's LAMMPS on several MPI ranks, for the style tests."""
 import subprocess
 
-from demtriax import env
+from demtriax.styles import env
 
 
 def run_lmp(script, nprocs, cwd, timeout=300):

@@ -12,8 +12,7 @@ import re
 
 import numpy as np
 import pytest
-from lammps import (LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR,
-                    LMP_TYPE_VECTOR, lammps)
+from lammps import LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR, lammps
 
 from lammps_run import run_lmp
 

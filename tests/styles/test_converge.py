@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR, lammps
 
+from demtriax.plan import stages, study
+from demtriax.run import runner
+
 import tiny_study
-from demtriax import runner, stages, study
 
 V_RATTLER = 20.0      # [m/s]: 0.02 mm in the one step it moves
 

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from lammps import LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, LMP_TYPE_VECTOR, lammps
 
-from lammps_run import run_lmp
+from demtriax.physics import contact_law, crushing
+from demtriax.physics.psd import PSD
+from demtriax.physics.sample import make_loose_sample, write_lammps_data
+from demtriax.physics.timestep import timestep
+from demtriax.plan.config import fill_defaults, schema
 
-from demtriax import contact_law, crushing
-from demtriax.config import fill_defaults, schema
-from demtriax.psd import PSD
-from demtriax.sample import make_loose_sample, write_lammps_data
-from demtriax.timestep import timestep
+from lammps_run import run_lmp
 
 G, NU, RHO = 1.0e8, 0.2, 2675.0
 E_HM = 2 * G * (1 + NU)

@@ -1,6 +1,6 @@
 """Tests of `fix triax` (lammps_styles/fix_triax.cpp) on scenes of a few hundred spheres.
 
-A loose random packing (demtriax.sample) is compressed by the iso servo; the
+A loose random packing (demtriax.physics.sample) is compressed by the iso servo; the
 dense state is then sheared along the cv, drained and constp paths.  A soft
 shear modulus keeps the time step large so that each scene runs in seconds.
 """
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, lammps
 
-from demtriax import bm
-from demtriax.config import fill_defaults, schema
-from demtriax.psd import PSD
-from demtriax.sample import make_loose_sample, write_lammps_data
-from demtriax.timestep import timestep
+from demtriax.physics import bm
+from demtriax.physics.psd import PSD
+from demtriax.physics.sample import make_loose_sample, write_lammps_data
+from demtriax.physics.timestep import timestep
+from demtriax.plan.config import fill_defaults, schema
 
 G, NU, RHO = 1.0e8, 0.2, 2675.0
 SIGMA0 = 1.0e5
@@ -260,7 +260,7 @@ def test_stiffness_pass_on_the_pair_list_equals_the_full_list_and_numpy(triax_pl
     contact once, ghost sums sent to their owners); with another pair style a full list of
     its own.  Both give the same affine stiffness and smallest particle step, which equals
     a numpy sum over the packing's contacts (minimum image) with the contact law's tangents."""
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     ours, state = stiffness_pass(triax_plugin, dense[0], True)
     stock, _ = stiffness_pass(triax_plugin, dense[0], False)

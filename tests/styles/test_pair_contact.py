@@ -22,15 +22,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from lammps import (LMP_STYLE_ATOM, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY,
-                    LMP_TYPE_VECTOR, lammps)
+from lammps import (
+    LMP_STYLE_ATOM,
+    LMP_STYLE_GLOBAL,
+    LMP_STYLE_LOCAL,
+    LMP_TYPE_ARRAY,
+    LMP_TYPE_VECTOR,
+    lammps,
+)
+
+from demtriax.physics.psd import PSD
+from demtriax.physics.sample import make_loose_sample, write_lammps_data
+from demtriax.physics.timestep import timestep
+from demtriax.plan import registry
 
 from lammps_run import run_lmp
-
-from demtriax import registry
-from demtriax.psd import PSD
-from demtriax.sample import make_loose_sample, write_lammps_data
-from demtriax.timestep import timestep
 
 REPO = Path(__file__).resolve().parents[2]
 LMPDIR = REPO / "workflow" / "lammps"
@@ -164,7 +170,7 @@ def test_smooth_normal_force_is_hertz(triax_plugin, delta):
 def test_rough_normal_force_and_one_curve(triax_plugin, sigma):
     """Sq > 0: F_n(delta) is the Otsubo law through all three regimes, the same
     curve on loading and unloading (no hysteresis)."""
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     sq = 2.0e-7
     th = contact_law.rough_thresholds(sq, sigma)
@@ -228,7 +234,7 @@ def test_tangential_loading_to_sliding(triax_plugin, sq):
     """Sphere 2 slides past sphere 1 at constant velocity: F_t grows by k_t v dt a
     step, opposes the relative motion, reaches mu F_n and stays there (Coulomb); the same
     sequence as the law written out in numpy, and, for Sq = 0, as stock pair granular."""
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     dt, nsteps, speed = 1e-7, 1500, 2e-2
     delta0 = 5e-6
@@ -692,7 +698,7 @@ def test_frozen_packing_loads_tangential_springs_affinely(triax_plugin, packing)
     fix deform strains it (vel style, remap x): with affine yes every contact's F_t
     follows the incremental law for the affine relative velocity eps_dot r_ij (numpy
     replica, minimum image, Coulomb cap); with affine no, F_t stays zero."""
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     rates = np.array([0.5, 1.0, -2.0])
     nsteps = 20
@@ -780,7 +786,7 @@ def test_single_and_pair_local_give_the_applied_forces(triax_plugin, packing, sq
     contacts in all three regimes) and F_t (the stored history, also with rolling
     resistance, whose history entries are twice as long); summed per atom they give the
     forces the pair style applied.  compute contact/stats counts the same contacts."""
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     lmp = new_lammps()
     lmp.commands_list(base_commands(triax_plugin, packing) + ours(sq=sq, extra=extra) +

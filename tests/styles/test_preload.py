@@ -7,8 +7,10 @@ import re
 
 import pytest
 
+from demtriax.plan import stages, study
+from demtriax.run import runner
+
 import tiny_study
-from demtriax import runner, stages, study
 
 
 def _prepare(tmp_path, plugin, ratio):

@@ -12,11 +12,36 @@
 import numpy as np
 import pytest
 from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+from test_pair_contact import (
+    C1,
+    DT,
+    E_HM,
+    MU,
+    N_OBL,
+    NU,
+    R1,
+    R2,
+    SERVO,
+    T_OBL,
+    G,
+    P,
+    Q,
+    base_commands,
+    by_id,
+    figure,
+    fix_vector,
+    integrate,
+    new_lammps,
+    ours,
+    packing,
+    pair_stats,
+    random_motion,
+    state,
+    two_spheres,
+    vec3,
+)
 
 from lammps_run import run_lmp
-from test_pair_contact import (C1, DT, E_HM, G, MU, N_OBL, NU, P, Q, R1, R2, SERVO, T_OBL,
-                               base_commands, by_id, figure, fix_vector, integrate, new_lammps,
-                               ours, packing, pair_stats, random_motion, state, two_spheres, vec3)
 
 __all__ = ["packing"]    # the module-scoped packing fixture of test_pair_contact
 
@@ -85,7 +110,7 @@ def test_rolling_stiffness_as_a_multiple_of_kt(triax_plugin):
     """rolling_stiffness kt: one step of a held contact with spin, below the slider,
     adds the torque R* n x F_r, F_r = -(k_r k_t) dt v_roll - gamma v_roll, to i, and its
     opposite to j (k_t from the law at this overlap)."""
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     delta = 1e-6
     x2 = C1 - (R1 + R2 - delta) * N_OBL

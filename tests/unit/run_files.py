@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 
-from demtriax import runfile, series
+from demtriax.data import runfile, series
 
 
 def frame(final=0.3, n=301, p0=300e3, bm=False) -> dict:

@@ -8,10 +8,10 @@ import pandas as pd
 import pytest
 import yaml
 
-from demtriax import stages, study
 from demtriax.bench import stability as bench
-from demtriax.config import ConfigError
-from demtriax.paths import REPO
+from demtriax.core.paths import REPO
+from demtriax.plan import stages, study
+from demtriax.plan.config import ConfigError
 
 
 def bench_raw():

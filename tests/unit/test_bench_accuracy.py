@@ -9,9 +9,10 @@ import pytest
 
 from demtriax.bench import accuracy as acc
 from demtriax.bench import cases
-from demtriax import series, stages, study
-from demtriax.config import ConfigError, digest
-from demtriax.paths import REPO
+from demtriax.core.paths import REPO
+from demtriax.data import series
+from demtriax.plan import stages, study
+from demtriax.plan.config import ConfigError, digest
 
 CONFIG = REPO / "configs" / "bench-accuracy.yaml"
 U, D = "cv-smooth-G2.9e10", "drained-s3_1.5e5"
@@ -89,7 +90,7 @@ def test_every_case_is_its_overrides_on_the_studys_settings(shipped_plan):
     assert base["sample"]["n_particles"] == 1000
     # the smoke study's shearing at a fixed rate and time step (the rate that holds an
     # inertial number and the stiffness time step have their own benchmark on ensembles,
-    # benchmarks/bench_pace.py), with the stop at critical state (the default test)
+    # demtriax/bench/pace.py), with the stop at critical state (the default test)
     cs_keys = ("cs_window", "cs_rate_tol", "cs_e_tol", "stop_at_cs", "strain_rate",
                "inertial_number", "max_strain_rate", "timestep")
     assert {k: v for k, v in base["shear"].items() if k not in cs_keys} == \

@@ -1,18 +1,14 @@
-"""The BM sensitivity benchmark's plan (benchmarks/bench_bm.py): its variants, their configs
+"""The BM sensitivity benchmark's plan (demtriax/bench/bm.py): its variants, their configs
 and the summary of a variant's study.nc."""
-import importlib.util
 
 import numpy as np
-
 import pytest
 
-import synthetic_study as syn
-from demtriax import config, study
-from demtriax.paths import REPO
+from demtriax.bench import bm as bench_bm
+from demtriax.core.paths import REPO
+from demtriax.plan import config, study
 
-spec = importlib.util.spec_from_file_location("bench_bm", REPO / "benchmarks" / "bench_bm.py")
-bench_bm = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench_bm)
+import synthetic_study as syn
 
 RAW = config.read_yaml(REPO / "configs" / "bench-bm.yaml")
 

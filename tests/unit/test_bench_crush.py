@@ -1,15 +1,11 @@
-"""The crushing benchmark's verdicts against the paper (benchmarks/bench_crush.py) on
+"""The crushing benchmark's verdicts against the paper (demtriax/bench/crush.py) on
 hand-made ensembles, and its config."""
-import importlib.util
 
 import pytest
 
-from demtriax import config, study
-from demtriax.paths import REPO
-
-spec = importlib.util.spec_from_file_location("bench_crush", REPO / "benchmarks" / "bench_crush.py")
-bench_crush = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench_crush)
+from demtriax.bench import crush as bench_crush
+from demtriax.core.paths import REPO
+from demtriax.plan import config, study
 
 PAPER = {"n_ratio": 1.87, "ratio": 0.37}
 T2 = 4.302652729911275      # Student t, 97.5 %, 2 degrees of freedom

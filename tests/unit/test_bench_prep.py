@@ -1,18 +1,14 @@
-"""The preparation benchmark's comparisons (benchmarks/bench_prep.py): paired differences,
+"""The preparation benchmark's comparisons (demtriax/bench/prep.py): paired differences,
 their intervals and verdicts against hand-computed cases, and its configs."""
-import importlib.util
 import math
 
 import numpy as np
 import pytest
 
-from demtriax import config, study
+from demtriax.bench import prep as bench_prep
 from demtriax.bench import variants
-from demtriax.paths import REPO
-
-spec = importlib.util.spec_from_file_location("bench_prep", REPO / "benchmarks" / "bench_prep.py")
-bench_prep = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(bench_prep)
+from demtriax.core.paths import REPO
+from demtriax.plan import config, study
 
 TOLS = {"tolerance": 0.05, "e0_tolerance": 0.005, "fabric_tolerance": 0.01}
 T2 = 4.302652729911275      # Student t, 97.5 %, 2 degrees of freedom

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from demtriax import bm
-from demtriax.bm import Params
-from demtriax.config import fill_defaults, schema, schema_default
+from demtriax.physics import bm
+from demtriax.physics.bm import Params
+from demtriax.plan.config import fill_defaults, schema, schema_default
 
 KW, SR, PATM = 2.2e9, 0.95, 1.0e5
 
@@ -156,7 +156,7 @@ def test_paper_scene_bounds():
 
 
 def test_the_measures_of_a_bm_run_against_its_air():
-    from demtriax.measures import bm_measures
+    from demtriax.data.measures import bm_measures
 
     ev = np.array([0.0, 0.002, -0.01, -0.0163])
     col = {"vol_strain": ev, "bm_air_volume": np.full(4, 0.0162),

@@ -6,8 +6,9 @@ import sys
 
 import pytest
 
-from demtriax import cli, cost, study
-from demtriax.paths import REPO
+from demtriax import cli
+from demtriax.core.paths import REPO
+from demtriax.plan import cost, study
 
 
 def test_the_package_imports_outside_the_checkout_without_pythonpath(tmp_path):

@@ -1,10 +1,10 @@
-"""The comparison with the paper's single realisation (demtriax.comparison, physics.md
+"""The comparison with the paper's single realisation (demtriax.data.comparison, physics.md
 section 9), against cases computed by hand."""
 import math
 
 import pytest
 
-from demtriax import comparison as cmp
+from demtriax.data import comparison as cmp
 
 T2 = 4.30265272974946           # t(0.975, 2)
 

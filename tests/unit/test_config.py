@@ -1,11 +1,13 @@
-"""Config loading, validation and the run table (demtriax.study)."""
+"""Config loading, validation and the run table (demtriax.plan.study)."""
 
 import pytest
 import yaml
 
-from demtriax import config, cost, ladder, paths, registry, stages, study
-from demtriax.config import ConfigError
-from demtriax.paths import REPO
+from demtriax.bench import ladder
+from demtriax.core import paths
+from demtriax.core.paths import REPO
+from demtriax.plan import config, cost, registry, stages, study
+from demtriax.plan.config import ConfigError
 
 
 def smoke():
@@ -311,7 +313,7 @@ def test_a_misspelled_key_gets_the_field_it_meant():
 def test_every_schema_leaf_has_a_description():
     """Every field a user can set says what it is (and its unit, in brackets, where it
     has one)."""
-    from demtriax import config
+    from demtriax.plan import config
 
     root = config.schema()
     missing = []

@@ -1,6 +1,6 @@
 """The contact laws of pair style triax/contact as pure functions (physics.md section 2).
 
-demtriax.contact_law calls the plugin's C entry points (lammps_styles/contact_api.cpp),
+demtriax.physics.contact_law calls the plugin's C entry points (lammps_styles/contact_api.cpp),
 which call the inline functions of lammps_styles/contact_law.h that the pair style
 inlines: these tests check the code the simulations run.  They need the built plugin
 (`make plugin`, or $TRIAX_PLUGIN).  The reference values here are written from
@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from demtriax import plugin_lib
+from demtriax.styles import plugin_lib
 
 G, NU = 2.9e10, 0.2
 ESTAR = G / (1.0 - NU)
@@ -23,7 +23,7 @@ def law():
         plugin_lib.load()
     except (FileNotFoundError, OSError) as exc:
         pytest.fail(f"the contact-law tests need the built plugin: {exc}", pytrace=False)
-    from demtriax import contact_law
+    from demtriax.physics import contact_law
 
     return contact_law
 

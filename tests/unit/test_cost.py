@@ -1,11 +1,12 @@
-"""The cost model (demtriax.cost) and the wall times it gives the batch jobs."""
+"""The cost model (demtriax.plan.cost) and the wall times it gives the batch jobs."""
 import math
 
 import pytest
 import yaml
 
-from demtriax import cost, resources, study, timestep
-from demtriax.paths import REPO
+from demtriax.core.paths import REPO
+from demtriax.physics import timestep
+from demtriax.plan import cost, resources, study
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +68,8 @@ def test_table_lists_every_run(paper):
 
 
 def test_predicted_cpu_for_the_steps_a_run_took():
-    from demtriax import cost, study
-    from demtriax.timestep import steps_for_strain
+    from demtriax.physics.timestep import steps_for_strain
+    from demtriax.plan import cost, study
 
     cfg = study.load_config(REPO / "configs" / "smoke.yaml")
     run = study.run_table(cfg)["cv-smooth-G2.9e10"]
@@ -122,7 +123,7 @@ def test_the_model_against_measured_runs():
     """The expected p'(eps) and the particle step, against runs of the smoke scene measured
     on the 2-core reference machine (steps to 25 %: CV 29 GPa 63,625; CV 1.46 GPa 51,431;
     BM 29 GPa 69,129; drained 150 kPa 310,242 at I = 9e-4, safety 0.7)."""
-    from demtriax.study import run_timestep
+    from demtriax.plan.study import run_timestep
 
     cfg = study.load_config(REPO / "configs" / "smoke.yaml")
     cfg["shear"]["timestep_safety"] = 0.7
@@ -237,7 +238,7 @@ def test_the_paper_studys_predicted_cost(paper):
 
 def test_a_rolling_run_costs_the_measured_factor_more():
     """A run with rolling resistance takes the same steps as without it, each shear step
-    cost.ROLLING_COST times dearer (benchmarks/bench_contact.py), its consolidation (without
+    cost.ROLLING_COST times dearer (demtriax/bench/contact.py), its consolidation (without
     rolling) not; its twin at mu_roll = 0 is predicted as before."""
     raw = yaml.safe_load((REPO / "configs" / "smoke.yaml").read_text())
     raw["runs"]["drained"]["rolling_frictions"] = [0.0, 0.2]

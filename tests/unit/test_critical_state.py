@@ -1,8 +1,8 @@
-"""Critical state (demtriax.critical_state): window means and the trend test."""
+"""Critical state (demtriax.data.critical_state): window means and the trend test."""
 import numpy as np
 import pytest
 
-from demtriax.critical_state import (
+from demtriax.data.critical_state import (
     InsufficientDataError,
     critical_state,
     first_stop,
@@ -107,7 +107,7 @@ def test_the_interval_covers_the_true_trend():
 
 
 def test_stop_check_writes_a_lammps_include(tmp_path):
-    from demtriax import critical_state as mod
+    from demtriax.data import critical_state as mod
 
     ea, p, q, e = plateau_series()
     series = tmp_path / "series.txt"

@@ -1,12 +1,11 @@
-"""The workflow side of particle crushing (demtriax.crushing): config values, the
+"""The workflow side of particle crushing (demtriax.physics.crushing): config values, the
 LAMMPS variables, the crush series and the PSDs a crushing run's netCDF gets."""
 import numpy as np
 import pytest
 
-from demtriax import crushing, series
-
-
-from demtriax.config import fill_defaults, schema
+from demtriax.data import series
+from demtriax.physics import crushing
+from demtriax.plan.config import fill_defaults, schema
 
 PAPER = fill_defaults({}, schema()["properties"]["crushing"])
 
@@ -46,8 +45,8 @@ def test_lammps_values():
 def test_the_survival_line_is_both_numbers_or_both_weibull_fit():
     import copy
 
-    from demtriax import study
-    from demtriax.config import ConfigError
+    from demtriax.plan import study
+    from demtriax.plan.config import ConfigError
 
     import tiny_study
     cfg = tiny_study.config("crush", 1, {"crushing": {"method": "CV", "contact": "smooth",
@@ -87,7 +86,7 @@ def test_events_are_read_and_cleaned_after_a_checkpoint(tmp_path):
 
 
 def test_crush_summary_counts_and_conservation():
-    from demtriax.runfile import crush_summary
+    from demtriax.data.runfile import crush_summary
 
     cs = {"axial_strain": np.array([0.0, 0.1, 0.2]), "n_particles": np.array([100, 150, 200]),
           "fines_inserted": np.array([0, 40, 80]),

@@ -1,10 +1,10 @@
-"""The critical-state-line fit (demtriax.csl)."""
+"""The critical-state-line fit (demtriax.data.csl)."""
 import math
 
 import numpy as np
 import pytest
 
-from demtriax import csl, stats
+from demtriax.data import csl, stats
 
 # Student's t 0.975 quantiles (tables)
 T975 = {1: 12.706204736, 2: 4.302652730, 5: 2.570581836, 6: 2.446911851, 10: 2.228138852,
@@ -196,7 +196,7 @@ def test_mean_ci_of_replicates():
 def test_intervals_of_fitted_quantities_are_over_the_replicates():
     """Two replicate samples of two runs each: M per replicate 0.725 and 0.825 (mean of
     q/p'), so the interval is 0.775 +- t(0.975, 1) 0.05, not that of four end states."""
-    from demtriax.csl import study_csl
+    from demtriax.data.csl import study_csl
 
     p = np.array([1.0, 2.0, 1.0, 2.0]) * 1e6
     q = np.array([0.7, 1.5, 0.8, 1.7]) * 1e6

@@ -1,9 +1,9 @@
-"""Contact histograms (demtriax.distributions): the bins, the normals' density and the
+"""Contact histograms (demtriax.physics.distributions): the bins, the normals' density and the
 reading of LAMMPS dumps, against cases with known answers."""
 import numpy as np
 import pytest
 
-from demtriax import distributions as dist
+from demtriax.physics import distributions as dist
 
 
 def test_isotropic_normals_have_unit_density_and_no_fabric():

@@ -1,4 +1,4 @@
-"""study.nc, cs_summary.csv and ensemble_summary.csv from run files (demtriax.gather):
+"""study.nc, cs_summary.csv and ensemble_summary.csv from run files (demtriax.data.gather):
 the data contract, the ensemble statistics and the paired ratios."""
 import os
 
@@ -7,8 +7,10 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from demtriax import __version__, gather, open_study, stats
-from demtriax.results import read_study
+from demtriax import __version__, open_study
+from demtriax.data import gather, stats
+from demtriax.data.results import read_study
+
 from run_files import make_run
 
 BM_COLUMNS = {"fluid_pressure_abs": "Pa", "fluid_bulk_modulus": "Pa", "bm_stored_strain": "1",
@@ -84,7 +86,7 @@ def test_study_file_follows_cf_and_keeps_counts_whole(tmp_path):
     with xr.open_dataset(tmp_path / "s.nc") as ds:
         ds = ds.load()
     assert ds.attrs["Conventions"] == "CF-1.10"
-    assert "demtriax.gather" in ds.attrs["history"] and "Keishing" in ds.attrs["references"]
+    assert "demtriax.data.gather" in ds.attrs["history"] and "Keishing" in ds.attrs["references"]
     for name in ds.variables:
         units = ds[name].attrs.get("units")
         assert units is not None, name

@@ -1,15 +1,16 @@
-"""A user's own inputs (demtriax.inputs): a sieve curve as a CSV and a sample as a LAMMPS
+"""A user's own inputs (demtriax.plan.inputs): a sieve curve as a CSV and a sample as a LAMMPS
 data file, each read into a config, and each kind of bad file refused with its cause."""
 import copy
 
 import numpy as np
 import pytest
 
+from demtriax.physics.psd import PSD
+from demtriax.physics.sample import make_loose_sample, write_lammps_data
+from demtriax.plan import inputs, study
+from demtriax.plan.config import ConfigError
+
 import tiny_study as tiny
-from demtriax import inputs, study
-from demtriax.config import ConfigError
-from demtriax.psd import PSD
-from demtriax.sample import make_loose_sample, write_lammps_data
 
 RHO = tiny.BASE["material"]["density"]
 

@@ -1,4 +1,4 @@
-"""The N-convergence ladder (demtriax.ladder): its config, its rungs and its summary, on the
+"""The N-convergence ladder (demtriax.bench.ladder): its config, its rungs and its summary, on the
 committed validation study (results/validation/study.nc, a real study's record)."""
 
 import math
@@ -10,12 +10,13 @@ import pytest
 import xarray as xr
 import yaml
 
-from demtriax import ladder, stages, study
-from demtriax.config import ConfigError
-from demtriax.csl import fit_stress_ratio
-from demtriax.paths import REPO
-from demtriax.reference import load_reference
-from demtriax.results import read_study
+from demtriax.bench import ladder
+from demtriax.core.paths import REPO
+from demtriax.data.csl import fit_stress_ratio
+from demtriax.data.results import read_study
+from demtriax.plan import stages, study
+from demtriax.plan.config import ConfigError
+from demtriax.report.reference import load_reference
 
 LADDER = REPO / "configs" / "validation-ladder.yaml"
 VALIDATION_NC = REPO / "results" / "validation" / "study.nc"
@@ -140,7 +141,7 @@ def test_the_change_between_rungs_is_welch_s_interval():
     add_changes takes each record's change from the smallest N."""
     from scipy import stats as sst
 
-    from demtriax.stats import difference_ci, mean_ci
+    from demtriax.data.stats import difference_ci, mean_ci
 
     a, b = [100.3, 97.1, 103.6], [94.0, 91.2, 99.1, 95.5]
     d = difference_ci(mean_ci(a), mean_ci(b))

@@ -4,7 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from demtriax.paths import REPO
+from demtriax.core.paths import REPO
 
 
 def test_ruff_passes():

@@ -1,10 +1,10 @@
 """preparation.preload_ratio: a number as given, or auto (k = max(1, c E*/sigma'_0))."""
 import pytest
 
-from demtriax import study
-from demtriax.config import read_yaml
-from demtriax.paths import REPO
-from demtriax.preparation import PRELOAD_STRESS_OVER_ESTAR, preload_ratio
+from demtriax.core.paths import REPO
+from demtriax.physics.preparation import PRELOAD_STRESS_OVER_ESTAR, preload_ratio
+from demtriax.plan import study
+from demtriax.plan.config import read_yaml
 
 
 def test_auto_preloads_the_stiff_grains_tenfold_and_the_soft_ones_not():

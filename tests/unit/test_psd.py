@@ -1,17 +1,11 @@
-"""Unit tests for demtriax.psd (diameters in metres, percent passing in %)."""
+"""Unit tests for demtriax.physics.psd (diameters in metres, percent passing in %)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from demtriax.psd import (
-    PAPER_PSD_POINTS_MM,
-    PSD,
-    grading_stats,
-    paper_psd,
-    sphere_volume,
-)
+from demtriax.physics.psd import PAPER_PSD_POINTS_MM, PSD, grading_stats, paper_psd, sphere_volume
 
 
 # ------------------------------------------------------------ paper curve

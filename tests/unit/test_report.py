@@ -12,8 +12,9 @@ import pytest
 import xarray as xr
 import yaml
 
-from demtriax import figures, report, tables
-from demtriax.gather import OPTIONAL_SERIES, gather
+from demtriax.data.gather import OPTIONAL_SERIES, gather
+from demtriax.report import figures, tables
+from demtriax.report import page as report
 
 import synthetic_study as syn
 
@@ -291,7 +292,7 @@ def test_missing_variable_and_no_runs(full, tmp_path):
 def test_fig1_draws_the_law_from_the_plugin_it_is_given(full, monkeypatch, tmp_path):
     """The workflow's report passes the study's own plugin build; the checkout's may not
     exist (a fresh clone's `make smoke` builds only the study's)."""
-    from demtriax import plugin_lib
+    from demtriax.styles import plugin_lib
 
     built = plugin_lib.plugin_path()
     monkeypatch.delenv("TRIAX_PLUGIN", raising=False)

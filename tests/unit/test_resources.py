@@ -3,8 +3,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from demtriax import env, resources, study
-from demtriax.paths import REPO
+from demtriax.core.paths import REPO
+from demtriax.plan import resources, study
+from demtriax.styles import env
 
 
 @pytest.fixture

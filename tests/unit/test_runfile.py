@@ -1,4 +1,4 @@
-"""A run's netCDF file (demtriax.runfile): series, metadata and measures."""
+"""A run's netCDF file (demtriax.data.runfile): series, metadata and measures."""
 import json
 import os
 
@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from demtriax import files, runfile
-from demtriax.critical_state import critical_state
-from demtriax.timestep import inertial_number
+from demtriax.core import files
+from demtriax.data import runfile
+from demtriax.data.critical_state import critical_state
+from demtriax.physics.timestep import inertial_number
+
 from run_files import frame, make_run, metadata, write_series
 
 

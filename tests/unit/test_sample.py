@@ -1,12 +1,12 @@
-"""Unit tests for demtriax.sample (SI units: metres, kg/m^3)."""
+"""Unit tests for demtriax.physics.sample (SI units: metres, kg/m^3)."""
 
 import os
 
 import numpy as np
 import pytest
 
-from demtriax.psd import paper_psd, sphere_volume
-from demtriax.sample import (
+from demtriax.physics.psd import paper_psd, sphere_volume
+from demtriax.physics.sample import (
     LooseSample,
     loose_cell_size,
     make_loose_sample,

@@ -1,12 +1,13 @@
-"""The series contract (demtriax.series): the LAMMPS scripts against it, its reader and the
+"""The series contract (demtriax.data.series): the LAMMPS scripts against it, its reader and the
 rule for repeated steps."""
 import re
 
 import numpy as np
 import pytest
 
-from demtriax import series
-from demtriax.paths import LMPDIR, STYLES_SOURCE
+from demtriax.core.paths import LMPDIR, STYLES_SOURCE
+from demtriax.data import series
+
 from run_files import frame, write_series
 
 
@@ -26,7 +27,11 @@ def test_the_lammps_input_is_generated_from_the_contract(columns, prefix, file_v
 
 def test_the_scripts_include_the_generated_input_and_define_no_column(tmp_path):
     """The contract is written once: no LAMMPS script spells a series variable itself."""
+    assert not (tmp_path / "work").exists()
+    named = series.snippet_paths(tmp_path / "work", crushing=True)   # names, writes nothing
+    assert not (tmp_path / "work").exists()
     made = series.write_lammps_snippets(tmp_path / "work", crushing=True)
+    assert made == named
     assert sorted(made) == ["crush_series_define", "crush_series_row", "series_define",
                             "series_row"]
     assert all((tmp_path / "work" / f"{k}.lmp").is_file() for k in made)

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from demtriax import plugin_lib
-from demtriax.timestep import inertial_number, rate_for_inertial_number
+from demtriax.physics.timestep import inertial_number, rate_for_inertial_number
+from demtriax.styles import plugin_lib
 
 _D = ctypes.POINTER(ctypes.c_double)
 

@@ -14,7 +14,8 @@ import time
 
 import pytest
 
-from demtriax import env, styles
+from demtriax.styles import build as styles
+from demtriax.styles import env
 
 FAKE_CMAKE = """cmake_minimum_required(VERSION 3.16)
 project(fake LANGUAGES CXX)

@@ -1,16 +1,11 @@
-"""Unit tests for demtriax.timestep (SI units)."""
+"""Unit tests for demtriax.physics.timestep (SI units)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from demtriax.timestep import (
-    inertial_number,
-    rayleigh_timestep,
-    steps_for_strain,
-    timestep,
-)
+from demtriax.physics.timestep import inertial_number, rayleigh_timestep, steps_for_strain, timestep
 
 
 def test_rayleigh_hand_computed():
@@ -102,7 +97,7 @@ def test_full_scale_step_count_matches_physics_note():
 
 
 def test_the_rate_law_fixed_or_holding_the_inertial_number_within_its_limits():
-    from demtriax.timestep import rate_limits, shear_rate
+    from demtriax.physics.timestep import rate_limits, shear_rate
 
     fixed = {"strain_rate": 1.0, "inertial_number": None, "max_strain_rate": None}
     assert rate_limits(fixed) == (1.0, 1.0)

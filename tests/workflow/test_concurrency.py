@@ -5,8 +5,10 @@ import subprocess
 import xarray as xr
 import yaml
 
+from demtriax.styles import build as styles
+from demtriax.styles import env
+
 import tiny_study as tiny
-from demtriax import env, styles
 
 
 def test_two_studies_at_once(tmp_path):

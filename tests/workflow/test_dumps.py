@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from demtriax.physics import distributions
+
 import tiny_study as tiny
-from demtriax import distributions
 
 RUN = "cv-smooth-G1e8"
 CONFIG = tiny.config(

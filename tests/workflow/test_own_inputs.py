@@ -5,9 +5,10 @@ import json
 import numpy as np
 import xarray as xr
 
+from demtriax.physics.psd import PSD
+from demtriax.physics.sample import make_loose_sample, write_lammps_data
+
 import tiny_study as tiny
-from demtriax.psd import PSD
-from demtriax.sample import make_loose_sample, write_lammps_data
 
 RUNS = {"undrained": {"methods": ["CV"], "contacts": ["smooth"], "shear_moduli": [1.0e8]}}
 RUN = "results/{study}/runs/cv-smooth-G1e8/r0.nc"

@@ -31,9 +31,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from demtriax.core.paths import LMPDIR
+from demtriax.data import series
+from demtriax.plan import stages, study
+from demtriax.run import runner
+
 import tiny_study as tiny
-from demtriax import runner, stages, study
-from demtriax.paths import LMPDIR
 
 # $TRIAX_PLUGIN: test another build of the plugin (as tests/styles do)
 PLUGIN = Path(os.environ.get("TRIAX_PLUGIN") or tiny.PLUGIN)
@@ -77,6 +80,7 @@ def sheared(request, cfg, preparations, tmp_path_factory):
     work = tmp_path_factory.mktemp(request.param)
     settings = stages.shear_settings(cfg, run, 0)
     variables = runner.shear_variables(settings, record, prep_restart, PLUGIN, work)
+    series.write_lammps_snippets(work, bool(run["crushing"]))
     # shear (at the config's fixed rate and time step) to the strain of SHEAR_STEPS steps,
     # with one checkpoint at its end
     strain = SHEAR_STEPS * settings["shear"]["strain_rate"] * variables["dt"]

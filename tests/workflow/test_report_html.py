@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 import yaml
 
-from demtriax import env, report
+from demtriax.report import page as report
+from demtriax.styles import env
 
 import synthetic_study as syn
 
@@ -113,7 +114,7 @@ def test_report_html_in_headless_chromium(built, tmp_path):
         m = re.search(rf'<figure class="figure" id="{spec.key}"[^>]*>\s*<img [^>]*'
                       rf'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', dom.stdout)
         assert m and len(m.group(1)) > 1000, spec.key
-        # every panel of every figure draws some run's data (demtriax.figures.axes_with_data)
+        # every panel of every figure draws some run's data (demtriax.report.figures.axes_with_data)
         d = re.search(rf'<figure class="figure" id="{spec.key}"[^>]*data-axes-with-data="(\d+)/(\d+)"',
                       dom.stdout)
         assert d and int(d.group(2)) >= 1 and d.group(1) == d.group(2), (spec.key, d and d.groups())

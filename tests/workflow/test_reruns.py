@@ -3,7 +3,7 @@
 A tiny study with every kind of run (CV and BM, smooth and rough, drained, constant p',
 crushing) is run once.  Then every leaf field of the config schema is changed in turn to
 another valid value, and the jobs a dry run schedules are compared with the jobs whose
-settings (demtriax.stages) the change alters, and everything downstream of them.  The
+settings (demtriax.plan.stages) the change alters, and everything downstream of them.  The
 issue's own cases are also spelled out by hand: bm.S_r reruns the BM runs alone,
 crushing.sigma0_Pa the crushing run alone, and the same config with its keys in another
 order reruns nothing.
@@ -16,8 +16,10 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 import yaml
 
+from demtriax.plan import config, stages, study
+from demtriax.styles import env
+
 import tiny_study as tiny
-from demtriax import config, env, stages, study
 
 RUNS = {"undrained": {"methods": ["CV", "BM"], "contacts": ["smooth", "rough"],
                       "shear_moduli": [1.0e8]},
@@ -223,8 +225,8 @@ def test_the_issues_cases(done_study):
     assert scheduled(done_study, slurm, "slurm") == set()
 
 
-@pytest.mark.parametrize("code", ["workflow/demtriax/stats.py",
-                                  "workflow/demtriax/templates/report.html.j2"])
+@pytest.mark.parametrize("code", ["workflow/demtriax/data/stats.py",
+                                  "workflow/demtriax/report/templates/report.html.j2"])
 def test_a_change_to_the_reports_code_reruns_the_report(done_study, code):
     """The report's inputs are all of its code (what it imports, at any depth, and its
     template): an edit reruns it, and nothing upstream.  (Snakemake compares the content of
@@ -233,7 +235,7 @@ def test_a_change_to_the_reports_code_reruns_the_report(done_study, code):
     import os
     import time
 
-    from demtriax.paths import REPO
+    from demtriax.core.paths import REPO
 
     path = REPO / code
     before, stat = path.read_bytes(), path.stat()

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from demtriax.styles import env
+
 import tiny_study as tiny
-from demtriax import env
 
 RUN = "cv-smooth-G1e8"
 TARGET = f"results/resume/runs/{RUN}/r0.nc"

@@ -1,5 +1,5 @@
 """Stopping at critical state: a run ends at the first segment end where the critical-state
-test of demtriax.critical_state (no resolved trend of p' and q in the final window) passes,
+test of demtriax.data.critical_state (no resolved trend of p' and q in the final window) passes,
 and not before; and where it stopped, p' and q no longer move by more than the tolerance."""
 import json
 
@@ -7,9 +7,10 @@ import pandas as pd
 import pytest
 import xarray as xr
 
+from demtriax.data import series
+from demtriax.data.critical_state import InsufficientDataError, critical_state
+
 import tiny_study as tiny
-from demtriax import series
-from demtriax.critical_state import InsufficientDataError, critical_state
 
 RUN = "cv-smooth-G1e8"
 # 180 particles are noisy: a 5 % window and 15 % per 1 % of strain, so that the run stops
@@ -59,7 +60,7 @@ def test_run_stops_at_the_first_check_that_passes(study):
     for key in ("p", "q"):
         assert abs(cs[f"{key}_trend"]) <= cs[f"{key}_trend_bound"] <= SHEAR["cs_rate_tol"]
     # ... and at the checkpoint before the stop (beyond the minimum strain) it was not:
-    # a checkpoint every whole number of outputs (demtriax.runner.shear_variables)
+    # a checkpoint every whole number of outputs (demtriax.run.runner.shear_variables)
     per_checkpoint = round(SHEAR["checkpoint_strain"] / SHEAR["output_strain"])
     assert (len(df) - 1) % per_checkpoint == 0
     earlier = df.iloc[:len(df) - per_checkpoint]
@@ -77,7 +78,7 @@ def test_study_records_where_runs_stopped(study):
 
 
 def test_cs_min_strain_beyond_final_strain_is_rejected():
-    from demtriax import study
+    from demtriax.plan import study
 
     bad = tiny.config("x", 1, CONFIG["runs"], shear={**SHEAR, "cs_min_strain": 0.4})
     with pytest.raises(study.ConfigError, match="shear.cs_min_strain"):
@@ -85,7 +86,7 @@ def test_cs_min_strain_beyond_final_strain_is_rejected():
 
 
 def test_crushing_run_must_reach_its_last_grading_stage():
-    from demtriax import study
+    from demtriax.plan import study
 
     runs = {**CONFIG["runs"], "crushing": {"method": "CV", "contact": "smooth",
                                            "shear_modulus": 1.0e8}}

@@ -4,7 +4,7 @@
 
 lists a study's preparations and runs, replicate by replicate, as done, started (running,
 or failed: the last line of its log) or pending, with the cost model's core-hours still to
-go (demtriax.cost).  The study's config is the one its last run recorded
+go (demtriax.plan.cost).  The study's config is the one its last run recorded
 (results/<study>/config.json, written by the workflow), or --config.
 """
 
@@ -15,8 +15,8 @@ import json
 import sys
 from pathlib import Path
 
-from . import cost, study
-from .paths import shown
+from demtriax.core.paths import shown
+from demtriax.plan import cost, study
 
 CONFIG_RECORD = "config.json"
 
@@ -24,7 +24,7 @@ CONFIG_RECORD = "config.json"
 def record_config(cfg: dict, res_dir) -> None:
     """Keep a study's complete config beside its results (for `demtriax status`), rewritten
     only when it changed."""
-    from .files import write_json  # noqa: PLC0415
+    from demtriax.core.files import write_json  # noqa: PLC0415
 
     path = Path(res_dir) / CONFIG_RECORD
     text = json.dumps(cfg, indent=2, sort_keys=True, default=float) + "\n"

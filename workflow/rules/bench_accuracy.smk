@@ -5,7 +5,7 @@
 
 if BENCH_ACCURACY:
     from demtriax.bench import accuracy as dtx_acc
-    from demtriax import resources as dtx_res
+    from demtriax.plan import resources as dtx_res
 
     ACC = dtx_acc.plan(config)           # every case config validated; stops on a bad override
     ACC_DIR = f"{RES}/bench/accuracy"

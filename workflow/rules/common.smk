@@ -6,12 +6,12 @@ import re
 
 import json
 
-from demtriax import config as dtx_config
-from demtriax import cost as dtx_cost
-from demtriax import env as dtx_env
-from demtriax import resources as dtx_resources
-from demtriax import stages as dtx_stages
-from demtriax import study as dtx_study
+from demtriax.plan import config as dtx_config
+from demtriax.plan import cost as dtx_cost
+from demtriax.styles import env as dtx_env
+from demtriax.plan import resources as dtx_resources
+from demtriax.plan import stages as dtx_stages
+from demtriax.plan import study as dtx_study
 
 # The default study is configs/smoke.yaml.  (Not a `configfile:` directive: that
 # would be merged key by key under a --configfile given on the command line.)
@@ -32,7 +32,7 @@ SLURM = CFG["slurm"]
 
 
 def settings_param(settings):
-    """A stage's settings (demtriax.stages) as its rule's params: canonical JSON, so a
+    """A stage's settings (demtriax.plan.stages) as its rule's params: canonical JSON, so a
     change to anything the stage reads reruns it and a reordered config reruns nothing.
     The rule's job reads them back with `settings_of(params)`."""
     return dtx_stages.as_param(settings)
@@ -43,7 +43,7 @@ def settings_of(params):
 
 RES = f"results/{STUDY}"
 REPORTS = f"reports/{STUDY}"
-# each study's own copy of the plugin (from the cache in build/styles/<key>/: demtriax/styles.py),
+# each study's own copy of the plugin (from the cache in build/styles/<key>/: demtriax/styles/build.py),
 # so that two studies never share an output
 PLUGIN = f"{RES}/plugin/triaxstyles.so"
 STUDY_NC = f"{RES}/study.nc"

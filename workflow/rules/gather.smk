@@ -1,6 +1,6 @@
 # All runs -> results/<study>/study.nc and cs_summary.csv.
 # study.nc also carries the config used (config_yaml), the BM constants (bm_*) for the
-# report's Fig. 1 and the critical-state-line fit (csl_*, computed by demtriax.gather).
+# report's Fig. 1 and the critical-state-line fit (csl_*, computed by demtriax.data.gather).
 
 import yaml as _yaml
 

@@ -4,17 +4,17 @@
 # states why (and the page says so). The PNGs, tables and report.html are report() outputs,
 # so `snakemake --report report.html` collects them with their captions (workflow/report/).
 
-from demtriax import figures as dtx_figures
-from demtriax import imports as dtx_imports
-from demtriax import report as dtx_report
+from demtriax.report import figures as dtx_figures
+from demtriax.core import imports as dtx_imports
+from demtriax.report import page as dtx_report
 
 report: "../report/workflow.rst"
 
 REFERENCE_VALUES = str(Path(workflow.basedir) / "configs" / "reference" / "keishing2020.yaml")
 # the report reruns when any of its code changes: every module of the package it imports,
-# at any depth (read from the source, demtriax/imports.py), and its page template
-REPORT_CODE = dtx_imports.code_files("demtriax.report") + sorted(
-    str(p) for p in (Path(workflow.basedir) / "workflow" / "demtriax" / "templates").iterdir())
+# at any depth (read from the source, demtriax/core/imports.py), and its page template
+REPORT_CODE = dtx_imports.code_files("demtriax.report.page") + sorted(
+    str(p) for p in (Path(workflow.basedir) / "workflow" / "demtriax" / "report" / "templates").iterdir())
 
 _FIGURE_OUTPUTS = {}
 for _spec in dtx_figures.FIGURES:

@@ -1,6 +1,6 @@
 # Per replicate: the loose random packing, then its preparations (the packing compressed to
 # sigma'_0 with one contact law and G, to a stationary state; the runs with that law and G
-# start from it).  Each job gets its stage's settings (demtriax.stages) as its params and
+# start from it).  Each job gets its stage's settings (demtriax.plan.stages) as its params and
 # nothing else from the config.
 
 rule make_sample:
@@ -29,7 +29,7 @@ rule prepare:
         f"{RES}/logs/r{{replicate}}/prepare-{{prep}}.log",
     threads: dtx_resources.cpus(CFG)
     resources:
-        # ranks, CPUs, memory, wall time, partition/account (demtriax/resources.py)
+        # ranks, CPUs, memory, wall time, partition/account (demtriax/plan/resources.py)
         **dtx_resources.rule_resources(CFG, "prepare"),
     run:
         from demtriax import runner

@@ -1,6 +1,6 @@
 # The fan-out: every run of the run table, once per replicate, from that replicate's
 # preparation of the run's contact law and G.  A job gets its settings
-# (demtriax.stages.shear_settings: the run, its replicate and the fields of the config it
+# (demtriax.plan.stages.shear_settings: the run, its replicate and the fields of the config it
 # reads) as its params, and nothing else from the config.
 
 rule shear:
@@ -19,7 +19,7 @@ rule shear:
         f"{RES}/logs/r{{replicate}}/{{run}}.log",
     threads: dtx_resources.cpus(CFG)
     resources:
-        # ranks, CPUs, memory, wall time (per run), partition/account (demtriax/resources.py)
+        # ranks, CPUs, memory, wall time (per run), partition/account (demtriax/plan/resources.py)
         **dtx_resources.rule_resources(CFG, "shear", RUNS),
     run:
         from demtriax import runner

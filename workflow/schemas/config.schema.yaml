@@ -3,7 +3,7 @@ title: demtriax study configuration
 description: >
   One study = one config file. SI units throughout: Pa, m, s, kg/m3.
   Every optional field has its default here (the one place defaults live):
-  demtriax.config.load_config fills them in, then validates the result and
+  demtriax.plan.config.load_config fills them in, then validates the result and
   makes the semantic checks a schema cannot express (PSD shape, cell size
   against d_max, ...).
 type: object
@@ -97,7 +97,7 @@ properties:
       psd_csv:
         type: [string, "null"]
         default: null
-        description: "a sieve curve as a CSV file (header diameter_mm,percent_passing; a row per sieve; path relative to the working directory), read into psd_mm when the config is loaded (demtriax.inputs)"
+        description: "a sieve curve as a CSV file (header diameter_mm,percent_passing; a row per sieve; path relative to the working directory), read into psd_mm when the config is loaded (demtriax.plan.inputs)"
       data_file:
         type: [string, "null"]
         default: null
@@ -143,7 +143,7 @@ properties:
           Preparation; reports/bench-prep/). A number k >= 1 (1 = compression to
           confining_stress alone), or auto: k = max(1, 4.14e-5 E*/confining_stress), E* =
           G/(1-nu), i.e. k = 10 at 29 GPa and 150 kPa and no preload at 1.46 GPa
-          (demtriax/preparation.py). The drained and constant-p' runs' own consolidations have
+          (demtriax/physics/preparation.py). The drained and constant-p' runs' own consolidations have
           no preload
   shear:
     type: object
@@ -461,7 +461,7 @@ properties:
         additionalProperties: false
         required: [variants]
         description: >
-          BM sensitivity (configs/bench-bm.yaml, benchmarks/bench_bm.py): each variant runs the
+          BM sensitivity (configs/bench-bm.yaml, demtriax/bench/bm.py): each variant runs the
           study with its overrides (dotted keys of the config, e.g. bm.S_r: 0.9) on the study's
           replicates; the study itself is the variant 'default'. The config is a study of its
           own too: snakemake with it runs the default variant.
@@ -483,7 +483,7 @@ properties:
         required: [variants]
         description: >
           Preparation against its start state on ensembles (configs/bench-prep.yaml,
-          benchmarks/bench_prep.py): the study itself is the reference preparation (variant
+          demtriax/bench/prep.py): the study itself is the reference preparation (variant
           'reference'); each variant runs it with its overrides (preparation.* keys) on the
           same replicate samples, and its start state, its shear runs' critical-state values
           and its cost are paired differences from the reference.
@@ -507,7 +507,7 @@ properties:
         additionalProperties: false
         required: [variants]
         description: >
-          Crushing at the validation scale (configs/bench-crush.yaml, benchmarks/bench_crush.py):
+          Crushing at the validation scale (configs/bench-crush.yaml, demtriax/bench/crush.py):
           the study itself is the variant 'default'; each variant runs its crushing run again
           with its overrides (crushing.* keys only: the uncrushed twin is shared) on the same
           replicates, or on more of them (sample.replicates: the first ones shared).
@@ -529,7 +529,7 @@ properties:
         required: [variants]
         description: >
           Rate and time step against accuracy on ensembles (configs/bench-pace.yaml,
-          benchmarks/bench_pace.py): the study itself is the quasi-static reference (variant
+          demtriax/bench/pace.py): the study itself is the quasi-static reference (variant
           'reference'); each variant runs it with its overrides on the same replicates, and its
           errors are paired differences from the reference.
         properties:

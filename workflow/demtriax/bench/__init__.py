@@ -1,10 +1,5 @@
-"""Benchmarks run as part of the workflow (a config's `benchmark:` section).
-
-- `stability`: the stability stress test (configs/bench-stability.yaml), runs sheared
-  with one knob moved at a time;
-- `accuracy`: run time against error (configs/bench-accuracy.yaml), cases against a
-  conservative reference.
-
-A case of either is a set of dotted-key overrides (`cases`) of what its stages run with,
-and its identity is the digest of the settings after them.
+"""The benchmarks: stability and accuracy studies run by the workflow (stability, accuracy,
+cases), their variants (variants), the stand-alone benchmarks (bm, contact, crush, pace,
+prep, scaling, stop_at_cs: `python -m demtriax.bench.<name>`) and the N-convergence ladder
+(ladder).  The top floor: nothing of the package imports it.
 """

@@ -12,7 +12,7 @@ drained run) plus `benchmark.accuracy`:
 
 Each case runs every run of the study's run table from its prepared sample (the
 first replicate's packing, prepared with the run's contact law and G), with the run's
-shear settings of the case's config (demtriax.stages) as its job's params.  Cases
+shear settings of the case's config (demtriax.plan.stages) as its job's params.  Cases
 whose sample, preparation, material and seed are equal share one prepared sample,
 made with the study's own settings otherwise (time-step fraction, neighbour list,
 the shear scales of the stationarity test) and keyed by the digest of its sample and
@@ -22,7 +22,7 @@ measures are
 - M_cs: the mean of the undrained and the drained run's q/p' at critical state,
 - p'_cs and q_peak of the undrained run, e_cs of the drained run,
 
-with critical state from demtriax.measures (final-window means), and
+with critical state from demtriax.data.measures (final-window means), and
 their errors against the reference: relative [%] for M_cs, p'_cs and q_peak,
 absolute for e_cs.  The cost of a case is the CPU time of its LAMMPS
 processes (and its wall time and steps); speed-ups are the reference's and the
@@ -44,10 +44,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import measures, runner, series, stages, study
-from ..config import ConfigError, coerce_numbers, digest
-from ..files import atomic_output, write_json
-from . import cases as case_mod
+from demtriax.bench import cases as case_mod
+from demtriax.core.files import atomic_output, write_json
+from demtriax.data import measures, series
+from demtriax.plan import stages, study
+from demtriax.plan.config import ConfigError, coerce_numbers, digest
+from demtriax.run import runner
 
 REFERENCE = "reference"
 BASELINE = "baseline"
@@ -57,7 +59,7 @@ I_QUASI_STATIC = measures.I_QUASI_STATIC
 FIXED_SECTIONS = ("study", "runs", "benchmark", "slurm")
 # the sections through which a case changes its prepared sample
 SAMPLE_SECTIONS = ("sample", "preparation", "material", "seed")
-# a run's record name -> its measure (demtriax.measures.run_measures)
+# a run's record name -> its measure (demtriax.data.measures.run_measures)
 RUN_MEASURES = {"p_cs": "p_cs", "q_cs": "q_cs", "M_cs": "M_cs", "e_cs": "e_cs",
                 "cs_samples": "cs_n_samples", "q_peak": "q_peak", "strain_end": "strain_end",
                 # the state the shearing starts from (after the run's own consolidation)
@@ -103,7 +105,7 @@ def case_config(raw: dict, overrides: dict | None, where: str) -> dict:
 
 def sample_settings(cfg: dict, prep_id: str) -> dict:
     """What a prepared sample is made with: the first replicate's sample settings and the
-    settings of the preparation `prep_id` (demtriax.study.preparations)."""
+    settings of the preparation `prep_id` (demtriax.plan.study.preparations)."""
     return {"sample": stages.sample_settings(cfg, 0),
             "prepare": stages.prepare_settings(cfg, prep_id)}
 
@@ -176,7 +178,7 @@ def plan(raw: dict) -> dict:
 
 def cost_table(p: dict) -> str:
     """The cost model's prediction for every case (its runs to the final strain) and sample."""
-    from .. import cost  # noqa: PLC0415
+    from demtriax.plan import cost  # noqa: PLC0415
 
     lines = [f"Predicted cost of the accuracy benchmark '{p['study']}' (runs to their final "
              "strain; a run that stops at critical state costs less):",
@@ -224,7 +226,7 @@ def prepare_sample(made_with: dict, key: str, plugin: Path, out_dir: Path, log: 
 
 def run_measures(cols: dict, window: float, rate: float, d50: float, density: float,
                  rate_tol: float, e_tol: float) -> dict:
-    """The measures of one run's series (demtriax.measures) under this benchmark's names."""
+    """The measures of one run's series (demtriax.data.measures) under this benchmark's names."""
     m = measures.run_measures(cols, window, rate_tol, e_tol, rate, d50, density)
     return {**{name: m[measure] for name, measure in RUN_MEASURES.items()},
             "cs_reached": bool(m["cs_reached"]),
@@ -560,7 +562,7 @@ def _md_intro(df, ref, base, noise, samples, records, by_case_run, undrained, dr
           f"`{undrained}` (undrained) gives p'_cs, q_peak and q/p' at critical state; "
           f"`{drained}` gives e_cs and q/p' at critical state. M_cs is the mean of the two "
           "stress ratios. Critical-state values are the means over the final "
-          f"{_fmt(ref['cs_window'], 'g')} of axial strain (demtriax.critical_state). Errors "
+          f"{_fmt(ref['cs_window'], 'g')} of axial strain (demtriax.data.critical_state). Errors "
           "are against the reference case: relative for M_cs, p'_cs, q_peak, absolute for e_cs. "
           "Time is the CPU time of the case's two LAMMPS runs (shearing, with their "
           "consolidation; the shared sample's preparation is counted apart, under *measured "

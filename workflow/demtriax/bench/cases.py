@@ -5,7 +5,7 @@ Both benchmarks describe a case the same way, as dotted keys and values
 (config.apply_overrides, config.set_dotted):
 
 - an accuracy case overrides the study's config (benchmark.accuracy in its YAML), and
-  its stages run with the settings of that config (demtriax.stages);
+  its stages run with the settings of that config (demtriax.plan.stages);
 - a stability knob overrides a run's shear settings (stages.shear_settings) directly.
 
 A case's identity is what it runs with: its jobs' params are the settings after the
@@ -15,7 +15,7 @@ no other case.
 
 from __future__ import annotations
 
-from ..config import ConfigError, apply_overrides, get_dotted
+from demtriax.plan.config import ConfigError, apply_overrides, get_dotted
 
 
 def apply(base: dict, overrides: dict | None, where: str, fixed: tuple = (),

@@ -4,7 +4,7 @@ Runs of the study's run table are sheared, from their preparation of the first
 replicate (the run's contact law and G), with one
 knob moved away from its default at a time.  A case is (run, knob, value); a knob
 is a set of dotted-key overrides of the run's shear settings
-(demtriax.stages.shear_settings: the config restricted to what the shear stage
+(demtriax.plan.stages.shear_settings: the config restricted to what the shear stage
 reads, plus `run`), applied by demtriax.bench.cases:
 
 =====================  ===========================  ===================================  =======
@@ -57,13 +57,15 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import bm as bm_mod
-from .. import runner, series, stages
-from ..config import ConfigError, fmt_value, get_dotted
-from ..files import atomic_output, write_json
-from ..measures import run_measures
-from ..timestep import inertial_number
-from . import cases as case_mod
+from demtriax.bench import cases as case_mod
+from demtriax.core.files import atomic_output, write_json
+from demtriax.data import series
+from demtriax.data.measures import run_measures
+from demtriax.physics import bm as bm_mod
+from demtriax.physics.timestep import inertial_number
+from demtriax.plan import stages
+from demtriax.plan.config import ConfigError, fmt_value, get_dotted
+from demtriax.run import runner
 
 REQUIRED_MARGIN = 2.0
 
@@ -258,7 +260,7 @@ _CAUSE_KINDS = [
     ("non-finite stress", re.compile(r"not finite", re.I)),
     ("lost atoms", re.compile(r"lost atoms", re.I)),
 ]
-# the record's names of the measures (demtriax.measures) of a (possibly partial) series
+# the record's names of the measures (demtriax.data.measures) of a (possibly partial) series
 SERIES_MEASURES = {"overlap_max_series": "overlap_max_peak",
                    "overlap_mean_series": "overlap_mean_max",
                    "servo_error_max_series": "servo_error_max", "p_min_series": "p_min",
@@ -382,7 +384,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("restart", "info", "plugin", "out", "log"):
         c.add_argument(f"--{name}", required=True, type=Path)
     a = ap.parse_args(argv)
-    from .. import env  # noqa: PLC0415
+    from demtriax.styles import env  # noqa: PLC0415
 
     try:
         settings = json.loads(a.settings)

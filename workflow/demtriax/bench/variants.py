@@ -1,5 +1,5 @@
 """Benchmarks on replicate ensembles: a study run again under its own name with one set
-of overrides per variant (benchmarks/bench_bm.py, benchmarks/bench_pace.py).
+of overrides per variant (demtriax/bench/bm.py, demtriax/bench/pace.py).
 
 A variant reruns only what its overrides touch (the workflow's stages), and its study.nc
 is kept as results/<study>/variants/<variant>.nc beside a record of its config and of the
@@ -18,8 +18,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .. import config, env, study
-from ..paths import REPO
+from demtriax.core.paths import REPO
+from demtriax.plan import config, study
+from demtriax.styles import env
 
 
 def variant_config(raw: dict, overrides: dict, where: str) -> dict:
