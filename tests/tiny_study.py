@@ -1,5 +1,6 @@
 """Tiny studies for the workflow and cluster tests: a config builder and a Snakemake runner."""
 import copy
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -44,15 +45,34 @@ def study_dir(root: Path, cfg: dict) -> Path:
     return root
 
 
-def snakemake_cmd(work: Path, *args, config_file: Path | None = None) -> list[str]:
-    return [str(Path(sys.executable).parent / "snakemake"), "--snakefile", str(REPO / "Snakefile"),
+def checkout_copy(root: Path) -> Path:
+    """A copy of the checkout's workflow under `root` (its Snakefile, workflow/ with the
+    package, configs/, lammps_styles/ and the plugin cache build/styles/), for a test that
+    edits the workflow's code: it edits the copy, never a tracked file.  A study run with
+    the copy's Snakefile imports the copy's package (the Snakefile puts it first)."""
+    out = Path(root) / "checkout"
+    out.mkdir(parents=True)
+    shutil.copy2(REPO / "Snakefile", out / "Snakefile")
+    ignore = shutil.ignore_patterns("__pycache__", "*.egg-info")
+    for folder in ("workflow", "configs", "lammps_styles", "build/styles"):
+        shutil.copytree(REPO / folder, out / folder, ignore=ignore, symlinks=True)
+    return out
+
+
+def snakemake_cmd(work: Path, *args, config_file: Path | None = None,
+                  checkout: Path = REPO) -> list[str]:
+    return [str(Path(sys.executable).parent / "snakemake"),
+            "--snakefile", str(Path(checkout) / "Snakefile"),
             "--directory", str(work), "--configfile", str(config_file or work / "study.yaml"),
             *args]
 
 
-def snakemake(work: Path, *args, config_file: Path | None = None, check: bool = True):
-    """Run Snakemake on the study in `work`; with check, fail the test if it fails."""
-    proc = subprocess.run(snakemake_cmd(work, *args, config_file=config_file),
+def snakemake(work: Path, *args, config_file: Path | None = None, check: bool = True,
+              checkout: Path = REPO):
+    """Run Snakemake on the study in `work` (with the workflow of `checkout`); with check,
+    fail the test if it fails."""
+    proc = subprocess.run(snakemake_cmd(work, *args, config_file=config_file,
+                                        checkout=checkout),
                           capture_output=True, text=True, env=env.runtime_env())
     if check:
         assert proc.returncode == 0, (proc.stdout + proc.stderr)[-4000:]

@@ -36,8 +36,10 @@ SKIP_PREFIXES = ("benchmark.",)
 
 @pytest.fixture(scope="module")
 def done_study(tmp_path_factory):
+    """The tiny study, done, by a copy of the checkout's workflow (work / "checkout"), which
+    the test of the report's code edits."""
     work = tiny.study_dir(tmp_path_factory.mktemp("reruns"), TINY)
-    tiny.snakemake(work, "--cores", "2")
+    tiny.snakemake(work, "--cores", "2", checkout=tiny.checkout_copy(work))
     return work
 
 
@@ -45,7 +47,8 @@ def scheduled(work, cfg: dict, name: str) -> set[tuple[str, str]]:
     """(rule, wildcards) of the jobs `snakemake -n` schedules for config `cfg`."""
     path = work / f"{name}.yaml"
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-    proc = subprocess.run(tiny.snakemake_cmd(work, "-n", "--cores", "2", config_file=path),
+    proc = subprocess.run(tiny.snakemake_cmd(work, "-n", "--cores", "2", config_file=path,
+                                             checkout=work / "checkout"),
                           capture_output=True, text=True, env=env.runtime_env())
     assert proc.returncode == 0, (name, (proc.stdout + proc.stderr)[-3000:])
     jobs, rule = set(), None
@@ -229,15 +232,14 @@ def test_the_issues_cases(done_study):
                                   "workflow/demtriax/report/templates/report.html.j2"])
 def test_a_change_to_the_reports_code_reruns_the_report(done_study, code):
     """The report's inputs are all of its code (what it imports, at any depth, and its
-    template): an edit reruns it, and nothing upstream.  (Snakemake compares the content of
-    a newer input with what it recorded, so the file is edited, a comment line added, and
-    then restored byte for byte with its time stamps.)"""
+    template): an edit reruns it, and nothing upstream.  The study ran with a copy of the
+    checkout's workflow, and the copy is edited (a comment line added: Snakemake compares
+    the content of a newer input with what it recorded), then restored for the other tests;
+    no tracked file is touched."""
     import os
     import time
 
-    from demtriax.core.paths import REPO
-
-    path = REPO / code
+    path = done_study / "checkout" / code
     before, stat = path.read_bytes(), path.stat()
     comment = b"\n{# edited by the rerun test #}\n" if code.endswith(".j2") else \
         b"\n# edited by the rerun test\n"
