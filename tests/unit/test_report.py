@@ -240,6 +240,7 @@ def test_drained_only_study_skips_with_reasons(tmp_path):
     files = report.make_report(nc, tmp_path / "rep", svg=False)
     assert [f.name for f in files] == report.output_names(svg=False)
     page = (tmp_path / "rep" / "report.html").read_text()
+    assert ".svg\"" not in page        # no link to a figure it did not write
     blocks = figure_blocks(page)
     assert set(blocks) == set(KEYS)
     assert blocks["fig05"].startswith("skipped: no run with particle crushing")

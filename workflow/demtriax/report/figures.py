@@ -161,7 +161,11 @@ def _finish(fig, ctx, ref_loc="best"):
             ax.legend(handles=list(refs.values()), loc=loc, frameon=False)
     below = runs + list(outside.values())
     if below:
-        ncol = min(len(below), 4 if fig.get_figwidth() > 6 else (2 if outside else 3))
+        # as many columns as the figure's width holds at the longest label (7 pt text,
+        # about 0.055 in a character, and the line's handle)
+        longest = max(len(h.get_label()) for h in below)
+        fits = max(1, int(fig.get_figwidth() / (0.055 * longest + 0.5)))
+        ncol = min(len(below), fits, 4 if fig.get_figwidth() > 6 else (2 if outside else 3))
         rows = -(-len(below) // ncol)
         fig.set_figheight(fig.get_figheight() + 0.17 * rows + 0.1)
         fig.legend(handles=below, labels=[h.get_label() for h in below],
@@ -658,9 +662,13 @@ def fig_stress_paths(ctx):
     if math.isfinite(m) and positive.size:
         pq = np.array([positive.min(), positive.max()]) / MPA
         ax.plot(pq, m * pq, color="k", linestyle="--", linewidth=1, label=f"CSL fit M = {m:.3g}")
-    # log axes: the paths span 0.1 to 100 MPa; the CSL q = M p' is a line of slope 1
+    # log axes: the paths span 0.1 to 100 MPa; the CSL q = M p' is a line of slope 1.  q
+    # from 10^-3 of its largest value: below it only the isotropic start (q -> 0)
     ax.set(xlabel="mean effective stress p' [MPa]", ylabel="deviator stress q [MPa]",
            xscale="log", yscale="log")
+    q_top = np.nanmax(q[idx]) / MPA if np.isfinite(q[idx]).any() else math.nan
+    if math.isfinite(q_top) and q_top > 0:
+        ax.set_ylim(bottom=1e-3 * q_top)
     _finish(fig, ctx)
     return fig, []
 

@@ -96,7 +96,7 @@ def run_labels(ds: xr.Dataset) -> list[str]:
     "CV smooth G=29 GPa", "drained σ'3=300 kPa", "constant p'=40 MPa".
 
     Runs whose base labels coincide get the attributes that differ between
-    them appended (contact, G, σ'0, crushing); remaining duplicates get the
+    them appended (contact, G, σ'0, crushing, μ_roll); remaining duplicates get the
     run id in brackets.
     """
     n = ds.sizes.get("run", 0)
@@ -107,6 +107,8 @@ def run_labels(ds: xr.Dataset) -> list[str]:
     g = ds["shear_modulus"].values.astype(float)
     s0 = ds["confining_stress"].values.astype(float)
     crush = ds["crushing"].values.astype(int)
+    roll = (ds["rolling_friction"].values.astype(float) if "rolling_friction" in ds
+            else np.zeros(n))
     run_ids = [str(r) for r in ds["run"].values]
 
     labels = []
@@ -124,6 +126,7 @@ def run_labels(ds: xr.Dataset) -> list[str]:
         lambda i: f"G={format_modulus(g[i])}",
         lambda i: f"σ'0={format_stress(s0[i])}",
         lambda i: "crushing" if crush[i] else "no crushing",
+        lambda i: f"μ_roll={roll[i]:.3g}",
     )
     for extra in extras:
         groups = {}
@@ -337,7 +340,7 @@ def make_report(study_nc, out_dir, reference=None, svg: bool = True,
                 written.append(out_dir / f"{spec.stem}.svg")
             sections.append({"key": spec.key, "number": spec.number, "stem": spec.stem,
                              "title": spec.title, "caption": spec.caption, "skip": skip,
-                             "notes": notes, "data_axes": data_axes,
+                             "notes": notes, "data_axes": data_axes, "svg": svg,
                              "png_b64": None if skip else base64.b64encode(png).decode("ascii")})
 
     tables = tabs.all_tables(ds, labels, ref, csl)
