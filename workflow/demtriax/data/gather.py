@@ -248,38 +248,65 @@ def small_strain_outputs(run: xr.Dataset) -> list[float]:
     return [float(e) for e in np.atleast_1d(value)]
 
 
-def _distributions(files, order, reps) -> tuple[dict, dict]:
-    """The runs' contact histograms (demtriax.physics.distributions) on (run, replicate,
-    dist_strain, ...): the union of their distribution strains; counts as floats, NaN where
-    a run has no snapshot at a strain (stored as integers with FILL_COUNT)."""
-    strains = sorted({float(e) for _, ds in files.values() if "dist_strain" in ds.coords
-                      for e in ds["dist_strain"].values})
-    if not strains:
-        return {}, {}
-    n, nk, nd = len(order), len(reps), len(strains)
-    bin_dims = {"overlap_count": ("overlap_bin", dist.OVERLAP_EDGES.size - 1),
-                "normal_count": ("normal_bin", dist.NORMAL_EDGES_DEG.size - 1)}
-    names = ("dist_strain_reached", "dist_n_contacts", "overlap_count_below",
-             "overlap_count_above", *bin_dims)
-    values = {name: np.full((n, nk, nd, *bin_dims[name][1:]), np.nan) if name in bin_dims
-              else np.full((n, nk, nd), np.nan) for name in names}
-    for i, r in enumerate(order):
-        for j, k in enumerate(reps):
-            ds = files[(r, k)][1] if (r, k) in files else None
-            if ds is None or "dist_strain" not in ds.coords:
-                continue
-            for e in ds["dist_strain"].values:
-                at = ds.sel(dist_strain=e)
-                for name in names:
-                    v = at[name].values.astype(float)
-                    values[name][i, j, strains.index(float(e))] = np.where(v < 0, np.nan, v)
-    dims = ("run", "replicate", "dist_strain")
-    data = {name: ((*dims, *bin_dims[name][:1]) if name in bin_dims else dims, v)
-            for name, v in values.items()}
-    bounds, coords = dist.bins()
-    data.update(bounds)
-    coords["dist_strain"] = ("dist_strain", np.array(strains))
-    return data, coords
+# the contact histograms of a run file (demtriax.physics.distributions), on dist_strain
+DIST_NAMES = ("dist_strain_reached", "dist_n_contacts", "overlap_count_below",
+              "overlap_count_above", "overlap_count", "normal_count")
+
+
+def _on_study_axes(ds: xr.Dataset, path: Path, grid: np.ndarray) -> xr.Dataset:
+    """One run file on the study's axes, as _stacked stacks it with the others: its series on
+    the axial-strain grid, its measures and record, p' at the compared strain, its PSD (a
+    crushing run: on integer psd_stage and psd_point, dropped once stacked) and its contact
+    histograms (a count of FILL_COUNT, none, as NaN); every value a float."""
+    out = xr.Dataset({name: ("axial_strain", v) for name, v in interpolate(ds, grid).items()},
+                     coords={"axial_strain": grid})
+    for name in MEASURES:
+        out[name] = np.float64(ds.attrs[name])
+    for key, (name, _, _) in RUN_RECORD.items():
+        out[name] = np.float64(ds.attrs.get(key, math.nan))
+    out[AT_COMPARE[0]] = np.float64(_at_strain(ds, "p_eff", pairs.COMPARE_STRAIN))
+    psd = _psd_of(ds, path)
+    if psd is not None:
+        d, pp, pm, st = psd
+        out = out.assign(psd_diameter=("psd_point", d),
+                         psd_passing=(("psd_stage", "psd_point"), pp),
+                         psd_passing_mass=(("psd_stage", "psd_point"), pm),
+                         psd_stage_strain=("psd_stage", st))
+        out = out.assign_coords(psd_point=np.arange(d.size), psd_stage=np.arange(st.size))
+    if "dist_strain" in ds.coords:
+        for name in DIST_NAMES:
+            v = ds[name].transpose("dist_strain", ...)
+            out[name] = (v.dims, np.where(v.values < 0, np.nan, v.values.astype(float)))
+        out = out.assign_coords(dist_strain=ds["dist_strain"].values.astype(float))
+    return out
+
+
+def _stacked(files, order, reps, grid) -> xr.Dataset:
+    """Every run file on the study's axes (_on_study_axes), concatenated over replicate and
+    then run: NaN where a replicate's file is missing, or where a file lacks what another
+    has (a PSD, histograms, more histogram strains); the histograms' bins and bounds."""
+    if not order:       # no run file: the series and per-run values, of no run
+        scalars = (*MEASURES, *(name for name, _, _ in RUN_RECORD.values()), AT_COMPARE[0])
+        return xr.Dataset(
+            {**{name: (("run", "replicate", "axial_strain"), np.empty((0, len(reps), grid.size)))
+                for name in (*STUDY_SERIES, *OPTIONAL_SERIES)},
+             **{name: (("run", "replicate"), np.empty((0, len(reps)))) for name in scalars}},
+            coords={"axial_strain": grid})
+    runs = []
+    for r in order:
+        mine = [_on_study_axes(files[(r, k)][1], files[(r, k)][0], grid).expand_dims(
+            replicate=[k]) for k in reps if (r, k) in files]
+        runs.append(_concat(mine, "replicate").reindex(replicate=reps).expand_dims(run=[r]))
+    out = _concat(runs, "run").drop_vars(["psd_point", "psd_stage"], errors="ignore")
+    if "dist_strain" in out.coords:
+        bounds, coords = dist.bins()
+        out = out.assign(bounds).assign_coords(coords)
+    return out
+
+
+def _concat(parts, dim):
+    return xr.concat(parts, dim, data_vars="all", coords="minimal", join="outer",
+                     compat="equals")
 
 
 def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=None,
@@ -360,27 +387,10 @@ def _strain_grid(files: dict, final_strain, study_attrs: dict, points: int):
     return final_strain, grid
 
 
-def _each(files, order, reps, fn, dtype=float, fill=math.nan) -> np.ndarray:
-    """fn(run file) on (run, replicate); `fill` where a replicate's file is missing."""
-    out = np.full((len(order), len(reps)), fill, dtype=object if dtype is str else dtype)
-    for i, r in enumerate(order):
-        for j, k in enumerate(reps):
-            if (r, k) in files:
-                out[i, j] = fn(files[(r, k)][1])
-    return out.astype(str) if dtype is str else out
-
-
 def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
     """study.nc's variables and coordinates (data contract), described (units, long names)."""
-    n, nk = len(order), len(reps)
+    nk = len(reps)
     first = {r: next(ds for (rid, _), (_, ds) in files.items() if rid == r) for r in order}
-    names = (*STUDY_SERIES, *OPTIONAL_SERIES)
-    data = {name: np.full((n, nk, grid.size), np.nan) for name in names}
-    for i, r in enumerate(order):
-        for j, k in enumerate(reps):
-            if (r, k) in files:
-                for name, vals in interpolate(files[(r, k)][1], grid).items():
-                    data[name][i, j] = vals
 
     def coord(key, dtype=float):
         if key in RUN_COORD_DEFAULTS:
@@ -388,23 +398,21 @@ def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
                             dtype=dtype)
         return np.array([first[r].attrs[key] for r in order], dtype=dtype)
 
+    stacked = _stacked(files, order, reps, grid)
     coords = {
         "run": ("run", np.array(order, dtype=str)),
         "replicate": ("replicate", np.array(reps, dtype=np.int64)),
-        "axial_strain": ("axial_strain", grid),
         "stress_path": ("run", coord("method", str)),   # the run file's `method`
         "contact": ("run", coord("contact", str)),
         "shear_modulus": ("run", coord("shear_modulus")),
         "confining_stress": ("run", coord("confining_stress")),
         "crushing": ("run", coord("crushing", np.int8)),
         "rolling_friction": ("run", coord("rolling_friction")),
+        **{name: (c.dims, c.values) for name, c in stacked.coords.items()
+           if name not in ("run", "replicate")},
     }
-    data_vars = {name: (("run", "replicate", "axial_strain"), data[name]) for name in names}
-    data_vars.update(_run_scalars(files, order, reps))
-    data_vars.update(_psd_vars(files, order, reps, first))
-    dist_vars, dist_coords = _distributions(files, order, reps)
-    data_vars.update(dist_vars)
-    coords.update(dist_coords)
+    data_vars = {name: (v.dims, v.values) for name, v in stacked.data_vars.items()}
+    data_vars.update(_run_strings(files, order, reps))
     # ensemble statistics per run
     for name in ENSEMBLE:
         data_vars.update(_ensemble_vars(np.asarray(data_vars[name][1], dtype=float), name,
@@ -413,57 +421,27 @@ def _study_dataset(files, order, reps, grid, confidence) -> xr.Dataset:
     data_vars.update(pair_vars)
     coords.update(pair_coords)
     out = xr.Dataset(data_vars, coords=coords)
-    _describe(out, names)
+    _describe(out, (*STUDY_SERIES, *OPTIONAL_SERIES))
     return out
 
 
-def _run_scalars(files, order, reps) -> dict:
-    """The per-run measures, record and provenance on (run, replicate), and the seeds."""
-    dims2 = ("run", "replicate")
-    out = {}
-    for name in MEASURES:         # (floats: NaN where a replicate's run is missing)
-        out[name] = (dims2, _each(files, order, reps, lambda ds, name=name: ds.attrs[name]))
-    for key, (name, _, _) in RUN_RECORD.items():
-        out[name] = (dims2, _each(files, order, reps,
-                                  lambda ds, key=key: ds.attrs.get(key, math.nan)))
-    out[AT_COMPARE[0]] = (dims2, _each(files, order, reps,
-                                       lambda ds: _at_strain(ds, "p_eff", pairs.COMPARE_STRAIN)))
+def _run_strings(files, order, reps) -> dict:
+    """The seeds (on replicate) and the runs' provenance (text on (run, replicate), "" where
+    a replicate's file is missing)."""
     seeds = np.full(len(reps), -1, dtype=np.int64)
     for (_, k), (_, ds) in files.items():
         if "seed" in ds.attrs:
             seeds[reps.index(k)] = int(ds.attrs["seed"])
-    out["seed"] = ("replicate", seeds)
+    out = {"seed": ("replicate", seeds)}
     for name in RUN_PROVENANCE:
         if all(name in ds.attrs for _, ds in files.values()):
-            out[name] = (dims2, _each(files, order, reps,
-                                      lambda ds, name=name: str(ds.attrs[name]), str, ""))
+            text = np.full((len(order), len(reps)), "", dtype=object)
+            for i, r in enumerate(order):
+                for j, k in enumerate(reps):
+                    if (r, k) in files:
+                        text[i, j] = str(files[(r, k)][1].attrs[name])
+            out[name] = (("run", "replicate"), text.astype(str))
     return out
-
-
-def _psd_vars(files, order, reps, first) -> dict:
-    """The crushing runs' particle-size distributions (none without a crushing run)."""
-    psds = {r: _psd_of(first[r], next(p for (rid, _), (p, _) in files.items() if rid == r))
-            for r in order}
-    if all(v is None for v in psds.values()):
-        return {}
-    n, nk = len(order), len(reps)
-    n_pt = max(v[0].size for v in psds.values() if v is not None)
-    n_st = max(v[3].size for v in psds.values() if v is not None)
-    diam, stage = np.full((n, nk, n_pt), np.nan), np.full((n, nk, n_st), np.nan)
-    passing = np.full((n, nk, n_st, n_pt), np.nan)
-    by_mass = np.full((n, nk, n_st, n_pt), np.nan)
-    for i, r in enumerate(order):
-        for j, k in enumerate(reps):
-            psd = _psd_of(files[(r, k)][1], files[(r, k)][0]) if (r, k) in files else None
-            if psd is not None:
-                d, pp, pm, st = psd
-                diam[i, j, :d.size], stage[i, j, :st.size] = d, st
-                passing[i, j, :st.size, :d.size] = pp
-                by_mass[i, j, :st.size, :d.size] = pm
-    return {"psd_diameter": (("run", "replicate", "psd_point"), diam),
-            "psd_passing": (("run", "replicate", "psd_stage", "psd_point"), passing),
-            "psd_passing_mass": (("run", "replicate", "psd_stage", "psd_point"), by_mass),
-            "psd_stage_strain": (("run", "replicate", "psd_stage"), stage)}
 
 
 def _pair_vars(data_vars, coords, order, nk, confidence):
