@@ -20,6 +20,8 @@ def test_the_check_sees_an_upward_import(monkeypatch):
     graph = dict(imports.graph())
     graph["demtriax.physics.bm"] = graph["demtriax.physics.bm"] | {"demtriax.data.gather"}
     graph["demtriax.run.runner"] = graph["demtriax.run.runner"] | {"demtriax.report.figures"}
+    graph["demtriax.core.files"] = graph["demtriax.core.files"] | {"demtriax"}   # the face
     monkeypatch.setattr(imports, "graph", lambda: graph)
-    assert imports.upward_imports() == [("demtriax.physics.bm", "demtriax.data.gather"),
+    assert imports.upward_imports() == [("demtriax.core.files", "demtriax"),
+                                        ("demtriax.physics.bm", "demtriax.data.gather"),
                                         ("demtriax.run.runner", "demtriax.report.figures")]

@@ -12,15 +12,16 @@ and those below it (tests/unit/test_layers.py holds it; demtriax.core.imports.LA
     report    figures, tables and report pages, beside the paper's values
     bench     the benchmarks and the N-convergence ladder
 
-This file is the package's face: `open_study` (demtriax.data.results), the version, and
+This file is the package's face, which no module of the package imports: `open_study`
+(demtriax.data.results), the version (demtriax.core.version), and
 the two modules the workflow's rules call by these names, `runner` and `gather` (a rule's
 code is part of what Snakemake compares to decide a rerun, so they keep their names
-however the package is arranged).  It imports nothing when loaded.
+however the package is arranged).  Loading it loads demtriax.core.version alone.
 """
 
 import importlib
 
-__version__ = "0.1.0"
+from demtriax.core.version import __version__  # noqa: F401  (the package's version)
 
 # name -> module, imported when first asked for (`from demtriax import runner`)
 _ENTRY_POINTS = {"runner": "demtriax.run.runner", "gather": "demtriax.data.gather"}

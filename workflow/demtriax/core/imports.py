@@ -15,8 +15,8 @@ from pathlib import Path
 PACKAGE = "demtriax"
 # the package's floors, bottom first: a module imports from its own folder and the floors
 # below it only.  Folders on one floor (run and report) do not import each other.  Above
-# them all stand the package's face (demtriax/__init__.py, which imports nothing when
-# loaded) and its command line (demtriax.cli).
+# them all stand the package's face (demtriax/__init__.py, which loads only the version
+# when loaded, and which nothing of the package imports) and its command line (demtriax.cli).
 LAYERS = (("core",), ("styles",), ("physics",), ("plan",), ("data",), ("run", "report"),
           ("bench",))
 TOP = (PACKAGE, f"{PACKAGE}.cli")
@@ -87,12 +87,11 @@ def floor_of(name: str) -> int:
 
 
 def upward_imports() -> list[tuple[str, str]]:
-    """Every import that breaks the floors: (module, what it imports).  The face (the
-    package's __init__, which imports nothing when loaded) may be imported from anywhere."""
+    """Every import that breaks the floors: (module, what it imports)."""
     bad = []
     for mod, deps in graph().items():
         for dep in deps:
-            if dep == PACKAGE or layer_of(dep) == layer_of(mod):
+            if layer_of(dep) is not None and layer_of(dep) == layer_of(mod):
                 continue
             if floor_of(dep) >= floor_of(mod) and mod not in TOP:
                 bad.append((mod, dep))

@@ -25,8 +25,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from demtriax import __version__
 from demtriax.core.files import atomic_output
+from demtriax.core.version import __version__
 from demtriax.data import pairs, series
 from demtriax.data.measures import MEASURES
 from demtriax.data.runfile import INERTIAL_NUMBER, PSD_VARIABLES, attr_value, load_run, now

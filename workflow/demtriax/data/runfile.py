@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from demtriax import __version__
 from demtriax.core.files import atomic_output
+from demtriax.core.version import __version__
 from demtriax.data import series
 from demtriax.data.measures import MEASURES, run_measures
 from demtriax.physics import distributions as dist

@@ -37,8 +37,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from demtriax import __version__
 from demtriax.core.files import atomic_output
+from demtriax.core.version import __version__
 from demtriax.data.results import read_study
 from demtriax.plan import registry
 from demtriax.report import figures as figs

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from demtriax import __version__
 from demtriax.core.files import atomic_output, write_json
 from demtriax.core.paths import LMPDIR, REPO
+from demtriax.core.version import __version__
 from demtriax.data import gather, runfile, series
 from demtriax.physics import bm, crushing, distributions
 from demtriax.physics.preparation import preload_ratio
