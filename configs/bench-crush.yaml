@@ -1,4 +1,4 @@
-# The crushing benchmark (demtriax/bench/crush.py --config this file): the paper's
+# The crushing benchmark (python -m demtriax.bench.crush --config this file): the paper's
 # crushing run (CV, smooth, G = 29 GPa; its sigma_0 = 760 MPa, m = 4.2, d0 = 1.29 mm,
 # r_lim = 50 um) at the validation scale (the paper's grading at N = 4,200, as
 # configs/validation.yaml), with its uncrushed twin, on 3 replicate samples.  The study

@@ -1,4 +1,4 @@
-# The rate benchmark on the drained path at the paper's G (demtriax/bench/pace.py --config
+# The rate benchmark on the drained path at the paper's G (python -m demtriax.bench.pace --config
 # this file): configs/bench-pace-drained.yaml at G = 29 GPa, the G of the paper study's drained
 # runs, on 4 replicates (its reference costs about 6.4 million steps, 15 CPU-min, per run;
 # 12 replicates would take about 2 h on 2 cores).  With 4 replicates the intervals are about

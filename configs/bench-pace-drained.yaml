@@ -1,4 +1,4 @@
-# The rate benchmark on the drained path (demtriax/bench/pace.py --config this file): the
+# The rate benchmark on the drained path (python -m demtriax.bench.pace --config this file): the
 # paper study's drained runs (configs/paper.yaml: sigma3 150-500 kPa at G = 29 GPa, 55 % of
 # its predicted cost) hold I = 1e-4 with the time step from the contact stiffness.  The
 # study below is their reference: a drained run at sigma3 = 150 kPa on 12 replicates of 600

@@ -1,4 +1,4 @@
-# The preparation benchmark (demtriax/bench/prep.py --config this file): the paper's
+# The preparation benchmark (python -m demtriax.bench.prep --config this file): the paper's
 # grading at N = 4,200 (configs/validation.yaml's sample, material and shear) on 10 replicate
 # samples.  The study itself is the reference preparation, the one every study used before
 # preparation.preload_ratio (compression to sigma'_0 alone); each variant prepares the same

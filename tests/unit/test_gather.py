@@ -299,13 +299,17 @@ def test_plain_xarray_selects_runs_by_path(tmp_path):
 
 
 def test_a_study_file_with_the_older_method_coordinate_still_reads(tmp_path):
-    """Files gathered before the rename (their path coordinate is `method`) read the same."""
+    """Files gathered before the rename (their path coordinate is `method`) and before mu_roll
+    read the same."""
     paths = [make_run(tmp_path, rid, method=m)[0] for rid, m in (("a", "CV"), ("b", "BM"))]
     gather.gather(paths, tmp_path / "s.nc", tmp_path / "s.csv", axial_grid_points=11)
     with xr.open_dataset(tmp_path / "s.nc") as ds:
-        ds.load().rename_vars({"stress_path": "method"}).to_netcdf(tmp_path / "old.nc")
+        ds = ds.load().rename_vars({"stress_path": "method"})
+        ds.drop_vars("rolling_friction").to_netcdf(tmp_path / "old.nc")   # nor mu_roll
     assert list(read_study(tmp_path / "old.nc")["stress_path"].values) == ["CV", "BM"]
-    assert list(open_study(tmp_path / "old.nc").sel(stress_path="BM")["run_id"].values) == ["b"]
+    old = open_study(tmp_path / "old.nc")
+    assert list(old.sel(stress_path="BM")["run_id"].values) == ["b"]
+    assert list(old.sel(rolling_friction=0.0)["run_id"].values) == ["a", "b"]
 
 
 def test_the_rate_and_time_step_series_are_on_the_grid(tmp_path):

@@ -3,7 +3,7 @@ title: demtriax study configuration
 description: >
   One study = one config file. SI units throughout: Pa, m, s, kg/m3.
   Every optional field has its default here (the one place defaults live):
-  demtriax.plan.config.load_config fills them in, then validates the result and
+  demtriax.plan.study.load_config fills them in, then validates the result and
   makes the semantic checks a schema cannot express (PSD shape, cell size
   against d_max, ...).
 type: object

@@ -201,7 +201,7 @@ def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: lis
     k = raw["sample"].get("replicates", 1)
     lines = [
         "# BM sensitivity benchmark", "",
-        f"`demtriax/bench/bm.py --config {source}`: the study `{raw['study']}` "
+        f"`python -m demtriax.bench.bm --config {source}`: the study `{raw['study']}` "
         f"({raw['sample']['n_particles']} particles, {k} replicates, "
         f"{raw['shear']['strain_rate']} /s to {raw['shear']['final_strain']}, f = "
         f"{raw['shear']['timestep_fraction']}) with each variant's overrides. Means over the "

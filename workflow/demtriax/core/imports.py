@@ -1,6 +1,6 @@
 """The package's own import graph, read from its source (no import is executed).
 
-`code_files("demtriax.report")` is every file of the package that a module uses, itself
+`code_files("demtriax.report.page")` is every file of the package that a module uses, itself
 and whatever it imports from the package, at any depth and from any line (imports inside
 functions too): a rule keyed on them reruns when any of that code changes
 (workflow/rules/report.smk).  `graph()` is the whole package's module -> modules it imports.

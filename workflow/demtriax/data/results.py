@@ -14,19 +14,21 @@ CV runs.  `open_study` makes them one multi-index on `run` with the levels RUN_L
 that `sel` takes any of them, alone or together, and a list of run ids (`run_id=[...]`).
 Files gathered before the coordinate was named `stress_path` call it `method` (a keyword
 of xarray's `sel`, for inexact matches: `ds.sel(method="CV")` selects nothing and returns
-every run); `read_study` renames it.
+every run); `read_study` renames it, and gives files gathered before rolling resistance
+existed their mu_roll, 0.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 # the levels of the run index: (name in the file, name in open_study's dataset)
 RUN_LEVELS = (("run", "run_id"), ("stress_path", "stress_path"), ("contact", "contact"),
               ("shear_modulus", "shear_modulus"), ("confining_stress", "confining_stress"),
-              ("crushing", "crushing"))
+              ("crushing", "crushing"), ("rolling_friction", "rolling_friction"))
 
 
 def read_study(path) -> xr.Dataset:
@@ -41,6 +43,10 @@ def read_study(path) -> xr.Dataset:
         ds = ds.load()
     if "method" in ds.coords and "stress_path" not in ds.coords:
         ds = ds.rename_vars({"method": "stress_path"})
+    if "rolling_friction" not in ds.coords and "run" in ds.dims:   # gathered before rolling
+        ds = ds.assign_coords(rolling_friction=("run", np.zeros(ds.sizes["run"])))
+        ds["rolling_friction"].attrs.update(units="1", long_name="rolling friction mu_roll "
+                                            "while shearing (0: no rolling resistance)")
     missing = [name for name, _ in RUN_LEVELS if name not in ds.coords]
     if "run" not in ds.dims or missing:
         raise ValueError(f"{path} is not a study file: it lacks the run dimension or its "

@@ -385,7 +385,7 @@ def fig_stress_ratio(ctx):
     m_paper = _ref(ctx, "trends", "stress_ratio_cs_M")
     m = float(ctx.csl.get("csl_M", math.nan))
 
-    def lines(ax):
+    def lines(ax, _):
         if m_paper is not None:
             ax.axhline(float(m_paper), label=f"paper M = {float(m_paper):.3g}", **_PAPER)
         if math.isfinite(m):
@@ -418,8 +418,8 @@ def _panels_by_path_and_g(ctx, idx) -> list[tuple[str, list[int]]]:
 def _grid(ctx, idx, rows, row_height=2.5):
     """Small multiples against axial strain: a column per panel of _panels_by_path_and_g (the
     undrained runs per G, the drained and the constant-p' runs), a row per quantity.  `rows`:
-    (y label, values, band variable or None, factor, decorate(ax) or None); a row shares its
-    y scale, so that the columns compare."""
+    (y label, values, band variable or None, factor, decorate(ax, the panel's runs) or None);
+    a row shares its y scale, so that the columns compare."""
     panels = _panels_by_path_and_g(ctx, idx)
     ea = _strain_pct(ctx)
     ncol, nrow = len(panels), len(rows)
@@ -431,7 +431,7 @@ def _grid(ctx, idx, rows, row_height=2.5):
             first = first or ax
             _plot_runs(ax, ctx, mine, ea, y * factor, band=band, factor=factor)
             if decorate is not None:
-                decorate(ax)
+                decorate(ax, mine)
             ax.set(title=title if r == 0 else None, ylabel=ylabel if c == 0 else None,
                    xlabel="axial strain ε_a [%]" if r == nrow - 1 else None)
             if c:
@@ -509,10 +509,10 @@ def fig_shear_modulus(ctx):
 def fig_void_ratio_volume(ctx):
     idx = _main_runs(ctx, ("void_ratio", "vol_strain"))
     rng = _ref(ctx, "trends", "bm_dilation_cs_range")
-    bm = "BM" in [str(m) for m in ctx.ds["stress_path"].values]
+    path = [str(m) for m in ctx.ds["stress_path"].values]
 
-    def dilation(ax):
-        if rng is not None and bm:
+    def dilation(ax, mine):      # the paper's BM range, in the panels with a BM run
+        if rng is not None and any(path[i] == "BM" for i in mine):
             ax.axhspan(-100 * float(rng[1]), -100 * float(rng[0]), label="paper BM at CS",
                        **_BAND)
 
@@ -603,12 +603,12 @@ def fig_overlap(ctx):
     mean_max = _ref(ctx, "trends", "mean_overlap_over_mean_radius_max")
     exceeds = _ref(ctx, "trends", "max_overlap_over_mean_radius_exceeds")
 
-    def below(ax):
+    def below(ax, _):
         if mean_max is not None:
             ax.axhline(100 * float(mean_max),
                        label=f"paper: all runs below {100 * float(mean_max):g} %", **_PAPER)
 
-    def above(ax):
+    def above(ax, _):
         if exceeds is not None:
             ax.axhline(100 * float(exceeds),
                        label=f"paper: largest exceeds {100 * float(exceeds):g} %", **_PAPER)
@@ -626,9 +626,9 @@ def fig_coordination(ctx):
     zm_rng = _ref(ctx, "trends", "mech_coordination_cs_range")
     fig = _grid(ctx, idx, [
         ("coordination number Z [-]", _values(ctx, "coordination"), "coordination", 1.0,
-         lambda ax: _band(ax, z_rng, "paper, at CS")),
+         lambda ax, _: _band(ax, z_rng, "paper, at CS")),
         ("mechanical Z_m [-]", _values(ctx, "mech_coordination"), "mech_coordination", 1.0,
-         lambda ax: _band(ax, zm_rng, "paper, at CS"))])
+         lambda ax, _: _band(ax, zm_rng, "paper, at CS"))])
     _finish(fig, ctx, ref_loc="outside")
     return fig, []
 
@@ -638,7 +638,7 @@ def fig_fabric(ctx):
     rng = _ref(ctx, "trends", "fabric_dev_cs_range")
     peak = _ref(ctx, "trends", "fabric_dev_peak")
 
-    def refs(ax):
+    def refs(ax, _):
         _band(ax, rng, "paper, at CS")
         if peak is not None:
             ax.plot([5.0], [float(peak)], marker="*", markersize=10, color="k",

@@ -39,7 +39,6 @@ import numpy as np
 
 from demtriax.core.files import atomic_output
 from demtriax.core.version import __version__
-from demtriax.data.results import read_study
 from demtriax.plan import registry
 from demtriax.report import figures as figs
 from demtriax.report.reference import bm_constants, load_reference
@@ -228,6 +227,8 @@ _INDEX = """<!DOCTYPE html>
 # the report
 # --------------------------------------------------------------------------- #
 def _load_study(study_nc: Path):
+    from demtriax.data.results import read_study  # noqa: PLC0415  (xarray when a report is made)
+
     ds = read_study(study_nc)
     for name in _REQUIRED:
         if name not in ds.variables:
