@@ -150,7 +150,7 @@ def figure(rows: list[dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), layout="constrained")
+    fig, axes = plt.subplots(1, 4, figsize=(17, 4), layout="constrained")
     sweep = [r for r in rows if r["variant"].startswith("D0.") and "-" not in r["variant"]]
     for g, colour in ((2.9e10, "C0"), (1.46e9, "C1")):
         rr = sorted((r for r in sweep if r["shear_modulus"] == g),
@@ -186,8 +186,34 @@ def figure(rows: list[dict], out: Path) -> None:
         ax.set_title(title)
         ax.legend(fontsize=7)
     axes[1].set_yscale("log")
+    ratio_against_dilation(axes[3], rows)
     fig.savefig(out, dpi=120)
     plt.close(fig)
+
+
+def ratio_against_dilation(ax, rows: list[dict]) -> None:
+    """BM/CV p'_cs against ε_v at critical state, every variant (and G) a point with both
+    intervals, beside the paper's 0.44 at its 1–2 % of dilation."""
+    for g, colour in ((2.9e10, "C0"), (1.46e9, "C1")):
+        mine = [r for r in rows if r["shear_modulus"] == g
+                and math.isfinite(r.get("ratio_mean", math.nan))]
+        for r in mine:
+            x = 100 * np.array([r["vol_strain_cs_mean"], r["vol_strain_cs_ci_low"],
+                                r["vol_strain_cs_ci_high"]])
+            y = np.array([r["ratio_mean"], r["ratio_ci_low"], r["ratio_ci_high"]])
+            ax.errorbar(x[0], y[0], xerr=[[x[0] - x[1]], [x[2] - x[0]]],
+                        yerr=[[y[0] - y[1]], [y[2] - y[0]]], marker="*" if
+                        r["variant"] == DEFAULT else "o", ms=10 if r["variant"] == DEFAULT
+                        else 5, color=colour, capsize=2, lw=1)
+            ax.annotate(r["variant"], (x[0], y[0]), textcoords="offset points", xytext=(4, 4),
+                        fontsize=6.5, color=colour)
+        if mine:
+            ax.plot([], [], "o", color=colour, label=f"G = {g / 1e9:.3g} GPa")
+    ax.errorbar([-1.5], [0.44], xerr=[[0.5], [0.5]], marker="D", color="k", ms=6, capsize=4,
+                linestyle="none", label="paper: 0.44 at 1–2 % dilation (29 GPa)")
+    ax.set(xlabel="ε_v at critical state [%] (negative: dilation)", title="BM/CV p'_cs "
+           "against the dilation")
+    ax.legend(fontsize=7)
 
 
 def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: list[str],
