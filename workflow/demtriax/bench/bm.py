@@ -3,7 +3,7 @@
 Appendix A and the time step, on replicate ensembles.
 
     .venv/bin/python -m demtriax.bench.bm [--config configs/bench-bm.yaml] [--cores 2]
-        [--out reports/bench-bm]
+        [--out reports/bench-bm] [--reuse]
 
 The config is a study (its runs: CV and BM, on K replicates) with `benchmark.bm.variants`:
 variant name -> overrides.  Every variant, the study itself first (`default`), is run
@@ -217,7 +217,7 @@ def ratio_against_dilation(ax, rows: list[dict]) -> None:
 
 
 def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: list[str],
-                 source: str) -> None:
+                 source: str, code: str = "") -> None:
     import pandas as pd  # noqa: PLC0415
 
     out.mkdir(parents=True, exist_ok=True)
@@ -254,6 +254,8 @@ def write_report(rows: list[dict], runs: dict, raw: dict, out: Path, failed: lis
         lines += [f"Variants that failed (left out): {', '.join(failed)}", ""]
     lines += ["![BM sensitivity](bm_sensitivity.png)", "",
               f"Runs per variant: {runs}.", ""]
+    if code:
+        lines += [f"Code: {code}.", ""]
     (out / "index.md").write_text("\n".join(lines))
 
 
@@ -265,13 +267,14 @@ def main(argv=None) -> int:
     rows, failed = [], []
     for name, overrides in variants(raw).items():
         nc = variants_mod.run_variant(raw, name, overrides, a.cores, work,
-                                      "benchmark.bm.variants")
+                                      "benchmark.bm.variants", reuse=a.reuse)
         if nc is None:
             failed.append(name)
             continue
         rows += summarise(name, overrides, nc)
     runs = sorted(study.run_table(study.load_config(variant_config(raw, {}))))
-    write_report(rows, runs, raw, a.out, failed, shown(a.config))
+    write_report(rows, runs, raw, a.out, failed, shown(a.config),
+                 variants_mod.kept_code(raw, list(variants(raw))))
     print(f"report: {a.out / 'index.md'}")
     return 0
 

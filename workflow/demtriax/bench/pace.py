@@ -141,13 +141,14 @@ def main(argv=None) -> int:
     cfg = study.load_config(raw)
     tol = cfg["benchmark"]["pace"]["tolerance"]
     work = REPO / "build" / "bench" / "pace"
-    ref_nc = variants_mod.run_variant(raw, REFERENCE, {}, a.cores, work, WHERE)
+    ref_nc = variants_mod.run_variant(raw, REFERENCE, {}, a.cores, work, WHERE, reuse=a.reuse)
     if ref_nc is None:
         raise SystemExit("the reference failed: nothing to compare with")
     ref = per_replicate(ref_nc)
     results, failed = {}, []
     for name, overrides in raw["benchmark"]["pace"]["variants"].items():
-        nc = variants_mod.run_variant(raw, name, overrides, a.cores, work, WHERE)
+        nc = variants_mod.run_variant(raw, name, overrides, a.cores, work, WHERE,
+                                      reuse=a.reuse)
         if nc is None:
             failed.append(name)
             continue

@@ -116,7 +116,8 @@ def write_rows(path: Path, rows: list[dict]) -> None:
 
 
 def command_line(doc: str, section: str, argv=None):
-    """The arguments of a variant benchmark (--config, --cores, --out) and its raw config,
+    """The arguments of a variant benchmark (--config, --cores, --out, --reuse) and its raw
+    config,
     which must have a benchmark.<section> (stops naming the file if not)."""
     import argparse  # noqa: PLC0415
 
@@ -124,6 +125,9 @@ def command_line(doc: str, section: str, argv=None):
     ap.add_argument("--config", type=Path, default=REPO / "configs" / f"bench-{section}.yaml")
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--out", type=Path, default=REPO / "reports" / f"bench-{section}")
+    ap.add_argument("--reuse", action="store_true",
+                    help="report a kept variant whose config is unchanged even if the code "
+                         "has changed since it ran (the report names the code that ran it)")
     a = ap.parse_args(argv)
     raw = config.read_yaml(a.config)
     if not (raw.get("benchmark") or {}).get(section):
