@@ -330,7 +330,11 @@ def test_every_output_has_a_caption_file():
     captions = REPO / "workflow" / "report"
     for spec in report.FIGURES:
         text = (captions / f"{spec.key}.rst").read_text()
-        assert f"Fig. {spec.number}" in text and spec.title in text
+        # the Snakemake report's caption opens with the figure's own (FIGURES), not a copy
+        # that drifted from it
+        caption = spec.caption.replace(figures.BAND, "")
+        assert text.splitlines()[0] == f"**Fig. {spec.number} – {spec.title}.** {caption}", \
+            spec.key
     for key in report.TABLE_KEYS:
         assert (captions / f"table_{key}.rst").exists()
     assert (captions / "report_html.rst").exists() and (captions / "workflow.rst").exists()

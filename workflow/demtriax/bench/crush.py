@@ -23,7 +23,6 @@ Report: <out>/index.md, <out>/variants.csv.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -35,7 +34,7 @@ from demtriax.bench import variants as variants_mod
 from demtriax.core.paths import REPO, shown
 from demtriax.data import stats
 from demtriax.data.results import read_study
-from demtriax.plan import config, study
+from demtriax.plan import study
 from demtriax.report import reference
 
 DEFAULT = "default"
@@ -166,17 +165,7 @@ def write_report(rows: list[dict], raw: dict, out: Path, source: str, code: str,
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--config", type=Path, default=REPO / "configs" / "bench-crush.yaml")
-    ap.add_argument("--cores", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=REPO / "reports" / "bench-crush")
-    ap.add_argument("--reuse", action="store_true",
-                    help="report kept variants even if the code has changed since they ran")
-    a = ap.parse_args(argv)
-    raw = config.read_yaml(a.config)
-    if not (raw.get("benchmark") or {}).get("crush"):
-        raise SystemExit(f"{a.config}: no benchmark.crush section (variant name -> overrides)")
+    a, raw = variants_mod.command_line(__doc__, "crush", argv)
     study.load_config(raw)
     given = raw["benchmark"]["crush"]["variants"]
     bad = [f"{v}: {k}" for v, ov in given.items() for k in ov

@@ -29,10 +29,10 @@ from demtriax.core.files import atomic_output
 from demtriax.core.version import __version__
 from demtriax.data import pairs, series
 from demtriax.data.measures import MEASURES
+from demtriax.data.results import RUN_COORD_DEFAULTS, RUN_COORDS
 from demtriax.data.runfile import INERTIAL_NUMBER, PSD_VARIABLES, attr_value, load_run, now
 from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
 from demtriax.physics import distributions as dist
-from demtriax.plan import registry
 
 # series of study.nc: the data contract, then those of the BM path
 STUDY_SERIES = ("p_eff q excess_pore_pressure void_ratio vol_strain shear_strain coordination "
@@ -43,17 +43,6 @@ STUDY_SERIES = ("p_eff q excess_pore_pressure void_ratio vol_strain shear_strain
 OPTIONAL_SERIES = ("fluid_pressure_abs fluid_bulk_modulus bm_stored_strain bm_bound_active "
                    "pore_volume bm_bound_active_share bm_air_volume bm_dilatancy_bound "
                    "bm_air_bound_share axial_strain_rate dt_s particle_step_min_s").split()
-RUN_COORDS = {
-    "stress_path": ("1", "stress path (" + "|".join(registry.PATHS) + ")"),
-    "contact": ("1", "contact law (" + "|".join(registry.CONTACTS) + ")"),
-    "shear_modulus": ("Pa", "particle shear modulus G"),
-    "confining_stress": ("Pa", "confining stress sigma'_0 (or the path's target)"),
-    "crushing": ("1", "particle crushing enabled (1) or not (0)"),
-    "rolling_friction": ("1", "rolling friction mu_roll while shearing (0: no rolling "
-                              "resistance)"),
-}
-# a run coordinate absent from run files written before it existed: its value then
-RUN_COORD_DEFAULTS = {"rolling_friction": 0.0}
 # per-run values from the run's metadata: attribute -> (name in study.nc, units, long name)
 RUN_RECORD = {
     "e0": ("e0", "1", "void ratio at the start of shearing (the stationary prepared state)"),
@@ -229,8 +218,7 @@ def _csl_attrs(ds: xr.Dataset) -> dict:
     stack = ds[["p_cs", "q_cs", "e_cs", "cs_reached"]].stack(end_state=("run", "replicate"))
     runs = [str(r) for r in stack["run"].values]
     reps = [int(k) for k in stack["replicate"].values]
-    coord = {name: (ds[name].sel(run=runs).values if name in ds
-                    else np.full(len(runs), RUN_COORD_DEFAULTS[name])) for name in RUN_COORDS}
+    coord = {name: ds[name].sel(run=runs).values for name in RUN_COORDS}
     args = (coord["stress_path"], coord["contact"], coord["shear_modulus"], coord["crushing"])
     ends = (stack["p_cs"].values, stack["q_cs"].values, stack["e_cs"].values)
     return {**study_csl([f"{r}/r{k}" for r, k in zip(runs, reps)], *args, *ends,

@@ -25,10 +25,24 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-# the levels of the run index: (name in the file, name in open_study's dataset)
-RUN_LEVELS = (("run", "run_id"), ("stress_path", "stress_path"), ("contact", "contact"),
-              ("shear_modulus", "shear_modulus"), ("confining_stress", "confining_stress"),
-              ("crushing", "crushing"), ("rolling_friction", "rolling_friction"))
+from demtriax.plan import registry
+
+# the coordinates on `run` besides the run id, the one table of them: name -> (units, long
+# name); gather writes them, read_study checks them, open_study indexes the runs by them
+RUN_COORDS = {
+    "stress_path": ("1", "stress path (" + "|".join(registry.PATHS) + ")"),
+    "contact": ("1", "contact law (" + "|".join(registry.CONTACTS) + ")"),
+    "shear_modulus": ("Pa", "particle shear modulus G"),
+    "confining_stress": ("Pa", "confining stress sigma'_0 (or the path's target)"),
+    "crushing": ("1", "particle crushing enabled (1) or not (0)"),
+    "rolling_friction": ("1", "rolling friction mu_roll while shearing (0: no rolling "
+                              "resistance)"),
+}
+# a run coordinate absent from files written before it existed (run files and study files):
+# its value there
+RUN_COORD_DEFAULTS = {"rolling_friction": 0.0}
+# the levels of open_study's run index: the run id (`run` in the file), then RUN_COORDS
+RUN_LEVELS = ("run_id", *RUN_COORDS)
 
 
 def read_study(path) -> xr.Dataset:
@@ -43,11 +57,12 @@ def read_study(path) -> xr.Dataset:
         ds = ds.load()
     if "method" in ds.coords and "stress_path" not in ds.coords:
         ds = ds.rename_vars({"method": "stress_path"})
-    if "rolling_friction" not in ds.coords and "run" in ds.dims:   # gathered before rolling
-        ds = ds.assign_coords(rolling_friction=("run", np.zeros(ds.sizes["run"])))
-        ds["rolling_friction"].attrs.update(units="1", long_name="rolling friction mu_roll "
-                                            "while shearing (0: no rolling resistance)")
-    missing = [name for name, _ in RUN_LEVELS if name not in ds.coords]
+    for name, value in RUN_COORD_DEFAULTS.items():    # gathered before the coordinate existed
+        if name not in ds.coords and "run" in ds.dims:
+            ds = ds.assign_coords({name: ("run", np.full(ds.sizes["run"], value))})
+            units, long_name = RUN_COORDS[name]
+            ds[name].attrs.update(units=units, long_name=long_name)
+    missing = [name for name in RUN_COORDS if name not in ds.coords]
     if "run" not in ds.dims or missing:
         raise ValueError(f"{path} is not a study file: it lacks the run dimension or its "
                          f"coordinates {', '.join(missing) or 'run'}")
@@ -57,10 +72,9 @@ def read_study(path) -> xr.Dataset:
 def open_study(path) -> xr.Dataset:
     """The study file at `path` (results/<study>/study.nc), loaded into memory, with the run
     index of RUN_LEVELS.  Raises FileNotFoundError or ValueError naming the file."""
-    ds = read_study(path)
-    attrs = {new: dict(ds[old].attrs) for old, new in RUN_LEVELS}
-    ds = ds.rename_vars({old: new for old, new in RUN_LEVELS if old != new})
-    ds = ds.set_index(run=[new for _, new in RUN_LEVELS])
+    ds = read_study(path).rename_vars({"run": "run_id"})
+    attrs = {name: dict(ds[name].attrs) for name in RUN_LEVELS}
+    ds = ds.set_index(run=list(RUN_LEVELS))
     for name, a in attrs.items():
         ds[name].attrs.update(a)
     return ds

@@ -415,11 +415,12 @@ def _panels_by_path_and_g(ctx, idx) -> list[tuple[str, list[int]]]:
     return panels
 
 
-def _grid(ctx, idx, rows, row_height=2.5):
+def _grid(ctx, idx, rows, row_height=2.5, share=True):
     """Small multiples against axial strain: a column per panel of _panels_by_path_and_g (the
     undrained runs per G, the drained and the constant-p' runs), a row per quantity.  `rows`:
     (y label, values, band variable or None, factor, decorate(ax, the panel's runs) or None);
-    a row shares its y scale, so that the columns compare."""
+    with `share` a row shares its y scale, so that the columns compare (else each panel has
+    its own: stresses that differ by orders of magnitude between the columns)."""
     panels = _panels_by_path_and_g(ctx, idx)
     ea = _strain_pct(ctx)
     ncol, nrow = len(panels), len(rows)
@@ -428,13 +429,13 @@ def _grid(ctx, idx, rows, row_height=2.5):
         first = None
         for c, (title, mine) in enumerate(panels):
             ax = fig.add_subplot(nrow, ncol, r * ncol + c + 1, sharey=first)
-            first = first or ax
+            first = (first or ax) if share else None
             _plot_runs(ax, ctx, mine, ea, y * factor, band=band, factor=factor)
             if decorate is not None:
                 decorate(ax, mine)
             ax.set(title=title if r == 0 else None, ylabel=ylabel if c == 0 else None,
                    xlabel="axial strain ε_a [%]" if r == nrow - 1 else None)
-            if c:
+            if c and share:
                 ax.tick_params(labelleft=False)
     return fig
 
@@ -443,28 +444,23 @@ def fig_stresses(ctx):
     from demtriax.report.reference import paper_run_of  # noqa: PLC0415
 
     idx = _main_runs(ctx, ("q", "p_eff"))
-    ea = _strain_pct(ctx)
-    panels = _panels_by_path_and_g(ctx, idx)
-    ds = ctx.ds
-    fig = _figure(figsize=(3.1 * len(panels) + 0.7, 5.4), layout="constrained")
-    final = float(np.nanmax(ea))
-    for col, (title, mine) in enumerate(panels):
-        ax_p = fig.add_subplot(2, len(panels), col + 1)
-        ax_q = fig.add_subplot(2, len(panels), len(panels) + col + 1)
-        _plot_runs(ax_p, ctx, mine, ea, _values(ctx, "p_eff"), MPA, band="p_eff")
-        _plot_runs(ax_q, ctx, mine, ea, _values(ctx, "q"), MPA, band="q")
-        for i in mine:      # the paper's critical-state values (one realisation each)
-            run = paper_run_of(ctx.ref, ds, i)
-            for ax, key in ((ax_p, "p_cs_Pa"), (ax_q, "q_cs_Pa")):
-                if run and key in run:
-                    ax.plot([final], [float(run[key]) / MPA], marker="D", markersize=5,
+    final = float(np.nanmax(_strain_pct(ctx)))
+    paper = {i: paper_run_of(ctx.ref, ctx.ds, i) for i in idx}
+
+    def at_cs(key):     # the paper's critical-state values (one realisation each)
+        def draw(ax, mine):
+            for i in mine:
+                if paper[i] and key in paper[i]:
+                    ax.plot([final], [float(paper[i][key]) / MPA], marker="D", markersize=5,
                             linestyle="none", markerfacecolor="none",
                             color=ctx.styles[i]["color"], label="paper, at critical state")
-        ax_p.set(title=title, ylabel="p' [MPa]" if col == 0 else None)
-        ax_q.set(xlabel="axial strain ε_a [%]", ylabel="q [MPa]" if col == 0 else None)
-        for ax in (ax_p, ax_q):
             ax.set_ylim(bottom=0)
-    _finish(fig, ctx, ref_loc="lower right")
+        return draw
+
+    fig = _grid(ctx, idx, [("p' [MPa]", _values(ctx, "p_eff"), "p_eff", 1 / MPA, at_cs("p_cs_Pa")),
+                           ("q [MPa]", _values(ctx, "q"), "q", 1 / MPA, at_cs("q_cs_Pa"))],
+                share=False)
+    _finish(fig, ctx, ref_loc="outside")
     return fig, []
 
 
@@ -889,7 +885,7 @@ FIGURES: list[FigureSpec] = [
     FigureSpec("fig08", "8", "fig08_stresses", "Mean effective and deviator stress",
                "p' (top) and q (bottom) against axial strain, one column per G of the "
                "undrained runs and one each for the drained and constant-p' runs (linear axes, "
-               "each column its own scale), with the paper's p'_cs and q_cs (open diamonds, at "
+               "each panel its own scale), with the paper's p'_cs and q_cs (open diamonds, at "
                "the final strain).", "Macro-scale", fig_stresses),
     FigureSpec("fig09", "9", "fig09_shear_modulus", "Shear-modulus degradation",
                "Secant shear modulus G_sec = (1/3) Δq/Δε_q against triaxial shear strain (log "

@@ -55,7 +55,6 @@ DPI = 150
 FIGURES = figs.FIGURES
 TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "rolling", "provenance")
 PAGES = ("report.html", "report.md", "index.html")
-_REQUIRED = ("axial_strain", "stress_path", "contact", "shear_modulus", "confining_stress", "crushing")
 
 
 def output_names(svg: bool = True) -> list[str]:
@@ -229,10 +228,9 @@ _INDEX = """<!DOCTYPE html>
 def _load_study(study_nc: Path):
     from demtriax.data.results import read_study  # noqa: PLC0415  (xarray when a report is made)
 
-    ds = read_study(study_nc)
-    for name in _REQUIRED:
-        if name not in ds.variables:
-            raise ValueError(f"{study_nc}: missing variable {name!r}")
+    ds = read_study(study_nc)      # (checks the run coordinates)
+    if "axial_strain" not in ds.variables:
+        raise ValueError(f"{study_nc}: missing variable 'axial_strain'")
     return ds
 
 
