@@ -27,7 +27,8 @@ struct Params {
   double decay_strain;   // axial strain over which the stored excess decays by 1/e
   double ctf;            // continuous-time factor on Eq. 6 (Appendix A: 1/2)
   double air;            // air volume fraction (1 - S_r) n_0; < 0: no air criterion
-  double final_strain;   // the run's final axial strain (the air criterion spreads to it)
+  double final_strain;   // the run's final axial strain (the air criterion spreads to it);
+                         // < 0: cyclic loading, the criterion bounds |eps_v| itself
 };
 
 struct State {
@@ -64,7 +65,9 @@ inline double fluid_pressure(const Params &p, double u)
 
 /* The bound of one step per unit axial strain: D, or with the air criterion the
    air volume still free on the side of `direction` (+1 contraction, -1 dilation;
-   eps_v compression positive) over the axial strain left, if that is smaller. */
+   eps_v compression positive) over the axial strain left, if that is smaller.  In
+   cyclic loading (final_strain < 0) the axial strain is not monotonic and has no
+   "left": the air still free may all be used in this step (|eps_v| <= air). */
 inline double rate_bound(const Params &p, double direction, double eps_a, double eps_v,
                          double d_eps_a, int *air_bound)
 {
@@ -73,7 +76,8 @@ inline double rate_bound(const Params &p, double direction, double eps_a, double
   double room = p.air - direction * eps_v;
   if (room < 0.0) room = 0.0;
   double left = p.final_strain - eps_a;
-  if (left < d_eps_a) left = d_eps_a;    // at or past the final strain: what is left
+  if (p.final_strain < 0.0) left = d_eps_a;
+  else if (left < d_eps_a) left = d_eps_a;    // at or past the final strain: what is left
   double air_rate = (left > 0.0) ? room / left : 0.0;
   if (air_rate < p.dilatancy) {
     *air_bound = 1;
@@ -98,7 +102,7 @@ inline double step(const Params &p, State &s, double dsig3, double porosity, dou
   double request = p.ctf * du / s.kf * porosity + s.stored;
   double da = std::fabs(d_eps_a);
   s.bound = rate_bound(p, request >= 0.0 ? 1.0 : -1.0, eps_a, eps_v, da, &s.air_bound);
-  double cap = s.bound * da;
+  double cap = (da > 0.0) ? s.bound * da : 0.0;    // (D may be inf: no bound)
   double applied = request;
   if (applied > cap) applied = cap;
   if (applied < -cap) applied = -cap;

@@ -24,8 +24,8 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
-static constexpr int NVECTOR = 34;
-static constexpr int NRESTART = 26;
+static constexpr int NVECTOR = 41;
+static constexpr int NRESTART = 37;
 // the creep rate before its window is full: larger than any rate, and a number an input
 // script's if can compare
 static constexpr double NOT_YET = 1.0e300;
@@ -104,6 +104,13 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   static const char *bm_keywords[] = {"kw", "sr", "patm", "pmin", "dilatancy", "decay", "ctf",
                                       "air", "final"};
   const int n_bm_keywords = 9;
+
+  q_cyc = -1.0;
+  wave = TRIANGLE;
+  period = -1.0;
+  da_limit = 0.05;
+  ru_limit = 0.95;
+  int wave_given = 0, liq_given = 0;
 
   int iarg = 3;
   while (iarg < narg) {
@@ -217,6 +224,42 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
         error->all(FLERR, "Fix triax creep_window must be >= 0 steps (0 = off), got {}",
                    creep_window);
       iarg += 2;
+    } else if (key == "cyclic") {
+      need(1);
+      q_cyc = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(q_cyc > 0.0 && std::isfinite(q_cyc)))
+        error->all(FLERR, "Fix triax cyclic (the deviator amplitude q_cyc = 2 CSR sigma'_0) must "
+                   "be > 0 Pa, got {}", q_cyc);
+      iarg += 2;
+    } else if (key == "waveform") {
+      need(1);
+      std::string w = arg[iarg + 1];
+      wave_given = 1;
+      if (w == "triangle") {
+        wave = TRIANGLE;
+        iarg += 2;
+      } else if (w == "sine") {
+        need(2);
+        wave = SINE;
+        period = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+        if (!(period > 0.0 && std::isfinite(period)))
+          error->all(FLERR, "Fix triax waveform sine needs its period > 0 s, got {}", period);
+        iarg += 3;
+      } else {
+        error->all(FLERR, "Fix triax waveform '{}' is unknown: valid are triangle, sine <period>", w);
+      }
+    } else if (key == "liquefaction") {
+      need(2);
+      da_limit = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      ru_limit = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      liq_given = 1;
+      if (!(da_limit > 0.0 && std::isfinite(da_limit)))
+        error->all(FLERR, "Fix triax liquefaction DA (double-amplitude axial strain) must be > 0, "
+                   "got {}", da_limit);
+      if (!(ru_limit > 0.0 && ru_limit <= 1.0))
+        error->all(FLERR, "Fix triax liquefaction RU (pore-pressure ratio 1 - p'/p'_0) must be in "
+                   "(0, 1], got {}", ru_limit);
+      iarg += 3;
     } else if (key == "every") {
       need(1);
       stiff_every = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
@@ -233,7 +276,9 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     } else if (key == "kw" || key == "sr" || key == "patm" || key == "pmin" ||
                key == "dilatancy" || key == "decay" || key == "ctf" || key == "final") {
       need(1);
-      double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      // (dilatancy inf: no bound per unit axial strain)
+      double v = (key == "dilatancy" && strcmp(arg[iarg + 1], "inf") == 0)
+          ? INFINITY : utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       for (int k = 0; k < n_bm_keywords; k++)
         if (key == bm_keywords[k]) bm_given |= 1 << k;
       if (key == "kw") {
@@ -251,9 +296,9 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
           error->all(FLERR, "Fix triax pmin (lower bound of P_a / P_atm) must be in (0, 1], got {}", v);
         bm.pmin_factor = v;
       } else if (key == "dilatancy") {
-        if (!(v >= 0.0 && std::isfinite(v)))
+        if (!(v >= 0.0))
           error->all(FLERR, "Fix triax dilatancy (largest |d eps_v/d eps_a| per step) must be "
-                     "finite and >= 0, got {}", v);
+                     ">= 0 (inf: no bound), got {}", v);
         bm.dilatancy = v;
       } else if (key == "decay") {
         if (!(v > 0.0))
@@ -273,7 +318,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
     } else {
       error->all(FLERR,
                  "Fix triax keyword '{}' is unknown: valid keywords are path, target, erate, "
-                 "alpha, maxrate, inertial, dt_stiffness, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, and for path bm: kw, sr, patm, pmin, dilatancy, "
+                 "alpha, maxrate, inertial, dt_stiffness, stiffness, every, creep_window, overlap_limit, ke_limit, servo_limit, cyclic, waveform, liquefaction, and for path bm: kw, sr, patm, pmin, dilatancy, "
                  "decay, ctf, air, final",
                  key);
     }
@@ -297,6 +342,18 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   if (bm_given && path != BM)
     error->all(FLERR, "Fix triax keywords kw, sr, patm, pmin, dilatancy, decay, ctf, air, final "
                "are for path bm only");
+  if (q_cyc > 0.0 && path != CV && path != BM)
+    error->all(FLERR, "Fix triax cyclic is for the undrained paths cv and bm, not {}",
+               path_names[path]);
+  if ((wave_given || liq_given) && q_cyc < 0.0)
+    error->all(FLERR, "Fix triax waveform and liquefaction need 'cyclic <q_cyc>'");
+  if (q_cyc > 0.0 && (bm_given & (1 << 8)))
+    error->all(FLERR, "Fix triax path bm with cyclic takes no 'final': its air criterion bounds "
+               "|eps_v| itself");
+  if (q_cyc > 0.0) {
+    bm_given |= 1 << 8;
+    bm.final_strain = -1.0;    // (bm_law.h: the cyclic form of the air criterion)
+  }
   if (path == BM)
     for (int k = 0; k < n_bm_keywords; k++)
       if (!(bm_given & (1 << k)))
@@ -332,6 +389,12 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   sig3_prev = 0.0;
   vsolid = 0.0;
   vsolid_step = -1;
+  cyc_time = cyc_n = 0.0;
+  cyc_leg = 0;
+  cyc_dir = 1.0;
+  leg_min[0] = leg_min[1] = leg_max[0] = leg_max[1] = 0.0;
+  p0_cyc = 0.0;
+  n_liq_da = n_liq_ru = -1.0;
 
   id_press = utils::strdup(std::string(id) + "_press");
   pressure = modify->add_compute(fmt::format("{} all pressure NULL virial", id_press));
@@ -405,6 +468,7 @@ void FixTriax::setup(int)
     bm.p_max = sig3_0 + bm.patm;    // [choice] sigma_3 = sigma'_3,0 + P_atm
     bm_n0 = (vol0 - solid_volume()) / vol0;
     set_air();
+    p0_cyc = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
     ref_set = 1;
   }
   if (dt_safety > 0.0 && dt_now <= 0.0) dt_now = update->dt;    // the step grows from the script's
@@ -446,6 +510,7 @@ void FixTriax::set_timestep(double dt)
 void FixTriax::end_of_step()
 {
   measure_stress();
+  if (q_cyc > 0.0) track_cycles();
   if (update->ntimestep - stiff_step >= stiff_every) {
     estimate_stiffness();
     update_pace();
@@ -671,7 +736,7 @@ void FixTriax::strain_increments(double *de)
     for (int a = 0; a < 3; a++) de[a] = clip(de[a], cap);
     servo_err = fmax(fabs(sx - target), fmax(fabs(sy - target), fabs(sz - target))) / target;
   } else {
-    de[2] = erate * dt;
+    de[2] = (q_cyc > 0.0) ? cyclic_axial_increment(k, erate) : erate * dt;
     if (path == DRAINED) {
       double a[2][2] = {{k[0][0], k[0][1]}, {k[1][0], k[1][1]}};
       double b[2] = {alpha * (target - sx) - k[0][2] * de[2], alpha * (target - sy) - k[1][2] * de[2]};
@@ -877,6 +942,17 @@ double FixTriax::compute_vector(int n)
       return update->dt;
     case 33:
       return std::isfinite(step_min) ? step_min : std::nan("");
+    case 34: case 35: case 36: case 37: case 38: case 39: case 40: {
+      if (q_cyc < 0.0) return std::nan("");
+      if (n == 34) return cyc_n;
+      if (n == 35) return (wave == SINE) ? q_cyc * sin(2.0 * PI * cyc_n) : cyc_dir * q_cyc;
+      if (n == 36) return double_amplitude();
+      if (n == 37) return (p0_cyc > 0.0) ? 1.0 - (sigma[0] + sigma[1] + sigma[2]) / 3.0 / p0_cyc
+                                         : std::nan("");
+      if (n == 38) return n_liq_da;
+      if (n == 39) return n_liq_ru;
+      return (double) cyc_leg + 1.0;
+    }
     default:
       return 0.0;
   }
@@ -901,6 +977,9 @@ void FixTriax::write_restart(FILE *fp)
   buf[23] = bms.bound;
   buf[24] = erate;
   buf[25] = dt_now;
+  const double cyc[11] = {cyc_time, cyc_n, (double) cyc_leg, cyc_dir, leg_min[0], leg_min[1],
+                          leg_max[0], leg_max[1], p0_cyc, n_liq_da, n_liq_ru};
+  for (int k = 0; k < 11; k++) buf[26 + k] = cyc[k];
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf, sizeof(double), NRESTART, fp);
@@ -933,6 +1012,17 @@ void FixTriax::restart(char *buf)
   bms.bound = vals[23];
   if (inertial > 0.0) erate = vals[24];
   if (dt_safety > 0.0) dt_now = vals[25];
+  cyc_time = vals[26];
+  cyc_n = vals[27];
+  cyc_leg = (int) vals[28];
+  cyc_dir = vals[29];
+  leg_min[0] = vals[30];
+  leg_min[1] = vals[31];
+  leg_max[0] = vals[32];
+  leg_max[1] = vals[33];
+  p0_cyc = vals[34];
+  n_liq_da = vals[35];
+  n_liq_ru = vals[36];
   bm.p_max = sig3_0 + bm.patm;
   set_air();
 }
@@ -943,4 +1033,77 @@ void FixTriax::restart(char *buf)
 void FixTriax::set_air()
 {
   bm.air = bm_air_on ? TriaxBM::air_volume(bm.sr, bm_n0) : -1.0;
+}
+
+/* ----------------------------------------------------------------------
+   cyclic loading (docs/physics.md section 11)
+------------------------------------------------------------------------- */
+
+/* every step, from the stress of this step: the cycle number, a triangle's reversals,
+   the legs' ranges of eps_a and the first crossing of each liquefaction threshold */
+
+void FixTriax::track_cycles()
+{
+  const double q = sigma[2] - 0.5 * (sigma[0] + sigma[1]);
+  const double eps_a = axial_strain();
+  cyc_time += update->dt;    // the time of this step's state
+  int leg = cyc_leg;
+  if (wave == SINE) {
+    cyc_n = cyc_time / period;
+    leg = (cyc_n < 0.25) ? 0 : (int) floor((cyc_n - 0.25) / 0.5) + 1;
+  } else {
+    if ((cyc_dir > 0.0 && q >= q_cyc) || (cyc_dir < 0.0 && q <= -q_cyc)) {
+      cyc_dir = -cyc_dir;
+      leg = cyc_leg + 1;
+    }
+    // the progress of q along its leg: a quarter cycle from 0 to +Q, then half a cycle
+    // from one amplitude to the other (never back: q fluctuates)
+    double n;
+    if (leg == 0) {
+      n = 0.25 * fmin(fmax(q / q_cyc, 0.0), 1.0);
+    } else {
+      const double from = (leg % 2 == 1) ? q_cyc : -q_cyc;
+      n = 0.25 + 0.5 * (leg - 1) + 0.5 * fmin(fmax(fabs(q - from) / (2.0 * q_cyc), 0.0), 1.0);
+    }
+    cyc_n = fmax(cyc_n, n);
+  }
+  if (leg != cyc_leg) {
+    leg_min[1] = leg_min[0];
+    leg_max[1] = leg_max[0];
+    leg_min[0] = leg_max[0] = eps_a;
+    cyc_leg = leg;
+  }
+  leg_min[0] = fmin(leg_min[0], eps_a);
+  leg_max[0] = fmax(leg_max[0], eps_a);
+  if (n_liq_da < 0.0 && double_amplitude() >= da_limit) n_liq_da = cyc_n;
+  const double p = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+  if (n_liq_ru < 0.0 && p0_cyc > 0.0 && 1.0 - p / p0_cyc >= ru_limit) n_liq_ru = cyc_n;
+}
+
+/* the range of eps_a over the current and the previous leg (the first leg alone at first:
+   the range from the start, eps_a = 0, is in it) */
+
+double FixTriax::double_amplitude() const
+{
+  const double hi = (cyc_leg > 0) ? fmax(leg_max[0], leg_max[1]) : leg_max[0];
+  const double lo = (cyc_leg > 0) ? fmin(leg_min[0], leg_min[1]) : leg_min[0];
+  return hi - lo;
+}
+
+/* this step's compressive axial log-strain increment: triangle, the rate of erate or
+   inertial in the leg's direction; sine, a servo of q to Q sin(2 pi N), which removes
+   alpha of the error per step through the affine stiffness dq/d eps_a at the path's
+   lateral strain (constant volume), its rate capped at that rate */
+
+double FixTriax::cyclic_axial_increment(const double k[3][3], double cap_rate)
+{
+  const double dt = update->dt;
+  if (wave == TRIANGLE) return cyc_dir * cap_rate * dt;
+  const double q = sigma[2] - 0.5 * (sigma[0] + sigma[1]);
+  const double target = q_cyc * sin(2.0 * PI * cyc_n);
+  // d sigma for de = (-dz/2, -dz/2, dz): dq/dz
+  const double kq = k[2][2] - 0.5 * (k[2][0] + k[2][1]) - 0.5 * (k[0][2] + k[1][2]) +
+      0.25 * (k[0][0] + k[0][1] + k[1][0] + k[1][1]);
+  if (!(kq > 0.0)) error->one(FLERR, "Fix triax: no stiffness for the cyclic q servo");
+  return clip(alpha * (target - q) / kq, cap_rate * dt);
 }

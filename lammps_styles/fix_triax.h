@@ -44,7 +44,24 @@
      ctf X         continuous-time factor on Eq. 6, 0 < X <= 1 (0.5, Appendix A)
      air on|off    the air-volume criterion: |eps_v| never beyond (1 - S_r) n_0, the air
                    still free spread over the axial strain left to `final` (bm_law.h)
-     final E       the run's final axial strain, > 0
+     final E       the run's final axial strain, > 0 (monotonic runs; a cyclic run's air
+                   criterion bounds |eps_v| itself, see below)
+   cyclic undrained loading (paths cv and bm only; docs/physics.md section 11):
+     cyclic Q      cycle the deviator q between +Q and -Q [Pa] (Q = 2 CSR sigma'_0), from
+                   the state at the start (q = 0 up first), with the axial rate of erate
+                   or inertial as below and the lateral strain set by the path
+     waveform W [T]  triangle (the default): the axial rate of erate/inertial, its sign
+                   reversed when q reaches +Q (loading) or -Q (unloading); sine T: q follows
+                   Q sin(2 pi t / T) (T the period [s]) by a servo on the axial strain, its
+                   rate capped at the rate of erate/inertial (q lags its target where the
+                   sample cannot follow at that rate)
+     liquefaction DA RU  the thresholds whose first crossing is recorded as a cycle number:
+                   double-amplitude axial strain >= DA (0.05) and the pore-pressure ratio
+                   r_u = 1 - p'/p'_0 >= RU (0.95: p' <= 5 % of p'_0)
+                   On path bm the pore fluid's K_f (Eq. 7) is the physics: the air criterion
+                   (air on) bounds the volume change itself, |eps_v| <= (1 - S_r) n_0 (the air
+                   can be compressed to nothing, no further), and dilatancy D bounds it per
+                   unit axial strain travelled (inf: no such bound); final is not used.
 
    Stresses are computed from contact forces (the virial part of the pressure
    tensor, Love-Weber), compression positive.  Strains are logarithmic,
@@ -74,6 +91,15 @@
      29 air volume fraction (1 - S_r) n_0 (n_0 the porosity at the start of shearing)
      30 the bound of this step, per unit axial strain
      31 share of the bm steps so far where the air criterion set the bound
+     35 cycle number N (cyclic; sine: t/T; triangle: a quarter cycle from q = 0 to +Q, half a
+        cycle per leg from one amplitude to the other, by the progress of q along the leg)
+     36 the q the loading heads for: Q sin(2 pi N) (sine), +Q or -Q (triangle) [Pa]
+     37 double-amplitude axial strain: the range of eps_a over the current and the previous leg
+     38 pore-pressure ratio r_u = 1 - p'/p'_0
+     39 N when the double-amplitude strain first reached DA (-1 until then)
+     40 N when r_u first reached RU (-1 until then)
+     41 legs begun: the reversals of loading so far, plus one
+   (35-41 are NaN on monotonic runs.)
    (22, 23, 28-31 are NaN on paths other than bm; 15 is the accumulated u on bm.)
 */
 
@@ -106,6 +132,7 @@ class FixTriax : public Fix {
   void unpack_reverse_comm(int, int *, double *) override;
   // radii changed or atoms were added (fix crush, crush/insert): drop the cached V_s
   void solid_volume_changed() { vsolid_step = -1; }
+  enum Wave { TRIANGLE, SINE };
 
  private:
   int path;
@@ -150,6 +177,21 @@ class FixTriax : public Fix {
   bigint bm_steps, bm_capped_steps, bm_air_steps;
   double vsolid;
   bigint vsolid_step;
+
+  // cyclic loading (q_cyc > 0): settings, and the state carried in restart files
+  double q_cyc, period, da_limit, ru_limit;
+  int wave;
+  double cyc_time;        // time since the start of cyclic loading [s]
+  double cyc_n;           // cycle number N
+  int cyc_leg;            // legs begun - 1: 0 the first (q from 0 to +Q)
+  double cyc_dir;         // triangle: +1 loading (compression), -1 unloading
+  double leg_min[2], leg_max[2];    // eps_a range of the current [0] and previous [1] leg
+  double p0_cyc;          // p' at the start of cyclic loading
+  double n_liq_da, n_liq_ru;        // N at the first crossing of each threshold, -1 before
+
+  void track_cycles();
+  double cyclic_axial_increment(const double k[3][3], double cap_rate);
+  double double_amplitude() const;
 
   void measure_stress();
   void check_servo();

@@ -52,27 +52,36 @@ def vector(lmp, fix_id, n=26):
                      for i in range(n)])
 
 
-@pytest.fixture(scope="module")
-def loose_data(tmp_path_factory):
-    path = tmp_path_factory.mktemp("triax") / "loose.data"
+def make_loose(folder):
+    """The scene's loose packing of 250 spheres, as a data file in `folder`."""
+    path = folder / "loose.data"
     sample = make_loose_sample(PSD(PSD_POINTS), np.random.default_rng(7), n_particles=250,
                                loose_solid_fraction=0.3)
     write_lammps_data(path, sample, RHO)
     return path
 
 
-@pytest.fixture(scope="module")
-def dense(triax_plugin, loose_data, tmp_path_factory):
+def make_dense(plugin, loose, folder):
     """Iso servo to SIGMA0 from the loose packing; returns (data file, final vector)."""
-    out = tmp_path_factory.mktemp("triax") / "dense.data"
+    out = folder / "dense.data"
     lmp = new_lammps()
-    lmp.commands_list(setup_commands(triax_plugin, loose_data, 0.0))
+    lmp.commands_list(setup_commands(plugin, loose, 0.0))
     lmp.command(f"fix iso all triax path iso target {SIGMA0} {SERVO}")
     lmp.command("run 20000")
     vec = vector(lmp, "iso")
     lmp.command(f"write_data {out} nocoeff nofix")
     lmp.close()
     return out, vec
+
+
+@pytest.fixture(scope="module")
+def loose_data(tmp_path_factory):
+    return make_loose(tmp_path_factory.mktemp("triax"))
+
+
+@pytest.fixture(scope="module")
+def dense(triax_plugin, loose_data, tmp_path_factory):
+    return make_dense(triax_plugin, loose_data, tmp_path_factory.mktemp("triax"))
 
 
 def test_iso_servo_reaches_its_target(dense):
@@ -428,7 +437,7 @@ def test_bm_full_saturation_is_near_cv(triax_plugin, dense, air):
     ("sr 0", "sr (degree of saturation) must be in (0, 1]"),
     ("sr 1.2", "sr (degree of saturation) must be in (0, 1]"),
     ("kw 0", "kw (bulk modulus of water) must be > 0"),
-    ("dilatancy -0.1", "dilatancy (largest |d eps_v/d eps_a| per step) must be finite and >= 0"),
+    ("dilatancy -0.1", "dilatancy (largest |d eps_v/d eps_a| per step) must be >= 0 (inf: no bound)"),
     ("decay 0", "decay (axial strain of the stored excess's decay) must be > 0"),
     ("final 0", "final (the run's final axial strain) must be > 0"),
     ("air maybe", "air (the air-volume criterion) must be on or off"),
