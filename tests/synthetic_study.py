@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from demtriax.data import gather, runfile
+from demtriax.data import cyclic, gather, runfile
 from demtriax.physics import distributions
 
 M_TRUE = 0.71
@@ -190,14 +190,88 @@ def make_runs(work: Path, runs=FULL_RUNS) -> list[Path]:
     return out
 
 
-def make_study(work: Path, runs=FULL_RUNS, name="study.nc", study_attrs=None) -> Path:
-    """Per-run files and the gathered study file; returns the study file's path."""
+# cyclic runs (runs.cyclic): run id, method, S_r, CSR; N_L = 15 (CRR_TRUE / CSR)^4 by the
+# pore-pressure ratio (S_r 0.95: CRR_TRUE x 1.2), the double amplitude half a cycle later
+CYCLIC_RUNS = [(f"cyc-{m.lower()}-smooth-G2.9e10{'-sr0.95' if sr else ''}-csr{c:g}", m, sr, c)
+               for m, sr in (("CV", None), ("BM", 0.95)) for c in (0.15, 0.2, 0.3)]
+CRR_TRUE = 0.2
+
+
+def cyclic_nl(sr, csr) -> float:
+    crr = CRR_TRUE * (1.2 if sr else 1.0)
+    return 15.0 * (crr / csr) ** 4
+
+
+def make_cyclic_runs(work: Path, runs=CYCLIC_RUNS, n_max=60, per_cycle=40) -> list[Path]:
+    """Cyclic run files through demtriax.data.cyclic.write_run: q = q_cyc sin(2 pi N), r_u
+    rising to 1 at N_L, the strain amplitude growing past it, Z_m falling through 4."""
     work = Path(work)
-    paths = make_runs(work / "runs", runs)
+    work.mkdir(parents=True, exist_ok=True)
+    out = []
+    s0 = 1.5e5
+    for rid, method, sr, csr in runs:
+        nl = cyclic_nl(sr, csr)
+        n_end = min(n_max, nl + 1.5)
+        n = np.arange(int(round(n_end * per_cycle)) + 1) / per_cycle
+        ru = np.clip(n / nl, 0, 1) ** 2
+        amp = 0.002 * np.exp(np.clip(n - nl, None, 0) * 2.0) + 0.06 * np.clip(n - nl, 0, 1)
+        ea = amp * np.sin(2 * np.pi * n)
+        da = np.array([np.ptp(ea[max(0, k - per_cycle):k + 1]) for k in range(n.size)])
+        p = s0 * (1 - ru) + 1.0
+        q = 2 * csr * s0 * np.sin(2 * np.pi * n) * np.minimum(1.0, p / (0.3 * s0))
+        df = pd.DataFrame({"step": np.arange(n.size) * 100, "time_s": n * 0.01,
+                           "axial_strain": ea, "vol_strain": 0.0, "shear_strain": ea,
+                           "sxx": p - q / 3, "syy": p - q / 3, "szz": p + 2 * q / 3,
+                           "p_eff": p, "q": q, "excess_pore_pressure": s0 - p,
+                           "void_ratio": 0.6, "volume": 1e-7, "servo_error": 1e-3,
+                           "coordination": 5.0 - 2.0 * ru, "mech_coordination": 5.2 - 1.5 * ru,
+                           "fabric_dev": 0.05 * np.sin(2 * np.pi * n), "overlap_mean": 1e-3,
+                           "overlap_max": 1e-2, "rattler_fraction": 0.1 + 0.3 * ru,
+                           "n_contacts": 2000, "n_particles": 1000, "ke": 1e-12})
+        for name in ("fluid_pressure_abs", "fluid_bulk_modulus", "bm_stored_strain",
+                     "bm_bound_active", "pore_volume", "bm_bound_active_share",
+                     "bm_air_volume", "bm_dilatancy_bound", "bm_air_bound_share"):
+            df[name] = np.nan
+        df["axial_strain_rate"] = 50.0
+        df["dt_s"] = 3e-8
+        df["particle_step_min_s"] = 9e-8
+        df["cycle"] = n
+        df["q_aim"] = 2 * csr * s0 * np.sin(2 * np.pi * n)
+        df["double_amplitude"] = da
+        df["pore_pressure_ratio"] = ru
+        first_da = n[np.argmax(da >= 0.05)] if (da >= 0.05).any() else -1.0
+        df["n_liq_strain"] = np.where((first_da >= 0) & (n >= first_da), first_da, -1.0)
+        df["n_liq_ru"] = np.where(n >= nl, nl, -1.0)
+        df["legs"] = np.floor(2 * n + 0.5) + 1
+        meta = {"run_id": rid, "method": method, "contact": "smooth", "shear_modulus": 2.9e10,
+                "confining_stress": s0, "crushing": 0, "strain_rate": 50.0, "d50": 7.2e-4,
+                "density": 2675.0, "timestep_s": 3e-8, "n_steps": int(df["step"].iloc[-1]),
+                "wall_time_s": 20.0, "seed": 11, "settings_digest": "abc",
+                "lammps_version": "22 Jul 2025", "package_version": "0.1.0",
+                "git_commit": "deadbeef", "study": "synthetic", "final_strain": FINAL,
+                "cyclic": 1, "csr": csr, "saturation": sr, "friction_prep": 0.0,
+                "q_cyc": 2 * csr * s0, "n_max": n_max}
+        s, m, nc = work / f"{rid}.series.txt", work / f"{rid}.json", work / f"{rid}.nc"
+        _write_series(s, df)
+        m.write_text(json.dumps(meta))
+        cyclic.write_run(s, m, nc)
+        out.append(nc)
+    return out
+
+
+def make_study(work: Path, runs=FULL_RUNS, name="study.nc", study_attrs=None,
+               cyclic_runs=None) -> Path:
+    """Per-run files and the gathered study file; returns the study file's path.  With
+    the full set of runs the cyclic runs (CYCLIC_RUNS) are in it too, unless given."""
+    work = Path(work)
+    if cyclic_runs is None:
+        cyclic_runs = CYCLIC_RUNS if runs is FULL_RUNS else []
+    paths = make_runs(work / "runs", runs) + make_cyclic_runs(work / "cyclic", cyclic_runs)
     out = work / name
     attrs = {"study": "synthetic", "config_yaml": "study: synthetic\nseed: 11\n",
              "bm_K_w": KW, "bm_S_r": SR, "bm_P_atm": PATM}
     attrs.update(study_attrs or {})
     gather.gather(paths, out, work / "cs_summary.csv", axial_grid_points=251,
-               expected_runs=[r[0] for r in runs], study_attrs=attrs)
+               expected_runs=[r[0] for r in runs] + [r[0] for r in cyclic_runs],
+               study_attrs=attrs)
     return out

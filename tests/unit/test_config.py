@@ -148,8 +148,12 @@ def test_schema_names_the_registry_paths_and_laws():
         assert all(r in top for r in p.reads)
     for c in registry.CONTACTS.values():
         assert all(r in top for r in c.reads)
-    # the sections of runs are the registry's (and crushing)
-    assert set(runs) == {"undrained", "crushing", *(p.runs_section for p in registry.targeted_paths())}
+    # the sections of runs are the registry's (and crushing, cyclic)
+    assert set(runs) == {"undrained", "crushing", "cyclic",
+                         *(p.runs_section for p in registry.targeted_paths())}
+    cyclic = runs["cyclic"]["properties"]
+    assert cyclic["methods"]["items"]["enum"] == registry.undrained_paths()
+    assert cyclic["contacts"]["items"]["enum"] == contacts
 
 
 def test_every_default_is_in_the_loaded_config():

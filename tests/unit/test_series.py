@@ -68,6 +68,14 @@ def test_fix_triax_indices_are_the_fixs_own():
     for name, word in expect.items():
         n = int(re.fullmatch(r"f_triax\[(\d+)\]", series.COLUMNS[name][0]).group(1))
         assert word in listed.get(n, ""), (name, n, listed.get(n))
+    cyclic = {"cycle": "cycle number N", "q_aim": "the q the loading heads for",
+              "double_amplitude": "double-amplitude axial strain",
+              "pore_pressure_ratio": "pore-pressure ratio", "n_liq_strain": "double-amplitude",
+              "n_liq_ru": "r_u first reached", "legs": "legs begun"}
+    assert set(cyclic) == set(series.CYCLIC_COLUMNS)
+    for name, word in cyclic.items():
+        n = int(re.fullmatch(r"f_triax\[(\d+)\]", series.CYCLIC_COLUMNS[name][0]).group(1))
+        assert word in listed.get(n, ""), (name, n, listed.get(n))
 
 
 def test_read_gives_every_column(tmp_path):

@@ -138,3 +138,45 @@ def test_a_rolling_run_consolidates_without_it_and_resumes_bit_for_bit(tmp_path)
         assert_same_run(res, ref)
         assert ref.attrs["rolling_friction"] == 0.2
         assert "rolling 1.0 0.0 0.2" in ref.attrs["contact_law"]
+
+
+CYC_RUN = "cyc-cv-smooth-G1e8-csr0.3"
+CYC_TARGET = f"results/resume-cyclic/runs/{CYC_RUN}/r0.nc"
+CYC_CONFIG = tiny.config(
+    "resume-cyclic", 5, {"cyclic": {"methods": ["CV"], "contacts": ["smooth"],
+                                    "shear_moduli": [1.0e8], "csr": [0.3], "n_max": 3,
+                                    "outputs_per_cycle": 20, "double_amplitude_strain": 0.008}})
+
+
+def test_a_cyclic_run_records_n_l_and_resumes_bit_for_bit(tmp_path):
+    """A cyclic CV run (runs.cyclic, triangle, 3 cycles, a checkpoint every cycle): q
+    reverses at +-q_cyc, the double-amplitude threshold's N_L is recorded where the series
+    first reaches it and r_u's is not (NaN: not reached); killed after a checkpoint and
+    resumed, it writes the same series as the unbroken run, bit for bit."""
+    runs = {}
+    for name in ("unbroken", "killed"):
+        work = tiny.study_dir(tmp_path / name, CYC_CONFIG)
+        if name == "unbroken":
+            snakemake(work, CYC_TARGET)
+        else:
+            kill_and_resume(work, CYC_TARGET, CYC_RUN,
+                            "results/resume-cyclic/samples/r0/smooth-G1e8.json")
+        runs[name] = work
+    with (xr.open_dataset(runs["killed"] / CYC_TARGET) as res,
+          xr.open_dataset(runs["unbroken"] / CYC_TARGET) as ref):
+        assert res.attrs["resumed"] == 1 and ref.attrs["resumed"] == 0
+        np.testing.assert_array_equal(res.step.values, ref.step.values)
+        for name in ("p_eff", "q", "axial_strain", "cycle", "double_amplitude",
+                     "pore_pressure_ratio", "mech_coordination"):
+            np.testing.assert_array_equal(res[name].values, ref[name].values, err_msg=name)
+        q_cyc = 2 * 0.3 * 1.0e5
+        assert ref.attrs["q_cyc"] == pytest.approx(q_cyc)
+        q, legs = ref["q"].values, ref["legs"].values
+        assert legs[-1] >= 6 and np.max(np.abs(q)) < 1.3 * q_cyc
+        assert ref.attrs["cycles_end"] == pytest.approx(3.0, abs=0.01)
+        da, n = ref["double_amplitude"].values, ref["cycle"].values
+        first = int(np.argmax(da >= 0.008))
+        assert da[first] >= 0.008 and np.all(da[:first] < 0.008)
+        # recorded at the step it was crossed: between the outputs that bracket it
+        assert n[first - 1] <= ref.attrs["n_liq_strain"] <= n[first]
+        assert ref.attrs["liquefied_ru"] == 0 and np.isnan(ref.attrs["n_liq_ru"])

@@ -29,4 +29,5 @@ rule gather:
         from demtriax import gather
         gather.gather([Path(p) for p in input], Path(output.nc), Path(output.csv),
                       Path(output.ensemble), expected_runs=sorted(RUNS),
-                      replicates=REPLICATES, study_attrs=_study_attrs())
+                      replicates=REPLICATES, study_attrs=_study_attrs(),
+                      final_strain=CFG["shear"]["final_strain"])

@@ -224,6 +224,35 @@ properties:
           contact: {enum: [smooth, rough], description: "contact law of the crushing run: smooth or rough"}
           shear_modulus: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus, description: "particle shear modulus G of the crushing run [Pa]"}
           inertial_number: *set_inertial_number
+      cyclic:
+        type: object
+        additionalProperties: false
+        required: [methods, contacts, shear_moduli, csr]
+        description: >
+          stress-controlled cyclic undrained loading from the isotropic state at sigma'_0
+          (docs/physics.md section 11): q cycled between +-q_cyc = +-2 CSR sigma'_0 at constant
+          volume (CV) or with the pore-fluid law (BM), one run per method x contact x G x CSR
+          (x S_r for BM), until the liquefaction thresholds (stop_when), n_max cycles or
+          max_strain; the shear section's rate (inertial number), time step and output
+          strain apply
+        properties:
+          methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}, description: "stress paths: CV (constant volume) and/or BM (air in the pore fluid, one run per saturation)"}
+          contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}, description: "contact laws: smooth and/or rough (section rough)"}
+          shear_moduli: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1.0e12, quantity: modulus}, description: "particle shear moduli G [Pa]"}
+          csr: {type: array, minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}, description: "cyclic stress ratios CSR = q_cyc / (2 sigma'_0), one run each"}
+          saturations: {type: [array, "null"], minItems: 1, uniqueItems: true, items: {type: number, exclusiveMinimum: 0, maximum: 1}, default: null, description: "degrees of saturation S_r of the BM runs, one run each (bm for the rest of the pore fluid); null = [bm.S_r]"}
+          waveform: {enum: [triangle, sine], default: triangle, description: "triangle: the axial rate of the shear section (its inertial number held), reversed when q reaches +-q_cyc; sine: q follows q_cyc sin(2 pi t / period) by a servo on the axial strain whose rate is capped at that rate"}
+          period: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "sine: the period [s] (required there); triangle: not used (null)"}
+          n_max: {type: integer, minimum: 1, maximum: 10000, default: 50, description: "the most cycles a run is loaded for"}
+          double_amplitude_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.05, quantity: strain, description: "liquefaction threshold: the double-amplitude axial strain (the range of eps_a over the last two legs), N_L recorded at its first crossing"}
+          pore_pressure_ratio: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.95, description: "liquefaction threshold (initial liquefaction): r_u = 1 - p'/p'_0, i.e. p' <= (1 - r_u) p'_0, N_L recorded at its first crossing"}
+          stop_when: {enum: [all, any], default: all, description: "all: a run ends when both thresholds are crossed (both N_L recorded); any: at the first"}
+          max_strain: {type: number, exclusiveMinimum: 0, maximum: 0.5, default: 0.15, quantity: strain, description: "a run also ends when |eps_a| reaches this"}
+          outputs_per_cycle: {type: integer, minimum: 4, maximum: 1000, default: 40, description: "series rows per cycle (and one wherever |eps_a| has moved shear.output_strain since the last)"}
+          checkpoint_cycles: {type: integer, minimum: 1, default: 1, description: "a checkpoint every this many cycles' outputs"}
+          dilatancy: {oneOf: [{type: number, minimum: 0}, {const: none}], default: none, description: "BM runs: the largest |d eps_v / d eps_a| per unit axial strain travelled, or none (no such bound: the volume change is Eq. 6 with K_f of Eq. 7, and with bm.air_volume_criterion |eps_v| stays within the air (1 - S_r) n0)"}
+          friction_prep: {type: [number, "null"], minimum: 0, maximum: 2, default: null, description: "the interparticle friction of these runs' preparations (a looser sample the larger it is); null = material.friction_prep. Another value is another preparation, id <contact>-G<G>-mp<friction>"}
+          inertial_number: *set_inertial_number
   bm:
     type: object
     additionalProperties: false

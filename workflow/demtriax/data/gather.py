@@ -27,12 +27,13 @@ import xarray as xr
 
 from demtriax.core.files import atomic_output
 from demtriax.core.version import __version__
-from demtriax.data import pairs, series
+from demtriax.data import cyclic, pairs, series
 from demtriax.data.measures import MEASURES
 from demtriax.data.results import RUN_COORD_DEFAULTS, RUN_COORDS
 from demtriax.data.runfile import INERTIAL_NUMBER, PSD_VARIABLES, attr_value, load_run, now
 from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
 from demtriax.physics import distributions as dist
+from demtriax.plan.study import CYCLIC_PREFIX
 
 # series of study.nc: the data contract, then those of the BM path
 STUDY_SERIES = ("p_eff q excess_pore_pressure void_ratio vol_strain shear_strain coordination "
@@ -311,10 +312,27 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     study_attrs = dict(study_attrs or {})
     if int(axial_grid_points) < 2:
         raise ValueError(f"axial_grid_points must be >= 2, got {axial_grid_points!r}")
-    files = _read_run_files(run_nc_paths)
+    # the cyclic runs (runs.cyclic) have their own part of study.nc (demtriax.data.cyclic)
+    mono_paths, cyc_paths = cyclic.run_file_paths(run_nc_paths)
+    cyc_expected = None if expected_runs is None else [
+        r for r in expected_runs if str(r).startswith(CYCLIC_PREFIX)]
+    if expected_runs is not None:
+        expected_runs = [r for r in expected_runs if not str(r).startswith(CYCLIC_PREFIX)]
+    files = _read_run_files(mono_paths)
+    cyc_files = _read_run_files(cyc_paths, cyclic.load_run)
     order, reps, missing, unexpected = _run_order(files, expected_runs, replicates)
+    if cyc_files or cyc_expected:
+        c_order, c_reps, c_missing, c_unexpected = _run_order(
+            cyc_files, cyc_expected, replicates if replicates is not None else reps)
+        if not files and replicates is None:
+            reps = c_reps
+        missing += c_missing
+        unexpected += c_unexpected
     final_strain, grid = _strain_grid(files, final_strain, study_attrs, axial_grid_points)
     out = _study_dataset(files, order, reps, grid, confidence)
+    if cyc_files or cyc_expected:
+        out = xr.merge([out, cyclic.study_dataset(cyc_files, c_order, reps, confidence)],
+                       combine_attrs="drop_conflicts", compat="no_conflicts", join="outer")
     out.attrs = {**_global_attrs(files, out, final_strain, int(axial_grid_points), confidence,
                                  missing, unexpected),
                  **_csl_attrs(out),
@@ -324,12 +342,12 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     return out
 
 
-def _read_run_files(run_nc_paths) -> dict:
+def _read_run_files(run_nc_paths, load=load_run) -> dict:
     """(run id, replicate) -> (path, the run file loaded); a run and replicate twice is an
     error naming both files."""
     files: dict[tuple[str, int], tuple[Path, xr.Dataset]] = {}
     for path in map(Path, run_nc_paths):
-        ds = load_run(path)
+        ds = load(path)
         key = (str(ds.attrs["run_id"]), int(ds.attrs.get("replicate", 0)))
         if key in files:
             raise ValueError(f"run {key[0]!r} replicate {key[1]} appears in both "

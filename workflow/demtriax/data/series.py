@@ -76,6 +76,21 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
                             "smallest particle step sqrt(m/K) from the contact stiffness"),
 }
 
+# a cyclic run's series has these too (fix triax's cyclic outputs, NaN on monotonic runs)
+CYCLIC_COLUMNS: dict[str, tuple[str, str, str]] = {
+    "cycle": ("f_triax[35]", "1", "cycle number N"),
+    "q_aim": ("f_triax[36]", "Pa", "the deviator the cyclic loading heads for"),
+    "double_amplitude": ("f_triax[37]", "1",
+                         "double-amplitude axial strain (range over the last two legs)"),
+    "pore_pressure_ratio": ("f_triax[38]", "1", "pore-pressure ratio r_u = 1 - p'/p'_0"),
+    "n_liq_strain": ("f_triax[39]", "1",
+                     "cycle number at which the double-amplitude strain first reached its "
+                     "threshold (-1 before)"),
+    "n_liq_ru": ("f_triax[40]", "1",
+                 "cycle number at which r_u first reached its threshold (-1 before)"),
+    "legs": ("f_triax[41]", "1", "legs of cyclic loading begun (reversals + 1)"),
+}
+
 CRUSH_COLUMNS: dict[str, tuple[str, str, str]] = {
     "step": ("step", "1", "LAMMPS time step number"),
     "axial_strain": ("f_triax[9]", "1", "axial strain (logarithmic, compression positive)"),
@@ -131,8 +146,8 @@ def lammps_snippets(columns: dict, prefix: str, file_var: str) -> tuple[str, str
             head + f"print \"{row}\" append ${{{file_var}}} screen no\n")
 
 
-def _snippet_parts(crushing: bool):
-    parts = [("series", COLUMNS, "s", "series")]
+def _snippet_parts(crushing: bool, cyclic: bool = False):
+    parts = [("series", {**COLUMNS, **CYCLIC_COLUMNS} if cyclic else COLUMNS, "s", "series")]
     if crushing:
         parts.append(("crush_series", CRUSH_COLUMNS, "c", "crush_series"))
     return parts
@@ -145,26 +160,30 @@ def snippet_paths(workdir, crushing: bool) -> dict[str, str]:
             for key, *_ in _snippet_parts(crushing) for kind in ("define", "row")}
 
 
-def write_lammps_snippets(workdir, crushing: bool) -> dict[str, str]:
-    """Write the series snippets (`lammps_snippets`) of a run into `workdir`; their
-    variables (snippet_paths)."""
+def write_lammps_snippets(workdir, crushing: bool, cyclic: bool = False) -> dict[str, str]:
+    """Write the series snippets (`lammps_snippets`) of a run into `workdir` (a cyclic run's
+    series with CYCLIC_COLUMNS); their variables (snippet_paths)."""
     from demtriax.core.files import write_text  # noqa: PLC0415
 
     Path(workdir).mkdir(parents=True, exist_ok=True)
     out = snippet_paths(workdir, crushing)
-    for key, columns, prefix, file_var in _snippet_parts(crushing):
+    for key, columns, prefix, file_var in _snippet_parts(crushing, cyclic):
         defs, row = lammps_snippets(columns, prefix, file_var)
         for kind, text in (("define", defs), ("row", row)):
             write_text(Path(out[f"{key}_{kind}"]), text)
     return out
 
 
+def _column(name: str) -> tuple[str, str, str]:
+    return COLUMNS.get(name) or CYCLIC_COLUMNS.get(name) or CRUSH_COLUMNS[name]
+
+
 def units(name: str) -> str:
-    return (COLUMNS.get(name) or CRUSH_COLUMNS[name])[1]
+    return _column(name)[1]
 
 
 def long_name(name: str) -> str:
-    return (COLUMNS.get(name) or CRUSH_COLUMNS[name])[2]
+    return _column(name)[2]
 
 
 def _rows(path: Path) -> tuple[list[str], list[str]]:

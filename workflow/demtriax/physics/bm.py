@@ -137,11 +137,23 @@ def fix_values(bm_cfg: dict, material: dict, shear_modulus: float, final_strain:
             "air": "on" if c["air_volume_criterion"] else "off", "final": float(final_strain)}
 
 
+def cyclic_fix_values(bm_cfg: dict, material: dict, shear_modulus: float, saturation: float,
+                      dilatancy) -> dict:
+    """fix triax's bm keywords for a cyclic run (no final: in cyclic loading the axial
+    strain is not monotonic, and the air criterion bounds |eps_v| itself, bm_law.h): the
+    study's bm constants with the run's S_r, and runs.cyclic.dilatancy as D ("none": no
+    bound per unit axial strain travelled, `inf`)."""
+    values = fix_values({**bm_cfg, "S_r": saturation}, material, shear_modulus, 1.0)
+    del values["final"]
+    values["dilatancy"] = "inf" if dilatancy == "none" else float(dilatancy)
+    return values
+
+
 def params(values: dict, p_max: float, porosity0: float) -> Params:
     """The Params of the update rule from fix_values() (the air volume from the
     porosity at the start of shearing), as the fix sets them."""
     v = values
     return Params(kw=v["kw"], sr=v["sr"], patm=v["patm"], pmin_factor=v["pmin"], p_max=p_max,
-                  dilatancy=v["dilatancy"], decay_strain=v["decay"], ctf=v["ctf"],
+                  dilatancy=float(v["dilatancy"]), decay_strain=v["decay"], ctf=v["ctf"],
                   air=air_volume(v["sr"], porosity0) if v["air"] == "on" else -1.0,
-                  final_strain=v["final"])
+                  final_strain=v.get("final", -1.0))

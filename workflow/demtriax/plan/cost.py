@@ -81,6 +81,13 @@ M_CS = 0.78                               # q/p' at critical state (drained runs
 # the smallest particle step sqrt(m/K) over dt_R at p'/G = 1: Hertz contacts give
 # x (p'/G)^(-1/6); measured 0.086-0.104 over p'/G from 5e-6 to 3e-3 (smoke scene)
 PARTICLE_STEP_FACTOR = 0.095
+# a cyclic run (runs.cyclic): the axial strain it travels per cycle, 4 q_cyc / E_s, with the
+# sample's secant Young's modulus E_s = CYCLIC_MODULUS_FACTOR (G/(1-nu))^(2/3) p'^(1/3) (the
+# Hertz scaling of a packing's stiffness) at the mean effective stress CYCLIC_P_FRACTION
+# sigma'_0, for n_max cycles (an upper bound: a run ends at liquefaction), plus the run to
+# the double-amplitude threshold at its end (docs/performance.md "Cost model")
+CYCLIC_MODULUS_FACTOR = 1.0
+CYCLIC_P_FRACTION = 0.5
 STRAIN_POINTS = 400
 
 
@@ -157,13 +164,47 @@ def shear_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: fl
     return steps, rate, dt
 
 
+def cyclic_strain_path(run: dict, poisson_ratio: float) -> float:
+    """The axial strain [-] a cyclic run is expected to travel, at most (n_max cycles)."""
+    cyc = run["cyclic"]
+    p = CYCLIC_P_FRACTION * float(run["confining_stress"])
+    e_s = (CYCLIC_MODULUS_FACTOR * (float(run["shear_modulus"]) / (1.0 - poisson_ratio))
+           ** (2.0 / 3.0) * p ** (1.0 / 3.0))
+    return cyc["n_max"] * 4.0 * cyc["q_cyc"] / e_s + 2.0 * cyc["double_amplitude_strain"]
+
+
+def cyclic_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: float,
+                 shear_modulus: float, poisson_ratio: float) -> tuple[int, np.ndarray, np.ndarray]:
+    """(steps, rate [1/s], dt [s]) of a cyclic stage: its strain path
+    (`cyclic_strain_path`) at the rate and time step of the mean stress it expects."""
+    p = np.array([CYCLIC_P_FRACTION * float(run["confining_stress"])])
+    rate = shear_rate(sh, density, d50, p)
+    if sh["timestep"] == "stiffness":
+        dt = np.minimum(sh["timestep_max_fraction"] * dt_rayleigh,
+                        sh["timestep_safety"] * PARTICLE_STEP_FACTOR * dt_rayleigh
+                        * (p / shear_modulus) ** (-1.0 / 6.0))
+    else:
+        dt = np.full_like(p, sh["timestep_fraction"] * dt_rayleigh)
+    path = cyclic_strain_path(run, poisson_ratio)
+    return int(math.ceil(float(path / (rate[0] * dt[0])))), rate, dt
+
+
+def stage_steps(cfg: dict, sh: dict, run: dict, dt_rayleigh: float, d50: float):
+    """(steps, rate, dt) of a run's stage: its shear (`shear_steps`) or cyclic loading."""
+    g = float(run["shear_modulus"])
+    rho = cfg["material"]["density"]
+    if run.get("cyclic"):
+        return cyclic_steps(sh, rho, run, dt_rayleigh, d50, g, cfg["material"]["poisson_ratio"])
+    return shear_steps(sh, rho, run, dt_rayleigh, d50, g)
+
+
 def predict_run(cfg: dict, run: dict) -> dict:
-    """Predicted steps, wall time [s] and core-hours of one shear run."""
+    """Predicted steps, wall time [s] and core-hours of one shear or cyclic run."""
     sh = run_shear(cfg, run)
     psd = sample_psd(cfg)
     g = float(run["shear_modulus"])
     dt_r = run_timestep(cfg, psd.d_min, g, bool(run["crushing"]), fraction=1.0)
-    shear, rate, dt = shear_steps(sh, cfg["material"]["density"], run, dt_r, psd.d50, g)
+    shear, rate, dt = stage_steps(cfg, sh, run, dt_r, psd.d50)
     consolidation = consolidation_steps(cfg, run)
     steps = shear + consolidation
     n = particles(cfg)
@@ -244,6 +285,9 @@ def table(cfg: dict, runs: dict) -> str:
     if cfg["shear"]["stop_at_cs"]:
         lines.append("  (runs to final_strain; with shear.stop_at_cs a run ends earlier once it "
                      "reaches critical state)")
+    if any(r.get("cyclic") for r in runs.values()):
+        lines.append("  (cyc-* runs: runs.cyclic.n_max cycles at the strain per cycle the "
+                     "model expects; a run ends earlier at liquefaction)")
     return "\n".join(lines)
 
 

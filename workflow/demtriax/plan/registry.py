@@ -50,8 +50,24 @@ class StressPath:
 def _bm_keywords(cfg: dict, run: dict, scene: dict) -> list[str]:
     from demtriax.physics import bm  # noqa: PLC0415
 
-    return _words(*bm.fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
-                                 cfg["shear"]["final_strain"]).items())
+    cyc = run.get("cyclic")
+    if cyc is None:
+        return _words(*bm.fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
+                                     cfg["shear"]["final_strain"]).items())
+    return _words(*bm.cyclic_fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
+                                        cyc["saturation"], cyc["dilatancy"]).items())
+
+
+def cyclic_words(run: dict) -> list[str]:
+    """fix triax's cyclic keywords of a cyclic run (runs.cyclic): its amplitude, waveform
+    and liquefaction thresholds; [] for a monotonic run."""
+    cyc = run.get("cyclic")
+    if cyc is None:
+        return []
+    wave = ["waveform", "triangle"] if cyc["waveform"] == "triangle" else [
+        "waveform", "sine", repr(float(cyc["period"]))]
+    return [*_words(("cyclic", float(cyc["q_cyc"]))), *wave, "liquefaction",
+            repr(float(cyc["double_amplitude_strain"])), repr(float(cyc["pore_pressure_ratio"]))]
 
 
 def _target_keywords(cfg: dict, run: dict, scene: dict) -> list[str]:
@@ -151,7 +167,7 @@ def triax_words(run: dict, cfg: dict, scene: dict) -> list[str]:
             sh["timestep_safety"], scene["timestep_max"], sh["timestep_growth"]))]
     words += ["stiffness", repr(float(run["shear_modulus"])),
               repr(float(cfg["material"]["poisson_ratio"]))]
-    return words + (p.keywords(cfg, run, scene) if p.keywords else [])
+    return words + cyclic_words(run) + (p.keywords(cfg, run, scene) if p.keywords else [])
 
 
 def pair_words(law: str, cfg: dict) -> list[str]:

@@ -137,7 +137,22 @@ def _check_semantics(cfg: dict) -> None:
     if not runs:
         raise ConfigError("runs: the study has no runs; give at least one of runs.undrained, "
                           + ", ".join(f"runs.{p.runs_section}" for p in registry.targeted_paths())
-                          + ", runs.crushing")
+                          + ", runs.crushing, runs.cyclic")
+    cyc = cfg["runs"].get("cyclic")
+    if cyc:
+        if (cyc["waveform"] == "sine") != (cyc["period"] is not None):
+            raise ConfigError(f"runs.cyclic.period: {cyc['period']!r} with waveform "
+                              f"{cyc['waveform']}; the sine needs its period [s] (> 0), the "
+                              "triangle takes none (null)")
+        if cyc["saturations"] is not None and "BM" not in cyc["methods"]:
+            raise ConfigError("runs.cyclic.saturations: only BM runs have a degree of "
+                              "saturation; add BM to runs.cyclic.methods or leave "
+                              "saturations out")
+        if cyc["max_strain"] <= 0.5 * cyc["double_amplitude_strain"]:
+            raise ConfigError(f"runs.cyclic.max_strain: {cyc['max_strain']} would end a run "
+                              "before the double-amplitude threshold "
+                              f"({cyc['double_amplitude_strain']}) could be reached; give "
+                              "more than half of it")
     if sh["stop_at_cs"] and any(r["crushing"] for r in runs.values()):
         last = max(cfg["crushing"]["psd_strains"])
         if sh["cs_min_strain"] < last:
@@ -207,9 +222,46 @@ def run_table(cfg: dict) -> dict[str, dict]:
             + next(rolling({}))[1], "crushing", cr, method=m, contact=cr["contact"],
             shear_modulus=cr["shear_modulus"], confining_stress=sigma0,
             consolidation_stress=sigma0, target=None, crushing=1, rolling_friction=default_roll)
+    cyc = spec.get("cyclic")
+    if cyc:
+        _cyclic_runs(cfg, cyc, add)
     for run in runs.values():
-        run["preparation"] = preparation_id(run["contact"], run["shear_modulus"])
+        run["preparation"] = preparation_id(run["contact"], run["shear_modulus"],
+                                            run.get("friction_prep"))
     return runs
+
+
+# the run ids of cyclic runs begin with it (gather puts them in study.nc's cyclic part)
+CYCLIC_PREFIX = "cyc-"
+# the settings of runs.cyclic every cyclic run carries (its run id names CSR and S_r)
+CYCLIC_SETTINGS = ("waveform", "period", "n_max", "double_amplitude_strain",
+                   "pore_pressure_ratio", "stop_when", "max_strain", "outputs_per_cycle",
+                   "checkpoint_cycles", "dilatancy")
+
+
+def _cyclic_runs(cfg: dict, cyc: dict, add) -> None:
+    """The runs of runs.cyclic: method x contact x G x CSR, and x S_r for BM (run ids
+    cyc-cv-smooth-G2.9e10-csr0.15, cyc-bm-smooth-G2.9e10-sr0.95-csr0.15, with -mp<mu> for
+    a set's own preparation friction)."""
+    sigma0 = cfg["preparation"]["confining_stress"]
+    mp = cyc["friction_prep"]
+    tag = f"-mp{mp:g}" if mp is not None else ""
+    for method in cyc["methods"]:
+        sats = (cyc["saturations"] or [cfg["bm"]["S_r"]]) if method == "BM" else [None]
+        for contact in cyc["contacts"]:
+            for g in cyc["shear_moduli"]:
+                for sr in sats:
+                    for csr in cyc["csr"]:
+                        sr_tag = f"-sr{sr:g}" if sr is not None else ""
+                        settings = {k: cyc[k] for k in CYCLIC_SETTINGS}
+                        add(f"{CYCLIC_PREFIX}{registry.path(method).prefix}-{contact}-G{fmt_value(g)}"
+                            f"{sr_tag}-csr{csr:g}{tag}", "cyclic", cyc,
+                            method=method, contact=contact, shear_modulus=g,
+                            confining_stress=sigma0, consolidation_stress=sigma0, target=None,
+                            rolling_friction=0.0,
+                            cyclic={"csr": csr, "q_cyc": 2.0 * csr * sigma0, "saturation": sr,
+                                    **settings},
+                            **({"friction_prep": mp} if mp is not None else {}))
 
 
 def run_shear(cfg: dict, run: dict) -> dict:
@@ -220,9 +272,11 @@ def run_shear(cfg: dict, run: dict) -> dict:
     return {**cfg["shear"], "inertial_number": run["inertial_number"]}
 
 
-def preparation_id(contact: str, shear_modulus: float) -> str:
-    """The id of the preparation of the runs with this contact law and G: smooth-G2.9e10."""
-    return f"{contact}-G{fmt_value(shear_modulus)}"
+def preparation_id(contact: str, shear_modulus: float, friction: float | None = None) -> str:
+    """The id of the preparation of the runs with this contact law and G: smooth-G2.9e10;
+    with a set's own preparation friction (runs.cyclic.friction_prep) smooth-G2.9e10-mp0.3."""
+    tag = f"-mp{friction:g}" if friction is not None else ""
+    return f"{contact}-G{fmt_value(shear_modulus)}{tag}"
 
 
 def preparations(cfg: dict) -> dict[str, dict]:
@@ -232,7 +286,9 @@ def preparations(cfg: dict) -> dict[str, dict]:
     for run in run_table(cfg).values():
         out[run["preparation"]] = {"contact": run["contact"],
                                    "shear_modulus": run["shear_modulus"],
-                                   "stress": cfg["preparation"]["confining_stress"]}
+                                   "stress": cfg["preparation"]["confining_stress"],
+                                   **({"friction": run["friction_prep"]}
+                                      if "friction_prep" in run else {})}
     return dict(sorted(out.items()))
 
 

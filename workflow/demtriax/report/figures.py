@@ -935,6 +935,35 @@ FIGURES: list[FigureSpec] = [
 ]
 
 
+def _cyclic_figure(name: str):
+    """A figure of the cyclic runs (demtriax.report.cyclic, imported when drawn)."""
+    def build(ctx):
+        from demtriax.report import cyclic  # noqa: PLC0415
+
+        return getattr(cyclic, name)(ctx)
+    return build
+
+
+FIGURES += [
+    FigureSpec("figC1", "C1", "figC1_cyclic_response", "Cyclic loading: strain, pore pressure "
+               "and Z_m", "Axial strain (top), pore-pressure ratio r_u = 1 − p'/p'₀ (middle) and "
+               "the mechanical coordination number Z_m with the isostatic value 4 (bottom) "
+               "against the cycle number, one column per kind of cyclic run, one line per CSR "
+               "(not a figure of the paper).", "Cyclic loading",
+               _cyclic_figure("fig_cyclic_response")),
+    FigureSpec("figC2", "C2", "figC2_cyclic_paths", "Cyclic loading: stress paths",
+               "q against p' of the cyclic runs (replicate 0), one panel per kind of run, one "
+               "line per CSR (not a figure of the paper).", "Cyclic loading",
+               _cyclic_figure("fig_cyclic_paths")),
+    FigureSpec("figC3", "C3", "figC3_csr_nl", "Cyclic resistance: CSR against N_L",
+               "The cyclic stress ratio against the cycles to liquefaction by (a) the "
+               "double-amplitude axial strain and (b) the pore-pressure ratio, per kind of run: "
+               "every replicate, and the mean with its 95 % interval over the replicates; the "
+               "CRR is read at 15 cycles (not a figure of the paper).", "Cyclic loading",
+               _cyclic_figure("fig_csr_nl")),
+]
+
+
 # the figures that shade each run's band (_plot_runs with band=...): their captions say
 # what the band is
 _BANDED = ("fig05", "fig08", "fig10", "fig12", "fig13", "fig14", "figS2")

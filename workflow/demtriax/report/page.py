@@ -53,7 +53,8 @@ __all__ = ["FIGURES", "TABLE_KEYS", "PAGES", "output_names", "make_report", "bui
 
 DPI = 150
 FIGURES = figs.FIGURES
-TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "rolling", "provenance")
+TABLE_KEYS = ("csl", "cs_comparison", "micro", "ratios", "bm", "scale", "rolling", "cyclic", "crr",
+              "provenance")
 PAGES = ("report.html", "report.md", "index.html")
 
 

@@ -670,4 +670,11 @@ def all_tables(ds, labels, ref, csl) -> list[Table]:
             critical_state_table(ds, labels, ref),
             micro_table(ds, labels, ref), ratio_table(ds, labels, ref), bm_table(ds, labels, ref),
             scale_table(ds, ref), rolling_table(csl),
-            provenance_table(ds, labels)]
+            *_cyclic_tables(ds), provenance_table(ds, labels)]
+
+
+def _cyclic_tables(ds) -> list[Table]:
+    """The cyclic runs' tables (demtriax.report.cyclic): N_L per run, the CRR per kind."""
+    from demtriax.report import cyclic  # noqa: PLC0415
+
+    return [cyclic.cyclic_table(ds), cyclic.crr_table(ds)]

@@ -26,7 +26,7 @@ import numpy as np
 from demtriax.core.files import atomic_output, write_json
 from demtriax.core.paths import LMPDIR, REPO
 from demtriax.core.version import __version__
-from demtriax.data import gather, runfile, series
+from demtriax.data import cyclic, gather, runfile, series
 from demtriax.physics import bm, crushing, distributions
 from demtriax.physics.preparation import preload_ratio
 from demtriax.physics.psd import grading_stats
@@ -246,6 +246,8 @@ def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_rest
         variables = {**_common_vars(s, loose_data, plugin, sample, g, prep["contact"], dt),
                      **stationary_vars(s, sample, prep["stress"]), "preload_ratio": ratio,
                      "out_restart": str(tmp_restart), "out_data": str(tmp_data)}
+        if "friction" in prep:      # a set's own preparation friction (runs.cyclic)
+            variables["mu_prep"] = prep["friction"]
         wall, cpu = run_lammps(LMPDIR / "prepare.lmp", variables, log, s["lammps"], ranks, slurm)
         done = _last_line(log, r"PREPARED e=(?P<e>\S+) p=(?P<p>\S+) Z=(?P<z>\S+) V=(?P<v>\S+) "
                                r"steps=(?P<steps>\d+)", "prepare.lmp")
@@ -253,7 +255,8 @@ def prepare(s: dict, loose_data: Path, sample_json: Path, plugin: Path, out_rest
                                    r"steps=(?P<steps>\d+)", "preload.lmp")
                    if ratio > 1.0 else None)
     info = {**sample, "preparation": prep["id"], "contact": prep["contact"],
-            "shear_modulus": g, "stress": prep["stress"], "e0": float(done["e"]),
+            "shear_modulus": g, "stress": prep["stress"],
+            "friction_prep": variables["mu_prep"], "e0": float(done["e"]),
             "p_eff": float(done["p"]), "Z0": float(done["z"]), "volume": float(done["v"]),
             "preparation_steps": int(done["steps"]), "timestep_s": dt, "wall_time_s": wall,
             "cpu_time_s": cpu, "preload_ratio": ratio,
@@ -277,6 +280,17 @@ def sheared_line(log: Path) -> dict:
         raise RunFailed(f"shear ended without its SHEARED line | log: {log}")
     return {"steps": int(m.group(1)), "eps_a": float(m.group(2)),
             "stopped_at_cs": int(m.group(3))}
+
+
+def cycled_line(log: Path) -> dict:
+    """The end of a cyclic run from its log's CYCLED line: steps, cycles, axial strain."""
+    m = None
+    for line in Path(log).read_text().splitlines():
+        m = re.match(r"CYCLED steps=(\d+) cycles=(\S+) eps_a=(\S+) ", line) or m
+    if m is None:
+        raise RunFailed(f"cyclic loading ended without its CYCLED line | log: {log}")
+    return {"steps": int(m.group(1)), "cycles": float(m.group(2)), "eps_a": float(m.group(3)),
+            "stopped_at_cs": 0}
 
 
 def _latest_checkpoint(workdir: Path) -> tuple[Path, int] | None:
@@ -363,7 +377,15 @@ def shear_variables(s: dict, prep: dict, prep_restart: Path, plugin: Path,
         "cs_check_e": int(registry.path(run["method"]).volume_changes),
         "python": sys.executable,
         "crushing": int(crush),
+        "cyclic": 0,
     }
+    cyc = run.get("cyclic")
+    if cyc:     # cyclic_stage.lmp: outputs by cycle fraction, the stop rule, no dumps
+        per = int(cyc["outputs_per_cycle"])
+        variables.update({
+            "cyclic": 1, "per_cycle": per, "n_max": cyc["n_max"],
+            "max_strain": cyc["max_strain"], "stop_all": int(cyc["stop_when"] == "all"),
+            "ckpt_outputs": per * int(cyc["checkpoint_cycles"]), "stop_at_cs": 0})
     if crush:
         variables.update(crushing.lammps_values(s["crushing"]))
         variables["crush_series"] = str(workdir / "crush.txt")
@@ -397,7 +419,8 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
                    "plugin_mtime": Path(plugin).stat().st_mtime_ns}
     previous, checkpoint = _work_folder(workdir, fingerprint)
     # the input that writes the series, from their contract, once, in the folder as it is now
-    series.write_lammps_snippets(workdir, crush)
+    cyc = bool(s["run"].get("cyclic"))
+    series.write_lammps_snippets(workdir, crush, cyclic=cyc)
     wall, cpu = _run_shear_lammps(s, variables, workdir, checkpoint, previous, fingerprint, log,
                                   ranks, slurm)
     consolidated = _consolidated(log, previous)
@@ -407,12 +430,17 @@ def shear(s: dict, prep_restart: Path, prep_json: Path, plugin: Path, out_nc: Pa
     # the state the run starts shearing from: its preparation's, or its own consolidation's
     start = consolidated or {"e": prep["e0"], "z": prep["Z0"], "steps": 0}
     past = previous or {"wall_time_s": 0.0, "cpu_time_s": 0.0}
-    meta = run_metadata(s, prep, variables, sheared_line(log), start, log, ranks,
-                        wall_s=past["wall_time_s"] + wall, cpu_s=past["cpu_time_s"] + cpu,
-                        resumed=checkpoint is not None)
+    meta = run_metadata(s, prep, variables, cycled_line(log) if cyc else sheared_line(log),
+                        start, log, ranks, wall_s=past["wall_time_s"] + wall,
+                        cpu_s=past["cpu_time_s"] + cpu, resumed=checkpoint is not None)
     meta_path = Path(out_nc).with_suffix(".json")
     write_json(meta_path, meta)
-    _write_run_outputs(s, workdir, meta_path, Path(out_nc), Path(out_series), crush)
+    if cyc:
+        cyclic.write_run(workdir / "series.txt", meta_path, Path(out_nc))
+        os.replace(workdir / "series.txt", out_series)
+        shutil.rmtree(workdir, ignore_errors=True)
+    else:
+        _write_run_outputs(s, workdir, meta_path, Path(out_nc), Path(out_series), crush)
     return meta
 
 
@@ -477,10 +505,9 @@ def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, 
         "density": s["material"]["density"], "timestep_s": variables["dt"],
         "n_steps": done["steps"],
         # the cost model's steps for the whole shear stage (docs/performance.md "Cost model")
-        "n_steps_planned": cost.shear_steps(
-            sh, s["material"]["density"], run,
-            run_timestep(s, prep["d_min"], run["shear_modulus"], crush, fraction=1.0),
-            prep["d50"], run["shear_modulus"])[0],
+        "n_steps_planned": cost.stage_steps(
+            s, sh, run, run_timestep(s, prep["d_min"], run["shear_modulus"], crush, fraction=1.0),
+            prep["d50"])[0],
         "stop_at_cs": int(bool(sh["stop_at_cs"])),
         # stopped: ended at critical state before its final strain
         "stopped_at_cs": int(done["stopped_at_cs"]
@@ -515,7 +542,23 @@ def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, 
         "cs_window": sh["cs_window"],
         "small_strain_outputs": series.small_strain_outputs(sh),
     }
-    if run["method"] == "BM":
+    if run.get("cyclic"):
+        cyc = run["cyclic"]
+        meta.update({"cyclic": 1, "csr": cyc["csr"], "q_cyc": cyc["q_cyc"],
+                     "saturation": cyc["saturation"], "waveform": cyc["waveform"],
+                     "period_s": cyc["period"], "n_max": cyc["n_max"],
+                     "double_amplitude_threshold": cyc["double_amplitude_strain"],
+                     "pore_pressure_ratio_threshold": cyc["pore_pressure_ratio"],
+                     "stop_when": cyc["stop_when"], "max_strain": cyc["max_strain"],
+                     "friction_prep": prep.get("friction_prep", s["material"]["friction_prep"]),
+                     "cycles_end": done["cycles"]})
+    if run["method"] == "BM" and run.get("cyclic"):
+        values = bm.cyclic_fix_values(s["bm"], s["material"], run["shear_modulus"],
+                                      run["cyclic"]["saturation"], run["cyclic"]["dilatancy"])
+        meta["bm_constants"] = json.dumps(values, sort_keys=True)
+        meta["bm_air_criterion"] = int(values["air"] == "on")
+        meta["bm_dilatancy_bound"] = values["dilatancy"]
+    elif run["method"] == "BM":
         values = bm.fix_values(s["bm"], s["material"], run["shear_modulus"], sh["final_strain"])
         meta["bm_constants"] = json.dumps(values, sort_keys=True)
         meta["bm_air_criterion"] = int(values["air"] == "on")

@@ -1,0 +1,291 @@
+"""Cyclic undrained runs (runs.cyclic; docs/physics.md section 11): their measures, run
+files, their place in study.nc and the cyclic resistance ratio.
+
+A cyclic run's series (demtriax.data.series COLUMNS and CYCLIC_COLUMNS) is not monotonic in
+axial strain, so it has its own run file (`write_run`: the series on `step`, the metadata
+and the measures of CYCLIC_MEASURES as attributes, `cyclic` = 1) and its own part of
+study.nc (`study_dataset`): dimension `cyclic_run` (coordinates stress_path, contact,
+shear_modulus, csr, saturation), series on (cyclic_run, replicate, cycle), a regular grid of
+cycle numbers, named `cyclic_<column>`, and the measures on (cyclic_run, replicate) with
+their ensemble statistics on (cyclic_run).
+
+N_L (the cycle number at which a liquefaction threshold was first crossed) is NaN where a
+run was not liquefied by its end; `liquefied_<criterion>` says which.  The cyclic
+resistance ratio CRR at N_L = 15 (`crr`) is interpolated per replicate, linearly in
+log N_L between the two CSRs that bracket 15 cycles.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from demtriax.core.files import atomic_output
+from demtriax.core.version import __version__
+from demtriax.data import series
+from demtriax.data.runfile import attr_value, now, read_metadata
+from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
+from demtriax.physics.timestep import inertial_number
+
+# the liquefaction criteria: name -> (series column of N_L, description)
+CRITERIA = {
+    "strain": ("n_liq_strain", "double-amplitude axial strain threshold"),
+    "ru": ("n_liq_ru", "pore-pressure ratio threshold (initial liquefaction)"),
+}
+# N_L of the cyclic resistance ratio
+CRR_CYCLES = 15.0
+
+CYCLIC_MEASURES: dict[str, tuple[str, str]] = {
+    "n_liq_strain": ("1", "cycle number N_L at which the double-amplitude axial strain first "
+                          "reached its threshold (NaN: not by the run's end)"),
+    "n_liq_ru": ("1", "cycle number N_L at which r_u = 1 - p'/p'_0 first reached its "
+                      "threshold (NaN: not by the run's end)"),
+    "liquefied_strain": ("1", "the double-amplitude threshold was reached (1) or not (0)"),
+    "liquefied_ru": ("1", "the r_u threshold was reached (1) or not (0)"),
+    "cycles_end": ("1", "cycle number at the run's end"),
+    "strain_end": ("1", "axial strain at the run's end"),
+    "double_amplitude_max": ("1", "largest double-amplitude axial strain of the run"),
+    "pore_pressure_ratio_max": ("1", "largest r_u of the run"),
+    "p_start": ("Pa", "mean effective stress at the start of cyclic loading"),
+    "e_start": ("1", "void ratio at the start of cyclic loading"),
+    "mech_coordination_start": ("1", "mechanical coordination number Z_m at the start"),
+    "mech_coordination_at_liq": ("1", "Z_m at the first output at or past N_L of the r_u "
+                                      "threshold (NaN: not reached)"),
+    "coordination_start": ("1", "coordination number Z at the start"),
+    "vol_strain_max_abs": ("1", "largest |volumetric strain| of the run"),
+    "servo_error_max": ("1", "largest relative servo error of the series"),
+    "inertial_number_max": ("1", "largest inertial number of the outputs"),
+}
+
+# series of study.nc's cyclic part (as cyclic_<name>)
+STUDY_SERIES = ("axial_strain p_eff q excess_pore_pressure vol_strain pore_pressure_ratio "
+                "double_amplitude coordination mech_coordination fabric_dev").split()
+# coordinates of a cyclic run in study.nc: name -> (run file attribute, dtype)
+RUN_COORDS = {"stress_path": ("method", str), "contact": ("contact", str),
+              "shear_modulus": ("shear_modulus", float), "csr": ("csr", float),
+              "saturation": ("saturation", float), "friction_prep": ("friction_prep", float)}
+
+
+def is_cyclic_file(path) -> bool:
+    """Whether a run file is a cyclic run's (its attribute `cyclic` = 1)."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        return int(ds.attrs.get("cyclic", 0)) == 1
+
+
+def _first_at_or_past(cycle: np.ndarray, n: float) -> int | None:
+    hit = np.flatnonzero(cycle >= n - 1e-12)
+    return int(hit[0]) if hit.size else None
+
+
+def cyclic_measures(cols: dict, meta: dict) -> dict:
+    """The measures of CYCLIC_MEASURES from a cyclic run's series columns."""
+    cycle = cols["cycle"].astype(float)
+    out = {}
+    for crit, (col, _) in CRITERIA.items():
+        n = float(cols[col][-1])
+        reached = n >= 0.0
+        out[col] = n if reached else math.nan
+        out[f"liquefied_{crit}"] = int(reached)
+    p = cols["p_eff"].astype(float)
+    zm = cols["mech_coordination"].astype(float)
+    at = _first_at_or_past(cycle, out["n_liq_ru"]) if out["liquefied_ru"] else None
+    rate = np.abs(cols["axial_strain_rate"].astype(float))
+    inert = inertial_number(rate, meta["d50"], meta["density"], np.maximum(p, 1e-300))
+    out.update({
+        "cycles_end": float(cycle[-1]),
+        "strain_end": float(cols["axial_strain"][-1]),
+        "double_amplitude_max": float(np.nanmax(cols["double_amplitude"])),
+        "pore_pressure_ratio_max": float(np.nanmax(cols["pore_pressure_ratio"])),
+        "p_start": float(p[0]),
+        "e_start": float(cols["void_ratio"][0]),
+        "mech_coordination_start": float(zm[0]),
+        "mech_coordination_at_liq": float(zm[at]) if at is not None else math.nan,
+        "coordination_start": float(cols["coordination"][0]),
+        "vol_strain_max_abs": float(np.nanmax(np.abs(cols["vol_strain"]))),
+        "servo_error_max": float(np.nanmax(cols["servo_error"])),
+        "inertial_number_max": float(np.nanmax(inert)),
+    })
+    return out
+
+
+def write_run(series_path, meta_path, out_path) -> dict:
+    """A cyclic run's netCDF file from its series and metadata; returns its measures."""
+    cols = series.read(series_path, required=(*series.COLUMNS, *series.CYCLIC_COLUMNS))
+    known = {**series.COLUMNS, **series.CYCLIC_COLUMNS}
+    extra = [c for c in cols if c not in known]
+    if extra:
+        raise ValueError(f"{series_path}: column(s) {', '.join(extra)} not in the series "
+                         "contract (demtriax.data.series COLUMNS, CYCLIC_COLUMNS)")
+    meta = read_metadata(meta_path)
+    measures = cyclic_measures(cols, meta)
+    data_vars = {name: ("step", values) for name, values in cols.items() if name != "step"}
+    ds = xr.Dataset(data_vars, coords={"step": cols["step"]})
+    for name in ds.variables:
+        ds[name].attrs.update(units=series.units(name), long_name=series.long_name(name))
+    attrs = {"title": f"DEM cyclic undrained run {meta['run_id']}",
+             "created_by": f"demtriax.data.cyclic.write_run {__version__}",
+             "creation_time": now(), "cyclic": 1}
+    for key, value in {**meta, **measures}.items():
+        attrs[key] = attr_value(value)
+    ds.attrs = attrs
+    with atomic_output(out_path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+    return measures
+
+
+def load_run(path) -> xr.Dataset:
+    """A cyclic run file, loaded and checked for what gather needs."""
+    with xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    missing = [a for a in ("run_id", "method", "contact", "shear_modulus", "csr",
+                           *CYCLIC_MEASURES) if a not in ds.attrs]
+    if missing:
+        raise ValueError(f"{path}: missing global attribute(s) of a cyclic run: "
+                         f"{', '.join(missing)}")
+    if "cycle" not in ds.variables or ds["cycle"].size == 0:
+        raise ValueError(f"{path}: a cyclic run file needs its series' `cycle`")
+    return ds
+
+
+def cycle_grid(files: dict, per_cycle: int = 40) -> np.ndarray:
+    """0 to the largest cycle number any run reached, every 1/per_cycle."""
+    top = max((float(ds["cycle"].values[-1]) for _, ds in files.values()), default=0.0)
+    n = int(math.ceil(top * per_cycle - 1e-9))
+    return np.arange(n + 1) / per_cycle
+
+
+def _on_grid(ds: xr.Dataset, grid: np.ndarray) -> dict:
+    """A run's series against its cycle number, on the grid (linear; NaN past its end; of
+    the outputs of one cycle number, as where q no longer reaches its amplitude, the last)."""
+    n = ds["cycle"].values.astype(float)
+    keep = np.r_[np.diff(n) > 0, True]          # the last output of each cycle number
+    out = {}
+    for name in STUDY_SERIES:
+        y = ds[name].values.astype(float)[keep]
+        v = np.interp(grid, n[keep], y, left=np.nan, right=np.nan)
+        v[grid > n[-1] + 1e-12] = np.nan
+        out[name] = v
+    return out
+
+
+def study_dataset(files: dict, order: list[str], reps: list[int],
+                  confidence: float = DEFAULT_CONFIDENCE, per_cycle: int = 40) -> xr.Dataset:
+    """study.nc's cyclic part from the cyclic run files {(run, replicate): (path, ds)}."""
+    grid = cycle_grid(files, per_cycle)
+    nr, nk = len(order), len(reps)
+    first = {r: next(ds for (rid, _), (_, ds) in files.items() if rid == r) for r in order}
+    coords = {"cyclic_run": ("cyclic_run", np.array(order, dtype=str)),
+              "cycle": ("cycle", grid)}
+    for name, (attr, dtype) in RUN_COORDS.items():
+        vals = [first[r].attrs.get(attr, math.nan) for r in order]
+        if dtype is float:
+            vals = [math.nan if isinstance(v, str) else v for v in vals]   # "null"
+        coords[f"cyclic_{name}"] = ("cyclic_run", np.array(vals, dtype=dtype))
+    data = {f"cyclic_{name}": np.full((nr, nk, grid.size), np.nan) for name in STUDY_SERIES}
+    scalars = {name: np.full((nr, nk), np.nan) for name in CYCLIC_MEASURES}
+    for i, r in enumerate(order):
+        for j, k in enumerate(reps):
+            if (r, k) not in files:
+                continue
+            ds = files[(r, k)][1]
+            for name, v in _on_grid(ds, grid).items():
+                data[f"cyclic_{name}"][i, j] = v
+            for name in CYCLIC_MEASURES:
+                scalars[name][i, j] = float(ds.attrs[name])
+    dims = ("cyclic_run", "replicate", "cycle")
+    data_vars = {name: (dims, v) for name, v in data.items()}
+    for name, v in scalars.items():
+        data_vars[f"cyclic_{name}"] = (("cyclic_run", "replicate"), v)
+        stats = [mean_ci(v[i], confidence) for i in range(nr)]
+        for key in ("mean", "se", "ci_low", "ci_high", "n"):
+            data_vars[f"cyclic_{name}_{key}"] = ("cyclic_run",
+                                                 np.array([s[key] for s in stats], dtype=float))
+    out = xr.Dataset(data_vars, coords=coords)
+    for name in STUDY_SERIES:
+        out[f"cyclic_{name}"].attrs.update(units=series.units(name),
+                                           long_name=f"cyclic runs: {series.long_name(name)}")
+    for name, (units, long) in CYCLIC_MEASURES.items():
+        out[f"cyclic_{name}"].attrs.update(units=units, long_name=long)
+    out["cycle"].attrs.update(units="1", long_name="cycle number N (grid of the cyclic series)")
+    out["cyclic_csr"].attrs.update(units="1", long_name="cyclic stress ratio q_cyc/(2 sigma'_0)")
+    out["cyclic_saturation"].attrs.update(
+        units="1", long_name="degree of saturation S_r of a BM run (NaN for CV)")
+    return out
+
+
+def crr(csr, n_l, n_end, target: float = CRR_CYCLES) -> tuple[float, str]:
+    """The CSR at which N_L = target, by linear interpolation in log N_L between the two
+    CSRs that bracket it, for one replicate's runs of one kind; (CRR, status).
+
+    `n_l` is NaN where a run did not liquefy; it then counts as N_L > its n_end (its cycles
+    at the end).  Status: "ok"; "lower bound" where the lower CSR of the bracket did not
+    liquefy (its N_L is only known to exceed n_end, so the CRR is at least the value);
+    "not bracketed" (NaN) where every run liquefied within the target or none reached it.
+    """
+    csr = np.asarray(csr, dtype=float)
+    n_l = np.asarray(n_l, dtype=float)
+    n_end = np.asarray(n_end, dtype=float)
+    order = np.argsort(csr)
+    csr, n_l, n_end = csr[order], n_l[order], n_end[order]
+    known = np.where(np.isfinite(n_l), n_l, n_end)
+    censored = ~np.isfinite(n_l)
+    for i in range(len(csr) - 1):
+        lo, hi = i, i + 1            # the lower CSR needs more cycles
+        if censored[hi]:
+            continue
+        if known[hi] <= target and (known[lo] >= target):
+            if censored[lo] and known[lo] < target:
+                continue
+            a, b = math.log(known[lo]), math.log(max(known[hi], 1e-12))
+            if a == b:
+                value = float(csr[lo])
+            else:
+                value = float(csr[lo] + (csr[hi] - csr[lo]) * (a - math.log(target)) / (a - b))
+            return value, "lower bound" if censored[lo] else "ok"
+    return math.nan, "not bracketed"
+
+
+def kind_of(ds: xr.Dataset, run: str) -> tuple:
+    """A cyclic run's kind, its runs differing by CSR alone: (path, contact, G, S_r, mu_prep)."""
+    sel = ds.sel(cyclic_run=run)
+    values = (sel[f"cyclic_{n}"].item() for n in ("stress_path", "contact", "shear_modulus",
+                                                  "saturation", "friction_prep"))
+    # (no S_r, a CV run's, is None: NaN would make each CV run a kind of its own)
+    return tuple(None if isinstance(v, float) and math.isnan(v) else v for v in values)
+
+
+def crr_table(ds: xr.Dataset, confidence: float = DEFAULT_CONFIDENCE) -> list[dict]:
+    """Per kind of cyclic run and criterion: the CRR of each replicate and their mean with
+    its interval (a row each)."""
+    runs = [str(r) for r in ds["cyclic_run"].values]
+    kinds: dict[tuple, list[str]] = {}
+    for r in runs:
+        kinds.setdefault(kind_of(ds, r), []).append(r)
+    rows = []
+    for kind, members in kinds.items():
+        sub = ds.sel(cyclic_run=members)
+        csr = sub["cyclic_csr"].values
+        for crit, (col, _) in CRITERIA.items():
+            values, states = [], []
+            for j in range(sub.sizes["replicate"]):
+                v, st = crr(csr, sub[f"cyclic_{col}"].values[:, j],
+                            sub["cyclic_cycles_end"].values[:, j])
+                values.append(v)
+                states.append(st)
+            st = mean_ci(np.array(values), confidence)
+            rows.append({"stress_path": kind[0], "contact": kind[1], "shear_modulus": kind[2],
+                         "saturation": kind[3], "friction_prep": kind[4], "criterion": crit,
+                         "csr": sorted(float(c) for c in csr), "crr": values, "status": states,
+                         **{k: st[k] for k in ("n", "mean", "se", "ci_low", "ci_high")}})
+    return rows
+
+
+def run_file_paths(paths) -> tuple[list[Path], list[Path]]:
+    """(monotonic, cyclic) run files of a study."""
+    mono, cyc = [], []
+    for p in map(Path, paths):
+        (cyc if is_cyclic_file(p) else mono).append(p)
+    return mono, cyc
