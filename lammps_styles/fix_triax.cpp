@@ -574,8 +574,9 @@ void FixTriax::estimate_stiffness()
   MPI_Allreduce(&ovl_local, &ovl_max, 1, MPI_DOUBLE, MPI_MAX, world);
   MPI_Allreduce(&step_local, &step_min, 1, MPI_DOUBLE, MPI_MIN, world);
   // the kinetic energy in units of p' sum(d^3): an unstable step raises it, a fine pinched
-  // quasi-statically (or a stress too high for G) does not
-  const double ke_ref = stress_scale() * global[7];
+  // quasi-statically (or a stress too high for G) does not; p' no lower than at the start
+  // of shearing, where a run has one (a liquefied sample at p' ~ 0 is not unstable)
+  const double ke_ref = fmax(stress_scale(), p0_cyc) * global[7];
   const double ke_rel = ke_ref > 0.0 ? global[6] / ke_ref : HUGE_VAL;
   if (overlap_limit > 0.0 && ovl_max > overlap_limit)
     error->all(FLERR,

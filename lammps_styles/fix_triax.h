@@ -30,7 +30,8 @@
                    at every stiffness estimate (an unstable step overlaps by 125-345 %
                    at the first estimate that sees it; a fine pinched between large
                    particles reaches 30-60 % quasi-statically at the paper's stresses)
-     ke_limit X    kinetic energy allowed, in units of p' sum(d^3) (1.0; 0 = off)
+     ke_limit X    kinetic energy allowed, in units of p' sum(d^3) (1.0; 0 = off), p' no
+                   lower than at the start of shearing
      servo_limit E N  relative servo error above E for N steps running (0.5 5000; not on iso)
    a non-finite stress always ends the run.
    bm only (the bulk-modulus method, air in the pore fluid), every one required:
@@ -186,7 +187,7 @@ class FixTriax : public Fix {
   int cyc_leg;            // legs begun - 1: 0 the first (q from 0 to +Q)
   double cyc_dir;         // triangle: +1 loading (compression), -1 unloading
   double leg_min[2], leg_max[2];    // eps_a range of the current [0] and previous [1] leg
-  double p0_cyc;          // p' at the start of cyclic loading
+  double p0_cyc;          // p' at the start of shearing (cyclic loading's r_u, the ke limit)
   double n_liq_da, n_liq_ru;        // N at the first crossing of each threshold, -1 before
 
   void track_cycles();
