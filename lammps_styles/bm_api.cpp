@@ -13,6 +13,12 @@ double triax_bm_air_volume(double sr, double porosity)
   return TriaxBM::air_volume(sr, porosity);
 }
 
+double triax_bm_fluid_strain(double ctf, double du, double kf, double porosity,
+                             double skeleton)
+{
+  return TriaxBM::fluid_strain(ctf, du, kf, porosity, skeleton);
+}
+
 /* Run n steps of the update rule on a given sequence of sigma'_3 increments and
    axial strain increments, from zero strain.
    params: kw sr patm pmin_factor p_max dilatancy decay_strain ctf air final_strain (10);

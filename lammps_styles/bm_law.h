@@ -86,20 +86,35 @@ inline double rate_bound(const Params &p, double direction, double eps_a, double
   return p.dilatancy;
 }
 
+/* The volumetric strain Eq. 6 asks for this step, ctf * (du/K_f) * porosity, solved with
+   the skeleton's response when `skeleton` > 0: the strain x applied changes sigma'_3 by
+   about skeleton * x and so du by -skeleton * x (Eq. 4), so the consistent x is
+   ctf n du / K_f / (1 + ctf n skeleton / K_f).  Applied explicitly (skeleton = 0), a step
+   overshoots and the next reverses it, growing, once ctf n skeleton / K_f > 1: a pore fluid
+   much softer than the skeleton (air at low P_a).  The paper's per-step cap hides that in
+   monotonic runs; cyclic runs, which have no cap, solve it so.  With an upper bound of the
+   skeleton's stiffness (the affine one) the residual is applied over the next steps. */
+inline double fluid_strain(double ctf, double du, double kf, double porosity, double skeleton)
+{
+  const double x = ctf * du / kf * porosity;
+  return skeleton > 0.0 ? x / (1.0 + ctf * porosity * skeleton / kf) : x;
+}
+
 /* One time step.  dsig3 = sigma'_3(t) - sigma'_3(t - dt), so du = -dsig3 (Eq. 4);
    porosity = (V - V_s)/V; d_eps_a = |axial strain of this step|; eps_a, eps_v: the
-   axial and volumetric strain since the start of shearing.  Returns the compressive
-   volumetric strain to apply this step: ctf * (du/K_f) * porosity (Eq. 6 as a strain,
-   times 1/2), plus the stored excess, limited to +-bound * d_eps_a; what the bound
-   holds back is stored and decays with the axial strain. */
+   axial and volumetric strain since the start of shearing; skeleton: d sigma'_3/d eps_v
+   of the skeleton for the implicit form of `fluid_strain` (0: explicit, the paper's).
+   Returns the compressive volumetric strain to apply this step: ctf * (du/K_f) * porosity
+   (Eq. 6 as a strain, times 1/2), plus the stored excess, limited to +-bound * d_eps_a;
+   what the bound holds back is stored and decays with the axial strain. */
 inline double step(const Params &p, State &s, double dsig3, double porosity, double d_eps_a,
-                   double eps_a, double eps_v)
+                   double eps_a, double eps_v, double skeleton = 0.0)
 {
   double du = -dsig3;
   s.u += du;
   s.p_abs = fluid_pressure(p, s.u);
   s.kf = fluid_bulk_modulus(s.p_abs, p.sr, p.kw);
-  double request = p.ctf * du / s.kf * porosity + s.stored;
+  double request = fluid_strain(p.ctf, du, s.kf, porosity, skeleton) + s.stored;
   double da = std::fabs(d_eps_a);
   s.bound = rate_bound(p, request >= 0.0 ? 1.0 : -1.0, eps_a, eps_v, da, &s.air_bound);
   double cap = (da > 0.0) ? s.bound * da : 0.0;    // (D may be inf: no bound)

@@ -176,3 +176,19 @@ def test_the_measures_of_a_bm_run_against_its_air():
     # a CV run: no BM columns' values
     cv = bm_measures({"vol_strain": np.zeros(3), "bm_air_volume": np.full(3, np.nan)})
     assert np.isnan(cv["bm_beyond_air"]) and np.isnan(cv["bm_air_fraction"])
+
+
+def test_fluid_strain_explicit_and_solved_with_the_skeleton():
+    """Eq. 6 as a strain, ctf (du/K_f) n; with the skeleton's stiffness S the consistent
+    x = ctf n du/K_f / (1 + ctf n S/K_f), which after the skeleton's answer, du - S x, still
+    satisfies Eq. 6: x = ctf n (du - S x)/K_f."""
+    ctf, du, kf, n, s = 0.5, 1.0e3, 2.0e6, 0.36, 2.0e8
+    explicit = bm.fluid_strain(ctf, du, kf, n)
+    assert explicit == pytest.approx(ctf * du / kf * n, rel=1e-15)
+    x = bm.fluid_strain(ctf, du, kf, n, skeleton=s)
+    assert x == pytest.approx(ctf * n * (du - s * x) / kf, rel=1e-12)
+    assert 0 < x < explicit / 10        # loop gain ctf n S/K_f = 18 here
+    # with a stiff fluid (water) the two agree to the loop gain
+    kw = 2.2e9
+    assert bm.fluid_strain(ctf, du, kw, n, s) == pytest.approx(
+        bm.fluid_strain(ctf, du, kw, n) / (1 + ctf * n * s / kw), rel=1e-15)

@@ -38,6 +38,8 @@ def _lib(plugin=None):
     lib.triax_bm_fluid_bulk_modulus.argtypes = [ctypes.c_double] * 3
     lib.triax_bm_air_volume.restype = ctypes.c_double
     lib.triax_bm_air_volume.argtypes = [ctypes.c_double] * 2
+    lib.triax_bm_fluid_strain.restype = ctypes.c_double
+    lib.triax_bm_fluid_strain.argtypes = [ctypes.c_double] * 5
     lib.triax_bm_steps.restype = None
     lib.triax_bm_steps.argtypes = [_D, _D, ctypes.c_int, _D, _D, _D, _D, _D]
     return lib
@@ -50,6 +52,15 @@ def fluid_bulk_modulus(p_abs, s_r, k_w, plugin=None):
     p = np.asarray(p_abs, dtype=float)
     out = np.array([f(float(x), float(s_r), float(k_w)) for x in p.ravel()]).reshape(p.shape)
     return float(out) if out.ndim == 0 else out
+
+
+def fluid_strain(ctf: float, du: float, kf: float, porosity: float, skeleton: float = 0.0,
+                 plugin=None) -> float:
+    """The compressive volumetric strain of Eq. 6 for one step's du [Pa]: ctf (du/K_f) n, or
+    with the skeleton's d sigma'_3/d eps_v [Pa] > 0 the implicit form that cyclic runs use,
+    that divided by 1 + ctf n skeleton/K_f (bm_law.h)."""
+    return _lib(plugin).triax_bm_fluid_strain(float(ctf), float(du), float(kf), float(porosity),
+                                              float(skeleton))
 
 
 def air_volume(s_r: float, porosity: float) -> float:
