@@ -13,10 +13,29 @@ double triax_bm_air_volume(double sr, double porosity)
   return TriaxBM::air_volume(sr, porosity);
 }
 
-double triax_bm_fluid_strain(double ctf, double du, double kf, double porosity,
-                             double skeleton)
+double triax_bm_fluid_strain(double ctf, double du, double kf, double porosity)
 {
-  return TriaxBM::fluid_strain(ctf, du, kf, porosity, skeleton);
+  return TriaxBM::fluid_strain(ctf, du, kf, porosity);
+}
+
+/* One step of the cyclic rule (cyclic_step) on params (as triax_bm_steps) and state (in/
+   out, 7 values); returns the strain applied. */
+double triax_bm_cyclic_step(const double *params, double *state, double dsig3,
+                            double porosity, double eps_v, double skeleton, double gain)
+{
+  TriaxBM::Params p{params[0], params[1], params[2], params[3], params[4],
+                    params[5], params[6], params[7], params[8], params[9]};
+  TriaxBM::State s{state[0], state[1], state[2], state[3], (int) state[4], (int) state[5],
+                   state[6]};
+  const double x = TriaxBM::cyclic_step(p, s, dsig3, porosity, eps_v, skeleton, gain);
+  state[0] = s.u;
+  state[1] = s.p_abs;
+  state[2] = s.kf;
+  state[3] = s.stored;
+  state[4] = s.capped;
+  state[5] = s.air_bound;
+  state[6] = s.bound;
+  return x;
 }
 
 /* Run n steps of the update rule on a given sequence of sigma'_3 increments and

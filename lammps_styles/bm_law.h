@@ -86,35 +86,25 @@ inline double rate_bound(const Params &p, double direction, double eps_a, double
   return p.dilatancy;
 }
 
-/* The volumetric strain Eq. 6 asks for this step, ctf * (du/K_f) * porosity, solved with
-   the skeleton's response when `skeleton` > 0: the strain x applied changes sigma'_3 by
-   about skeleton * x and so du by -skeleton * x (Eq. 4), so the consistent x is
-   ctf n du / K_f / (1 + ctf n skeleton / K_f).  Applied explicitly (skeleton = 0), a step
-   overshoots and the next reverses it, growing, once ctf n skeleton / K_f > 1: a pore fluid
-   much softer than the skeleton (air at low P_a).  The paper's per-step cap hides that in
-   monotonic runs; cyclic runs, which have no cap, solve it so.  With an upper bound of the
-   skeleton's stiffness (the affine one) the residual is applied over the next steps. */
-inline double fluid_strain(double ctf, double du, double kf, double porosity, double skeleton)
+/* Eq. 6 as a compressive volumetric strain: ctf * (du / K_f) * porosity. */
+inline double fluid_strain(double ctf, double du, double kf, double porosity)
 {
-  const double x = ctf * du / kf * porosity;
-  return skeleton > 0.0 ? x / (1.0 + ctf * porosity * skeleton / kf) : x;
+  return ctf * du / kf * porosity;
 }
 
 /* One time step.  dsig3 = sigma'_3(t) - sigma'_3(t - dt), so du = -dsig3 (Eq. 4);
    porosity = (V - V_s)/V; d_eps_a = |axial strain of this step|; eps_a, eps_v: the
-   axial and volumetric strain since the start of shearing; skeleton: d sigma'_3/d eps_v
-   of the skeleton for the implicit form of `fluid_strain` (0: explicit, the paper's).
-   Returns the compressive volumetric strain to apply this step: ctf * (du/K_f) * porosity
+   axial and volumetric strain since the start of shearing.  Returns the compressive volumetric strain to apply this step: ctf * (du/K_f) * porosity
    (Eq. 6 as a strain, times 1/2), plus the stored excess, limited to +-bound * d_eps_a;
    what the bound holds back is stored and decays with the axial strain. */
 inline double step(const Params &p, State &s, double dsig3, double porosity, double d_eps_a,
-                   double eps_a, double eps_v, double skeleton = 0.0)
+                   double eps_a, double eps_v)
 {
   double du = -dsig3;
   s.u += du;
   s.p_abs = fluid_pressure(p, s.u);
   s.kf = fluid_bulk_modulus(s.p_abs, p.sr, p.kw);
-  double request = fluid_strain(p.ctf, du, s.kf, porosity, skeleton) + s.stored;
+  double request = fluid_strain(p.ctf, du, s.kf, porosity) + s.stored;
   double da = std::fabs(d_eps_a);
   s.bound = rate_bound(p, request >= 0.0 ? 1.0 : -1.0, eps_a, eps_v, da, &s.air_bound);
   double cap = (da > 0.0) ? s.bound * da : 0.0;    // (D may be inf: no bound)
@@ -125,6 +115,48 @@ inline double step(const Params &p, State &s, double dsig3, double porosity, dou
   if (!s.capped) s.air_bound = 0;    // the criterion set nothing this step
   s.stored = (request - applied) * std::exp(-da / p.decay_strain);
   return applied;
+}
+
+/* One time step of cyclic loading, where the pore pressure rises and no per-step cap is
+   made for it (docs/physics.md, "Cyclic undrained loading").  The volume the pore fluid
+   asks for accumulates, step by step by Eq. 6 at the current K_f, in s.stored as the
+   residual r between it and the volume change applied; each step applies
+       x = gain * r / (1 + ctf n skeleton / K_f),
+   skeleton being the skeleton's affine d sigma'_3/d eps_v (an upper bound of its
+   response), because a volume change x answers with du = -skeleton x and so asks back
+   ctf n skeleton x / K_f.  Applied at once (gain 1, no denominator), a pore fluid far softer
+   than the skeleton (air at P_a ~ P_atm: ctf n skeleton / K_f ~ 10^3) makes each step
+   overshoot the last, growing; the denominator makes the loop's gain below 1 for any
+   response up to the affine one, and the gain (< 1, the servo's) leaves room for the
+   viscous part of a step's response.  The residual decays to zero: at equilibrium the
+   applied volume is the one Eq. 6 asks for.  With the air criterion (p.air >= 0)
+   |eps_v| never passes the air volume (the air compressed to nothing, or expanded by as
+   much): what would pass it is dropped, not stored.  Returns x; s.capped is 1 where the
+   air bound acted, s.bound the air left on the side of the step. */
+inline double cyclic_step(const Params &p, State &s, double dsig3, double porosity,
+                          double eps_v, double skeleton, double gain)
+{
+  const double du = -dsig3;
+  s.u += du;
+  s.p_abs = fluid_pressure(p, s.u);
+  s.kf = fluid_bulk_modulus(s.p_abs, p.sr, p.kw);
+  s.stored += fluid_strain(p.ctf, du, s.kf, porosity);
+  double x = gain * s.stored / (1.0 + p.ctf * porosity * skeleton / s.kf);
+  s.capped = 0;
+  s.air_bound = 0;
+  s.bound = NAN;
+  if (p.air >= 0.0) {
+    const double room = (x >= 0.0) ? p.air - eps_v : p.air + eps_v;    // on the step's side
+    s.bound = room > 0.0 ? room : 0.0;
+    if (fabs(x) > s.bound) {
+      x = (x >= 0.0) ? s.bound : -s.bound;
+      s.stored = x;    // the excess is dropped: the air is all used on that side
+      s.capped = 1;
+      s.air_bound = 1;
+    }
+  }
+  s.stored -= x;
+  return x;
 }
 
 }    // namespace TriaxBM

@@ -764,12 +764,16 @@ void FixTriax::strain_increments(double *de)
       if (path == BM) {
         const double sig3 = 0.5 * (sx + sy);
         const double vs = solid_volume();
-        // cyclic: Eq. 6 solved with the skeleton's affine d sigma'_3/d eps_v (a volume
-        // change goes through the lateral sides, half on each: bm_law.h fluid_strain)
-        const double skeleton =
-            (q_cyc > 0.0) ? 0.25 * (k[0][0] + k[0][1] + k[1][0] + k[1][1]) : 0.0;
-        dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol, de[2], axial_strain(),
-                            vol_strain(), skeleton);
+        if (q_cyc > 0.0) {
+          // cyclic (bm_law.h cyclic_step): the skeleton's affine d sigma'_3/d eps_v (a
+          // volume change goes through the lateral sides, half on each) and the servo gain
+          const double skeleton = 0.25 * (k[0][0] + k[0][1] + k[1][0] + k[1][1]);
+          dev = TriaxBM::cyclic_step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol, vol_strain(),
+                                     skeleton, alpha);
+        } else {
+          dev = TriaxBM::step(bm, bms, sig3 - sig3_prev, (vol - vs) / vol, de[2],
+                              axial_strain(), vol_strain());
+        }
         sig3_prev = sig3;
         bm_steps++;
         bm_capped_steps += bms.capped;

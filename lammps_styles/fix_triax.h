@@ -63,10 +63,11 @@
                    (air on) bounds the volume change itself, |eps_v| <= (1 - S_r) n_0 (the air
                    can be compressed to nothing, no further), and dilatancy D bounds it per
                    unit axial strain travelled (inf: no such bound); final is not used.
-                   Eq. 6 is solved there with the skeleton's affine response to the volume
-                   change (bm_law.h fluid_strain): explicit, a pore fluid much softer than
-                   the skeleton makes it oscillate and grow, which the per-step cap of
-                   monotonic runs hides.
+                   The volume Eq. 6 asks for is applied there as a servo on the residual,
+                   with the skeleton's affine response and the gain alpha (bm_law.h
+                   cyclic_step): applied at once, a pore fluid far softer than the skeleton
+                   makes each step overshoot the last, which the per-step cap of monotonic
+                   runs hides; output 24 is then the residual not yet applied.
 
    Stresses are computed from contact forces (the virial part of the pressure
    tensor, Love-Weber), compression positive.  Strains are logarithmic,

@@ -1,4 +1,6 @@
 """The BM update rule as plain functions (the C++ of bm_law.h, called through ctypes)."""
+import math
+
 import numpy as np
 import pytest
 
@@ -178,17 +180,45 @@ def test_the_measures_of_a_bm_run_against_its_air():
     assert np.isnan(cv["bm_beyond_air"]) and np.isnan(cv["bm_air_fraction"])
 
 
-def test_fluid_strain_explicit_and_solved_with_the_skeleton():
-    """Eq. 6 as a strain, ctf (du/K_f) n; with the skeleton's stiffness S the consistent
-    x = ctf n du/K_f / (1 + ctf n S/K_f), which after the skeleton's answer, du - S x, still
-    satisfies Eq. 6: x = ctf n (du - S x)/K_f."""
-    ctf, du, kf, n, s = 0.5, 1.0e3, 2.0e6, 0.36, 2.0e8
-    explicit = bm.fluid_strain(ctf, du, kf, n)
-    assert explicit == pytest.approx(ctf * du / kf * n, rel=1e-15)
-    x = bm.fluid_strain(ctf, du, kf, n, skeleton=s)
-    assert x == pytest.approx(ctf * n * (du - s * x) / kf, rel=1e-12)
-    assert 0 < x < explicit / 10        # loop gain ctf n S/K_f = 18 here
-    # with a stiff fluid (water) the two agree to the loop gain
-    kw = 2.2e9
-    assert bm.fluid_strain(ctf, du, kw, n, s) == pytest.approx(
-        bm.fluid_strain(ctf, du, kw, n) / (1 + ctf * n * s / kw), rel=1e-15)
+def _linear_skeleton(skeleton_true, skeleton_est, gain, load=-1.0e4, ramp=200, steps=3000,
+                     kw=1.0e7, porosity=0.4):
+    """The cyclic rule (bm_law.h cyclic_step) on a linear skeleton: sigma'_3 = sigma'_3,0 +
+    L(t) + S_true eps_v, L ramped to `load` over `ramp` steps, then held.  S_r = 1 with a soft
+    water K_w, so K_f is constant and c = ctf n / K_f: the equilibrium is
+    u = -L / (1 + c S_true)."""
+    prm = bm.Params(kw=kw, sr=1.0, patm=1e5, pmin_factor=0.25, p_max=1e12, dilatancy=math.inf,
+                    decay_strain=1.0, ctf=0.5, air=-1.0, final_strain=-1.0)
+    st = bm.initial_state(prm)
+    eps, prev = 0.0, 1.5e5
+    us, epss = [], []
+    for k in range(steps):
+        sig3 = 1.5e5 + load * min(1.0, (k + 1) / ramp) + skeleton_true * eps
+        eps += bm.cyclic_step(prm, st, sig3 - prev, porosity, eps, skeleton_est, gain)
+        prev = sig3
+        us.append(st[0])
+        epss.append(eps)
+        if not math.isfinite(eps) or abs(eps) > 1.0:
+            break
+    return np.array(us), np.array(epss), st, 0.5 * porosity / kw
+
+
+@pytest.mark.parametrize("ratio", [0.1, 1.0, 2.0])
+def test_cyclic_rule_reaches_the_partly_drained_equilibrium(ratio):
+    """With the skeleton's affine stiffness S in the rule and the true response S_true up to
+    2 S (its viscous part), the volume converges without overshoot growing, the residual
+    vanishes and u is the partly drained equilibrium -L / (1 + c S_true)."""
+    s_est = 1.0e8
+    u, eps, st, c = _linear_skeleton(ratio * s_est, s_est, gain=0.2)
+    assert len(u) == 3000
+    assert u[-1] == pytest.approx(1.0e4 / (1 + c * ratio * s_est), rel=1e-6)
+    assert eps[-1] == pytest.approx(c * u[-1], rel=1e-6)
+    assert abs(st[3]) < 1e-9 * abs(eps[-1])               # the residual is spent
+    assert np.max(np.abs(u)) < 1.0e4 * (1 + 1e-9)          # never beyond the undrained u
+
+
+def test_the_explicit_rule_diverges_where_the_fluid_is_softer_than_the_skeleton():
+    """Applied at once, without the skeleton's response (gain 1, S = 0), each step reverses
+    and outgrows the last once c S_true > 1 (here 2): why cyclic runs use the rule above."""
+    u, eps, _, c = _linear_skeleton(1.0e8, 0.0, gain=1.0, steps=400)
+    assert c * 1.0e8 == pytest.approx(2.0)
+    assert not (len(eps) == 400 and np.all(np.isfinite(eps)) and np.max(np.abs(eps)) < 1.0)

@@ -39,7 +39,9 @@ def _lib(plugin=None):
     lib.triax_bm_air_volume.restype = ctypes.c_double
     lib.triax_bm_air_volume.argtypes = [ctypes.c_double] * 2
     lib.triax_bm_fluid_strain.restype = ctypes.c_double
-    lib.triax_bm_fluid_strain.argtypes = [ctypes.c_double] * 5
+    lib.triax_bm_fluid_strain.argtypes = [ctypes.c_double] * 4
+    lib.triax_bm_cyclic_step.restype = ctypes.c_double
+    lib.triax_bm_cyclic_step.argtypes = [_D, _D] + [ctypes.c_double] * 5
     lib.triax_bm_steps.restype = None
     lib.triax_bm_steps.argtypes = [_D, _D, ctypes.c_int, _D, _D, _D, _D, _D]
     return lib
@@ -54,13 +56,25 @@ def fluid_bulk_modulus(p_abs, s_r, k_w, plugin=None):
     return float(out) if out.ndim == 0 else out
 
 
-def fluid_strain(ctf: float, du: float, kf: float, porosity: float, skeleton: float = 0.0,
-                 plugin=None) -> float:
-    """The compressive volumetric strain of Eq. 6 for one step's du [Pa]: ctf (du/K_f) n, or
-    with the skeleton's d sigma'_3/d eps_v [Pa] > 0 the implicit form that cyclic runs use,
-    that divided by 1 + ctf n skeleton/K_f (bm_law.h)."""
-    return _lib(plugin).triax_bm_fluid_strain(float(ctf), float(du), float(kf), float(porosity),
-                                              float(skeleton))
+def fluid_strain(ctf: float, du: float, kf: float, porosity: float, plugin=None) -> float:
+    """The compressive volumetric strain of Eq. 6 for one step's du [Pa]: ctf (du/K_f) n."""
+    return _lib(plugin).triax_bm_fluid_strain(float(ctf), float(du), float(kf), float(porosity))
+
+
+def cyclic_step(params: Params, state: np.ndarray, dsig3: float, porosity: float, eps_v: float,
+                skeleton: float, gain: float) -> float:
+    """One step of the cyclic rule (bm_law.h cyclic_step): the volumetric strain applied;
+    `state` (7 values of STATE_FIELDS, `stored` the residual) is updated in place."""
+    prm = params.array()
+    return _lib().triax_bm_cyclic_step(prm.ctypes.data_as(_D), state.ctypes.data_as(_D),
+                                       float(dsig3), float(porosity), float(eps_v),
+                                       float(skeleton), float(gain))
+
+
+def initial_state(params: Params) -> np.ndarray:
+    """The state of the rule at the start of shearing (u = 0, P_a = P_atm)."""
+    return np.array([0.0, params.patm, fluid_bulk_modulus(params.patm, params.sr, params.kw),
+                     0.0, 0.0, 0.0, params.dilatancy], dtype=float)
 
 
 def air_volume(s_r: float, porosity: float) -> float:
