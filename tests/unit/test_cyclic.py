@@ -101,8 +101,10 @@ def test_crr_interpolates_in_log_n_between_the_bracketing_csrs():
     value, status = cyclic.crr([0.1, 0.2], [math.nan, 10.0], [20.0, 11.0])
     assert status == "lower bound"
     assert value == pytest.approx(0.1 + 0.1 * math.log(20 / 15) / math.log(20 / 10), rel=1e-12)
-    # not bracketed: all within 15, or none reaching 15
-    assert cyclic.crr([0.1, 0.2], [5.0, 2.0], [6, 3])[1] == "not bracketed"
+    # every run liquefied within 15 cycles: below the smallest CSR; none in 30: above the largest
+    assert cyclic.crr([0.1, 0.2], [5.0, 2.0], [6, 3]) == (0.1, "below")
+    assert cyclic.crr([0.1, 0.2], [math.nan, 40.0], [30.0, 41.0]) == (0.2, "above")
+    # a run that stopped before 15 cycles without liquefying (n_max 10) says nothing
     assert math.isnan(cyclic.crr([0.1, 0.2], [math.nan, math.nan], [10.0, 10.0])[0])
 
 

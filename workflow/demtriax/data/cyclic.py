@@ -223,7 +223,10 @@ def crr(csr, n_l, n_end, target: float = CRR_CYCLES) -> tuple[float, str]:
     `n_l` is NaN where a run did not liquefy; it then counts as N_L > its n_end (its cycles
     at the end).  Status: "ok"; "lower bound" where the lower CSR of the bracket did not
     liquefy (its N_L is only known to exceed n_end, so the CRR is at least the value);
-    "not bracketed" (NaN) where every run liquefied within the target or none reached it.
+    "above": no run liquefied within `target` cycles (each ran at least that long), so the
+    CRR exceeds the largest CSR (returned as the value, a bound); "below": every run
+    liquefied within it, the CRR is below the smallest CSR (returned); "not bracketed"
+    (NaN) otherwise (a run that ended before `target` cycles without liquefying).
     """
     csr = np.asarray(csr, dtype=float)
     n_l = np.asarray(n_l, dtype=float)
@@ -245,6 +248,10 @@ def crr(csr, n_l, n_end, target: float = CRR_CYCLES) -> tuple[float, str]:
             else:
                 value = float(csr[lo] + (csr[hi] - csr[lo]) * (a - math.log(target)) / (a - b))
             return value, "lower bound" if censored[lo] else "ok"
+    if np.all(known > target) and np.all(np.where(censored, n_end >= target, True)):
+        return float(csr[-1]), "above"
+    if np.all(~censored & (known <= target)):
+        return float(csr[0]), "below"
     return math.nan, "not bracketed"
 
 

@@ -191,6 +191,12 @@ def _ci_text(mean, lo, hi):
     return f"{_fmt(mean)} [{_fmt(lo)}, {_fmt(hi)}]"
 
 
+def _crr_text(value, status) -> str:
+    if not math.isfinite(value):
+        return "n/a"
+    return {"lower bound": "≥ ", "above": "> ", "below": "< "}.get(status, "") + _fmt(value)
+
+
 def cyclic_table(ds):
     """A row per cyclic run: N_L of each criterion (mean and 95 % interval over the
     replicates that liquefied, with how many did), Z_m at the start and at liquefaction."""
@@ -245,14 +251,17 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
         for row in cyc.crr_table(ds, confidence):
             kind = (row["stress_path"], row["contact"], row["shear_modulus"], row["saturation"],
                     row["friction_prep"])
-            per = ", ".join(_fmt(v) + ("≥" if s == "lower bound" else "")
-                            if math.isfinite(v) else "n/a" for v, s in zip(row["crr"],
-                                                                          row["status"]))
+            per = ", ".join(_crr_text(v, s) for v, s in zip(row["crr"], row["status"]))
+            bounds = [s for s in row["status"] if s in ("above", "below")]
             rows.append([kind_label(kind, groups), cyc.CRITERIA[row["criterion"]][1],
                          ", ".join(f"{c:g}" for c in row["csr"]), per,
-                         _ci_text(row["mean"], row["ci_low"], row["ci_high"])
-                         + ("" if row["n"] == len(row["crr"]) else
-                            f" ({row['n']} of {len(row['crr'])} replicates)")])
+                         (f"{'>' if bounds[0] == 'above' else '<'} {_fmt(row['mean'])} "
+                          "(every replicate)" if len(bounds) == len(row["crr"])
+                          and len(set(bounds)) == 1 else
+                          _ci_text(row["mean"], row["ci_low"], row["ci_high"])
+                          + ("" if row["n"] == len(row["crr"]) else
+                             f" ({row['n']} of {len(row['crr'])} replicates)")
+                          + (f"; bounds in {len(bounds)}" if bounds else ""))])
             records.append({**{k: v for k, v in row.items() if k not in ("crr", "status", "csr")},
                             "kind": kind_label(kind, groups),
                             "crr_replicates": ";".join(_fmt(v) for v in row["crr"]),
@@ -260,6 +269,8 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
     notes = [f"CRR: the CSR at N_L = {cyc.CRR_CYCLES:g}, per replicate by linear interpolation "
              "in log N_L between the two CSRs that bracket it (≥: the lower CSR of the bracket "
              "had not liquefied by its end, so its N_L is only a lower bound and the CRR at "
-             "least the value); n/a where the CSRs do not bracket 15 cycles."]
+             "least the value); > the largest CSR where none liquefied within 15 cycles, < the "
+             "smallest where all did; n/a where a run ended before 15 cycles unliquefied. A mean "
+             "with a bound among its replicates is the mean of the values and bounds."]
     return Table("crr", f"Cyclic resistance ratio at N_L = {cyc.CRR_CYCLES:g}", header, rows,
                  pd.DataFrame.from_records(records), notes)
