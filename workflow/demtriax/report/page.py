@@ -360,6 +360,9 @@ def make_report(study_nc, out_dir, reference=None, svg: bool = True,
     summary = [
         ("study", study),
         ("runs", f"{ds.sizes['run']}: " + (", ".join(labels) if labels else "none")),
+        *([("cyclic runs", f"{ds.sizes['cyclic_run']}: "
+            + ", ".join(str(r) for r in ds["cyclic_run"].values))]
+          if ds.sizes.get("cyclic_run", 0) else []),
         ("missing runs", attrs.get("missing_runs") or "none"),
         ("critical-state line",
          f"M = {tabs.fmt(g('csl_M'))} ({g('csl_confidence'):.0%} interval "
