@@ -1,6 +1,28 @@
 /* C entry points of the BM law (bm_law.h), for tests and figures (ctypes). */
 #include "bm_law.h"
 
+// the rule's constants and state as the C entry points pass them (10 and 7 values)
+static TriaxBM::Params params_of(const double *v)
+{
+  return TriaxBM::Params{v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9]};
+}
+
+static TriaxBM::State state_of(const double *v)
+{
+  return TriaxBM::State{v[0], v[1], v[2], v[3], (int) v[4], (int) v[5], v[6]};
+}
+
+static void put_state(const TriaxBM::State &s, double *o)
+{
+  o[0] = s.u;
+  o[1] = s.p_abs;
+  o[2] = s.kf;
+  o[3] = s.stored;
+  o[4] = s.capped;
+  o[5] = s.air_bound;
+  o[6] = s.bound;
+}
+
 extern "C" {
 
 double triax_bm_fluid_bulk_modulus(double p_abs, double sr, double kw)
@@ -23,18 +45,10 @@ double triax_bm_fluid_strain(double ctf, double du, double kf, double porosity)
 double triax_bm_cyclic_step(const double *params, double *state, double dsig3,
                             double porosity, double eps_v, double skeleton, double gain)
 {
-  TriaxBM::Params p{params[0], params[1], params[2], params[3], params[4],
-                    params[5], params[6], params[7], params[8], params[9]};
-  TriaxBM::State s{state[0], state[1], state[2], state[3], (int) state[4], (int) state[5],
-                   state[6]};
-  const double x = TriaxBM::cyclic_step(p, s, dsig3, porosity, eps_v, skeleton, gain);
-  state[0] = s.u;
-  state[1] = s.p_abs;
-  state[2] = s.kf;
-  state[3] = s.stored;
-  state[4] = s.capped;
-  state[5] = s.air_bound;
-  state[6] = s.bound;
+  TriaxBM::State s = state_of(state);
+  const double x = TriaxBM::cyclic_step(params_of(params), s, dsig3, porosity, eps_v, skeleton,
+                                        gain);
+  put_state(s, state);
   return x;
 }
 
@@ -48,32 +62,15 @@ void triax_bm_steps(const double *params, double *state, int n, const double *ds
                     const double *porosity, const double *d_eps_a, double *out_strain,
                     double *out_state)
 {
-  TriaxBM::Params p{params[0], params[1], params[2], params[3], params[4],
-                    params[5], params[6], params[7], params[8], params[9]};
-  TriaxBM::State s{state[0], state[1], state[2], state[3], (int) state[4], (int) state[5],
-                   state[6]};
+  const TriaxBM::Params p = params_of(params);
+  TriaxBM::State s = state_of(state);
   double eps_a = 0.0, eps_v = 0.0;
   for (int k = 0; k < n; k++) {
     out_strain[k] = TriaxBM::step(p, s, dsig3[k], porosity[k], d_eps_a[k], eps_a, eps_v);
     eps_a += d_eps_a[k];
     eps_v += out_strain[k];
-    if (out_state) {
-      double *o = out_state + 7 * k;
-      o[0] = s.u;
-      o[1] = s.p_abs;
-      o[2] = s.kf;
-      o[3] = s.stored;
-      o[4] = s.capped;
-      o[5] = s.air_bound;
-      o[6] = s.bound;
-    }
+    if (out_state) put_state(s, out_state + 7 * k);
   }
-  state[0] = s.u;
-  state[1] = s.p_abs;
-  state[2] = s.kf;
-  state[3] = s.stored;
-  state[4] = s.capped;
-  state[5] = s.air_bound;
-  state[6] = s.bound;
+  put_state(s, state);
 }
 }

@@ -92,6 +92,20 @@ def kill_and_resume(work, target, run, prep_json):
     return killed_at
 
 
+def unbroken_and_killed(tmp_path, config, target, run, prep_json) -> dict:
+    """The run once unbroken and once killed after a checkpoint and resumed: their
+    study folders, by name."""
+    runs = {}
+    for name in ("unbroken", "killed"):
+        work = tiny.study_dir(tmp_path / name, config)
+        if name == "unbroken":
+            snakemake(work, target)
+        else:
+            kill_and_resume(work, target, run, prep_json)
+        runs[name] = work
+    return runs
+
+
 def assert_same_run(res, ref):
     assert res.attrs["resumed"] == 1 and ref.attrs["resumed"] == 0
     assert res.sizes == ref.sizes
@@ -121,15 +135,8 @@ def test_a_rolling_run_consolidates_without_it_and_resumes_bit_for_bit(tmp_path)
     consolidated to its own stress without rolling, sheared with it (the pair style's
     words in its log and record), killed after a checkpoint and resumed: the same series
     as the unbroken run, bit for bit (the rolling springs go through the checkpoint)."""
-    runs = {}
-    for name in ("unbroken", "killed"):
-        work = tiny.study_dir(tmp_path / name, ROLL_CONFIG)
-        if name == "unbroken":
-            snakemake(work, ROLL_TARGET)
-        else:
-            kill_and_resume(work, ROLL_TARGET, ROLL_RUN,
-                            "results/resume-rolling/samples/r0/smooth-G1e8.json")
-        runs[name] = work
+    runs = unbroken_and_killed(tmp_path, ROLL_CONFIG, ROLL_TARGET, ROLL_RUN,
+                               "results/resume-rolling/samples/r0/smooth-G1e8.json")
     log = (runs["unbroken"] / "results" / "resume-rolling" / "logs" / "r0"
            / f"{ROLL_RUN}.log").read_text()
     assert "rolling_stiffness kt rolling 1.0 0.0 0.2" in log and "rolling off" in log
@@ -153,15 +160,8 @@ def test_a_cyclic_run_records_n_l_and_resumes_bit_for_bit(tmp_path):
     reverses at +-q_cyc, the double-amplitude threshold's N_L is recorded where the series
     first reaches it and r_u's is not (NaN: not reached); killed after a checkpoint and
     resumed, it writes the same series as the unbroken run, bit for bit."""
-    runs = {}
-    for name in ("unbroken", "killed"):
-        work = tiny.study_dir(tmp_path / name, CYC_CONFIG)
-        if name == "unbroken":
-            snakemake(work, CYC_TARGET)
-        else:
-            kill_and_resume(work, CYC_TARGET, CYC_RUN,
-                            "results/resume-cyclic/samples/r0/smooth-G1e8.json")
-        runs[name] = work
+    runs = unbroken_and_killed(tmp_path, CYC_CONFIG, CYC_TARGET, CYC_RUN,
+                               "results/resume-cyclic/samples/r0/smooth-G1e8.json")
     with (xr.open_dataset(runs["killed"] / CYC_TARGET) as res,
           xr.open_dataset(runs["unbroken"] / CYC_TARGET) as ref):
         assert res.attrs["resumed"] == 1 and ref.attrs["resumed"] == 0

@@ -23,10 +23,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from demtriax.core.files import atomic_output
 from demtriax.core.version import __version__
-from demtriax.data import series
-from demtriax.data.runfile import attr_value, now, read_metadata
+from demtriax.data import runfile, series
+from demtriax.data.runfile import now, read_metadata
 from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
 from demtriax.physics.timestep import inertial_number
 
@@ -125,14 +124,9 @@ def write_run(series_path, meta_path, out_path) -> dict:
     ds = xr.Dataset(data_vars, coords={"step": cols["step"]})
     for name in ds.variables:
         ds[name].attrs.update(units=series.units(name), long_name=series.long_name(name))
-    attrs = {"title": f"DEM cyclic undrained run {meta['run_id']}",
-             "created_by": f"demtriax.data.cyclic.write_run {__version__}",
-             "creation_time": now(), "cyclic": 1}
-    for key, value in {**meta, **measures}.items():
-        attrs[key] = attr_value(value)
-    ds.attrs = attrs
-    with atomic_output(out_path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+    runfile.save(ds, {"title": f"DEM cyclic undrained run {meta['run_id']}",
+                      "created_by": f"demtriax.data.cyclic.write_run {__version__}",
+                      "creation_time": now(), "cyclic": 1}, meta, measures, out_path=out_path)
     return measures
 
 

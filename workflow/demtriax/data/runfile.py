@@ -229,18 +229,20 @@ def write_run(series_path, meta_path, out_path, window: float, rate_tol: float, 
         else:
             units, long = series.units(name), series.long_name(name)
         ds[name].attrs.update(units=units, long_name=long)
-    attrs = {"title": f"DEM triaxial run {meta['run_id']}",
-             "created_by": f"demtriax.data.runfile.write_run {__version__}", "creation_time": now(),
-             "cs_window": float(window), "cs_rate_tol": float(rate_tol),
-             "cs_e_tol": float(e_tol)}
-    for key, value in meta.items():
-        attrs[key] = attr_value(value)
-    for key, value in {**measures, **crush_measures}.items():
-        attrs[key] = attr_value(value)
-    ds.attrs = attrs
+    save(ds, {"title": f"DEM triaxial run {meta['run_id']}",
+              "created_by": f"demtriax.data.runfile.write_run {__version__}",
+              "creation_time": now(), "cs_window": float(window),
+              "cs_rate_tol": float(rate_tol), "cs_e_tol": float(e_tol)},
+         meta, {**measures, **crush_measures}, out_path=out_path)
+    return measures
+
+
+def save(ds: xr.Dataset, head: dict, *records: dict, out_path) -> None:
+    """Write a run file atomically: `head` and every record's values (as attr_value makes
+    them) as its global attributes."""
+    ds.attrs = {**head, **{k: attr_value(v) for rec in records for k, v in rec.items()}}
     with atomic_output(out_path) as tmp:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
-    return measures
 
 
 def load_run(path) -> xr.Dataset:

@@ -154,14 +154,19 @@ def shear_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: fl
     mid = 0.5 * (eps[1:] + eps[:-1])
     p = expected_p(run, mid)
     rate = shear_rate(sh, density, d50, p)
-    if sh["timestep"] == "stiffness":
-        dt = np.minimum(sh["timestep_max_fraction"] * dt_rayleigh,
-                        sh["timestep_safety"] * PARTICLE_STEP_FACTOR * dt_rayleigh
-                        * (p / shear_modulus) ** (-1.0 / 6.0))
-    else:
-        dt = np.full_like(mid, sh["timestep_fraction"] * dt_rayleigh)
+    dt = _timestep(sh, dt_rayleigh, p, shear_modulus)
     steps = int(math.ceil(float(np.sum(np.diff(eps) / (rate * dt)))))
     return steps, rate, dt
+
+
+def _timestep(sh: dict, dt_rayleigh: float, p: np.ndarray, shear_modulus: float) -> np.ndarray:
+    """The time step [s] the model expects at mean stresses p: the stiffness step
+    PARTICLE_STEP_FACTOR dt_R (p'/G)^(-1/6) capped at timestep_max_fraction dt_R, or f dt_R."""
+    if sh["timestep"] == "stiffness":
+        return np.minimum(sh["timestep_max_fraction"] * dt_rayleigh,
+                          sh["timestep_safety"] * PARTICLE_STEP_FACTOR * dt_rayleigh
+                          * (p / shear_modulus) ** (-1.0 / 6.0))
+    return np.full_like(p, sh["timestep_fraction"] * dt_rayleigh)
 
 
 def cyclic_strain_path(run: dict, poisson_ratio: float) -> float:
@@ -179,12 +184,7 @@ def cyclic_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: f
     (`cyclic_strain_path`) at the rate and time step of the mean stress it expects."""
     p = np.array([CYCLIC_P_FRACTION * float(run["confining_stress"])])
     rate = shear_rate(sh, density, d50, p)
-    if sh["timestep"] == "stiffness":
-        dt = np.minimum(sh["timestep_max_fraction"] * dt_rayleigh,
-                        sh["timestep_safety"] * PARTICLE_STEP_FACTOR * dt_rayleigh
-                        * (p / shear_modulus) ** (-1.0 / 6.0))
-    else:
-        dt = np.full_like(p, sh["timestep_fraction"] * dt_rayleigh)
+    dt = _timestep(sh, dt_rayleigh, p, shear_modulus)
     path = cyclic_strain_path(run, poisson_ratio)
     return int(math.ceil(float(path / (rate[0] * dt[0])))), rate, dt
 
