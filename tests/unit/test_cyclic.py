@@ -84,10 +84,15 @@ def test_cost_model_predicts_cyclic_runs():
     more = study.load_config(cfg_with(n_max=20))
     run10 = runs["cyc-cv-smooth-G1e8-csr0.1"]
     run20 = study.run_table(more)["cyc-cv-smooth-G1e8-csr0.1"]
-    # the strain path: n_max cycles of 4 q_cyc / E_s, plus twice the double-amplitude threshold
+    # the cycles' strain path: n_max cycles of 4 q_cyc / E_s
     p10, p20 = (cost.cyclic_strain_path(r, 0.2) for r in (run10, run20))
-    assert p20 - p10 == pytest.approx(p10 - 2 * 0.05, rel=1e-12)
-    assert cost.predict_run(more, run20)["steps"] > lo["steps"]
+    assert p20 == pytest.approx(2 * p10, rel=1e-12)
+    # and the run to the threshold after liquefaction, whatever n_max
+    s10, s20 = lo["steps"], cost.predict_run(more, run20)["steps"]
+    sh = cfg["shear"]
+    dt_r = study.run_timestep(cfg, study.sample_psd(cfg).d_min, 1.0e8, fraction=1.0)
+    runaway = 2 * 0.05 / (sh["strain_rate"] * sh["timestep_max_fraction"] * dt_r)
+    assert 2 * s10 - s20 == pytest.approx(runaway, abs=2)     # (each rounded up to a step)
     text = cost.table(cfg, runs)
     assert "cyc-bm-smooth-G1e8-sr0.95-csr0.2" in text and "runs.cyclic.n_max" in text
 

@@ -260,7 +260,8 @@ def kind_of(ds: xr.Dataset, run: str) -> tuple:
 
 def crr_table(ds: xr.Dataset, confidence: float = DEFAULT_CONFIDENCE) -> list[dict]:
     """Per kind of cyclic run and criterion: the CRR of each replicate and their mean with
-    its interval (a row each)."""
+    its interval (a row each), and its difference from the CV runs' CRR of the same law, G
+    and preparation, paired by replicate (minus_cv_*; NaN without CV runs)."""
     runs = [str(r) for r in ds["cyclic_run"].values]
     kinds: dict[tuple, list[str]] = {}
     for r in runs:
@@ -281,6 +282,15 @@ def crr_table(ds: xr.Dataset, confidence: float = DEFAULT_CONFIDENCE) -> list[di
                          "saturation": kind[3], "friction_prep": kind[4], "criterion": crit,
                          "csr": sorted(float(c) for c in csr), "crr": values, "status": states,
                          **{k: st[k] for k in ("n", "mean", "se", "ci_low", "ci_high")}})
+    # paired with the CV runs of the same law, G and preparation: the replicates share samples
+    for row in rows:
+        cv = next((r for r in rows if r["stress_path"] == "CV" and r["criterion"] ==
+                   row["criterion"] and all(r[k] == row[k] for k in
+                                            ("contact", "shear_modulus", "friction_prep"))), None)
+        diff = (np.array(row["crr"]) - np.array(cv["crr"])) if cv is not None else np.array([])
+        st = mean_ci(diff, confidence) if diff.size else None
+        row.update({f"minus_cv_{k}": (st[k] if st else math.nan)
+                    for k in ("n", "mean", "ci_low", "ci_high")})
     return rows
 
 

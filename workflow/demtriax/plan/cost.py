@@ -84,9 +84,11 @@ PARTICLE_STEP_FACTOR = 0.095
 # a cyclic run (runs.cyclic): the axial strain it travels per cycle, 4 q_cyc / E_s, with the
 # sample's secant Young's modulus E_s = CYCLIC_MODULUS_FACTOR (G/(1-nu))^(2/3) p'^(1/3) (the
 # Hertz scaling of a packing's stiffness) at the mean effective stress CYCLIC_P_FRACTION
-# sigma'_0, for n_max cycles (an upper bound: a run ends at liquefaction), plus the run to
-# the double-amplitude threshold at its end (docs/performance.md "Cost model")
-CYCLIC_MODULUS_FACTOR = 1.0
+# sigma'_0, for n_max cycles (an upper bound: a run ends at liquefaction); plus, at its end,
+# the liquefied sample's run to the double-amplitude threshold, twice over, at the rate
+# floor (shear.strain_rate: p' ~ 0) and the largest time step (docs/performance.md "Cost
+# model": fitted to configs/cyclic.yaml's runs)
+CYCLIC_MODULUS_FACTOR = 4.0
 CYCLIC_P_FRACTION = 0.5
 STRAIN_POINTS = 400
 
@@ -170,23 +172,27 @@ def _timestep(sh: dict, dt_rayleigh: float, p: np.ndarray, shear_modulus: float)
 
 
 def cyclic_strain_path(run: dict, poisson_ratio: float) -> float:
-    """The axial strain [-] a cyclic run is expected to travel, at most (n_max cycles)."""
+    """The axial strain [-] a cyclic run is expected to travel in its n_max cycles, at most
+    (the run to the threshold after liquefaction not counted)."""
     cyc = run["cyclic"]
     p = CYCLIC_P_FRACTION * float(run["confining_stress"])
     e_s = (CYCLIC_MODULUS_FACTOR * (float(run["shear_modulus"]) / (1.0 - poisson_ratio))
            ** (2.0 / 3.0) * p ** (1.0 / 3.0))
-    return cyc["n_max"] * 4.0 * cyc["q_cyc"] / e_s + 2.0 * cyc["double_amplitude_strain"]
+    return cyc["n_max"] * 4.0 * cyc["q_cyc"] / e_s
 
 
 def cyclic_steps(sh: dict, density: float, run: dict, dt_rayleigh: float, d50: float,
                  shear_modulus: float, poisson_ratio: float) -> tuple[int, np.ndarray, np.ndarray]:
-    """(steps, rate [1/s], dt [s]) of a cyclic stage: its strain path
-    (`cyclic_strain_path`) at the rate and time step of the mean stress it expects."""
+    """(steps, rate [1/s], dt [s]) of a cyclic stage: its cycles' strain path
+    (`cyclic_strain_path`) at the rate and time step of the mean stress it expects, and the
+    run to the double-amplitude threshold, twice over, at the rate floor and largest step."""
     p = np.array([CYCLIC_P_FRACTION * float(run["confining_stress"])])
     rate = shear_rate(sh, density, d50, p)
     dt = _timestep(sh, dt_rayleigh, p, shear_modulus)
-    path = cyclic_strain_path(run, poisson_ratio)
-    return int(math.ceil(float(path / (rate[0] * dt[0])))), rate, dt
+    cycles = cyclic_strain_path(run, poisson_ratio) / (rate[0] * dt[0])
+    runaway = (2.0 * run["cyclic"]["double_amplitude_strain"]
+               / (sh["strain_rate"] * sh["timestep_max_fraction"] * dt_rayleigh))
+    return int(math.ceil(float(cycles + runaway))), rate, dt
 
 
 def stage_steps(cfg: dict, sh: dict, run: dict, dt_rayleigh: float, d50: float):

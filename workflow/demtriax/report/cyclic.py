@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from demtriax.data import cyclic as cyc
-from demtriax.data.stats import DEFAULT_CONFIDENCE
+from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
 from demtriax.report import figures as figs
 
 # the isostatic Z_m of frictional spheres (physics.md section 11)
@@ -63,12 +63,6 @@ def _csr_colours(ds):
     return [shade[c] for c in csr]
 
 
-def _mean_over_replicates(v):
-    """The mean over the replicates where every replicate has a value (else NaN)."""
-    full = np.isfinite(v).all(axis=0)
-    return np.where(full, v.mean(axis=0), np.nan)
-
-
 def fig_cyclic_response(ctx):
     """Rows: eps_a, r_u and Z_m against N; a column per kind; a line per CSR."""
     ds = _study(ctx)
@@ -85,10 +79,11 @@ def fig_cyclic_response(ctx):
         for r, (name, scale, ylabel) in enumerate(rows):
             ax = axes[r][c]
             for i in idx:
-                y = _mean_over_replicates(ds[name].values[i].astype(float)) * scale
-                line, = ax.plot(n, y, color=colours[i], linewidth=1.0,
-                                label=f"CSR = {float(ds['cyclic_csr'].values[i]):g}")
-                line.set_gid(figs.DATA_GID)
+                for j in range(ds.sizes["replicate"]):     # each replicate: a mean would end
+                    y = ds[name].values[i, j].astype(float) * scale   # at the first to stop
+                    line, = ax.plot(n, y, color=colours[i], linewidth=0.8, alpha=0.8,
+                                    label=f"CSR = {float(ds['cyclic_csr'].values[i]):g}")
+                    line.set_gid(figs.DATA_GID)
             if name == "cyclic_mech_coordination":
                 ax.axhline(ISOSTATIC_ZM, **figs._PAPER, label=f"isostatic Z_m = {ISOSTATIC_ZM:g}")
             if r == 0:
@@ -104,8 +99,7 @@ def fig_cyclic_response(ctx):
         seen.update(zip(lab, h))
     fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center",
                ncol=min(len(seen), 5), frameon=False)
-    return fig, ["means over the replicates where every replicate has a value (a curve ends "
-                 "where the first replicate ended, at liquefaction or n_max)"]
+    return fig, ["one line per replicate (each ends at its own liquefaction or n_max)"]
 
 
 def fig_cyclic_paths(ctx):
@@ -148,10 +142,13 @@ def fig_csr_nl(ctx):
                         alpha=0.35, markersize=3.5, gid=figs.DATA_GID)
                 ax.plot(n_end[~done[:, j], j], csr[~done[:, j]], ">", color=colour,
                         alpha=0.35, markersize=4, markerfacecolor="none")
-            mean = ds[f"cyclic_{col}_mean"].values[idx].astype(float)
-            lo = ds[f"cyclic_{col}_ci_low"].values[idx].astype(float)
-            hi = ds[f"cyclic_{col}_ci_high"].values[idx].astype(float)
+            # N_L spans decades: the geometric mean and the t interval of log N_L
             all_done = done.all(axis=1)
+            stats = [mean_ci(np.log(nl[r]), DEFAULT_CONFIDENCE) if all_done[r] else None
+                     for r in range(len(idx))]
+            mean, lo, hi = (np.array([math.exp(st[key]) if st and math.isfinite(st[key])
+                                      else math.nan for st in stats])
+                            for key in ("mean", "ci_low", "ci_high"))
             xerr = np.vstack([mean - lo, hi - mean])
             xerr = np.where(np.isfinite(xerr), xerr, 0.0)
             if all_done.any():
@@ -173,9 +170,9 @@ def fig_csr_nl(ctx):
         seen.update(zip(lab, h))
     fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center",
                ncol=min(len(seen), 3), frameon=False)
-    return fig, ["small markers: each replicate; lines: the mean of the replicates with its "
-                 "95 % interval, where every replicate liquefied; open triangles: not liquefied "
-                 "by the run's end (its last cycle)"]
+    return fig, ["small markers: each replicate; lines: the geometric mean of the replicates "
+                 "with the 95 % interval of log N_L, where every replicate liquefied; open "
+                 "triangles: not liquefied by the run's end (its last cycle)"]
 
 
 # --------------------------------------------------------------------------- tables
@@ -244,7 +241,8 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
 
     from demtriax.report.tables import Table  # noqa: PLC0415
 
-    header = ["runs", "criterion", "CSRs", "CRR per replicate", "CRR (mean, 95 % interval)"]
+    header = ["runs", "criterion", "CSRs", "CRR per replicate", "CRR (mean, 95 % interval)",
+              "CRR − CV's, paired"]
     rows, records = [], []
     if ds.sizes.get("cyclic_run", 0):
         groups = kinds(ds)
@@ -261,7 +259,10 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
                           _ci_text(row["mean"], row["ci_low"], row["ci_high"])
                           + ("" if row["n"] == len(row["crr"]) else
                              f" ({row['n']} of {len(row['crr'])} replicates)")
-                          + (f"; bounds in {len(bounds)}" if bounds else ""))])
+                          + (f"; bounds in {len(bounds)}" if bounds else "")),
+                         "—" if row["stress_path"] == "CV" else
+                         _ci_text(row["minus_cv_mean"], row["minus_cv_ci_low"],
+                                  row["minus_cv_ci_high"])])
             records.append({**{k: v for k, v in row.items() if k not in ("crr", "status", "csr")},
                             "kind": kind_label(kind, groups),
                             "crr_replicates": ";".join(_fmt(v) for v in row["crr"]),
@@ -271,6 +272,8 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
              "had not liquefied by its end, so its N_L is only a lower bound and the CRR at "
              "least the value); > the largest CSR where none liquefied within 15 cycles, < the "
              "smallest where all did; n/a where a run ended before 15 cycles unliquefied. A mean "
-             "with a bound among its replicates is the mean of the values and bounds."]
+             "with a bound among its replicates is the mean of the values and bounds. The "
+             "difference from CV's is taken per replicate (the runs share its sample), its "
+             "interval over the replicates."]
     return Table("crr", f"Cyclic resistance ratio at N_L = {cyc.CRR_CYCLES:g}", header, rows,
                  pd.DataFrame.from_records(records), notes)

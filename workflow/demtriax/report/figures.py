@@ -958,8 +958,8 @@ FIGURES += [
     FigureSpec("figC3", "C3", "figC3_csr_nl", "Cyclic resistance: CSR against N_L",
                "The cyclic stress ratio against the cycles to liquefaction by (a) the "
                "double-amplitude axial strain and (b) the pore-pressure ratio, per kind of run: "
-               "every replicate, and the mean with its 95 % interval over the replicates; the "
-               "CRR is read at 15 cycles (not a figure of the paper).", "Cyclic loading",
+               "every replicate, and the geometric mean with the 95 % interval of log N_L over "
+               "the replicates; the CRR is read at 15 cycles (not a figure of the paper).", "Cyclic loading",
                _cyclic_figure("fig_csr_nl")),
 ]
 
