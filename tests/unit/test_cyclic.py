@@ -30,6 +30,14 @@ def test_run_table_spells_csr_and_saturation():
     assert run["preparation"] == "smooth-G1e8"
 
 
+def test_cyclic_runs_take_the_studys_rolling_resistance():
+    cfg = cfg_with(methods=["CV"], saturations=None)
+    cfg["material"]["rolling"] = {"friction": 0.1}
+    runs = study.run_table(study.load_config(cfg))
+    assert sorted(runs) == ["cyc-cv-smooth-G1e8-csr0.1-mr1e-1", "cyc-cv-smooth-G1e8-csr0.2-mr1e-1"]
+    assert all(r["rolling_friction"] == 0.1 for r in runs.values())
+
+
 def test_a_sets_own_preparation_friction_is_its_own_preparation():
     cfg = study.load_config(cfg_with(methods=["CV"], saturations=None, friction_prep=0.3))
     runs = study.run_table(cfg)

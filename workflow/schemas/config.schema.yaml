@@ -234,7 +234,8 @@ properties:
           volume (CV) or with the pore-fluid law (BM), one run per method x contact x G x CSR
           (x S_r for BM), until the liquefaction thresholds (stop_when), n_max cycles or
           max_strain; the shear section's rate (inertial number), time step and output
-          strain apply
+          strain apply, and material.rolling.friction; the shear section's dumps, contact
+          histograms and critical-state settings are for the monotonic runs alone
         properties:
           methods: {type: array, minItems: 1, uniqueItems: true, items: {enum: [CV, BM]}, description: "stress paths: CV (constant volume) and/or BM (air in the pore fluid, one run per saturation)"}
           contacts: {type: array, minItems: 1, uniqueItems: true, items: {enum: [smooth, rough]}, description: "contact laws: smooth and/or rough (section rough)"}

@@ -241,11 +241,13 @@ CYCLIC_SETTINGS = ("waveform", "period", "n_max", "double_amplitude_strain",
 
 def _cyclic_runs(cfg: dict, cyc: dict, add) -> None:
     """The runs of runs.cyclic: method x contact x G x CSR, and x S_r for BM (run ids
-    cyc-cv-smooth-G2.9e10-csr0.15, cyc-bm-smooth-G2.9e10-sr0.95-csr0.15, with -mp<mu> for
-    a set's own preparation friction)."""
+    cyc-cv-smooth-G2.9e10-csr0.15, cyc-bm-smooth-G2.9e10-sr0.95-csr0.15, with -mr<mu_roll>
+    for the study's rolling resistance, material.rolling.friction, and -mp<mu> for a set's
+    own preparation friction)."""
     sigma0 = cfg["preparation"]["confining_stress"]
     mp = cyc["friction_prep"]
-    tag = f"-mp{mp:g}" if mp is not None else ""
+    mr = cfg["material"]["rolling"]["friction"]      # the study's rolling resistance
+    tag = (f"-mr{fmt_value(mr)}" if mr > 0 else "") + (f"-mp{mp:g}" if mp is not None else "")
     for method in cyc["methods"]:
         sats = (cyc["saturations"] or [cfg["bm"]["S_r"]]) if method == "BM" else [None]
         for contact in cyc["contacts"]:
@@ -258,7 +260,7 @@ def _cyclic_runs(cfg: dict, cyc: dict, add) -> None:
                             f"{sr_tag}-csr{csr:g}{tag}", "cyclic", cyc,
                             method=method, contact=contact, shear_modulus=g,
                             confining_stress=sigma0, consolidation_stress=sigma0, target=None,
-                            rolling_friction=0.0,
+                            rolling_friction=mr,
                             cyclic={"csr": csr, "q_cyc": 2.0 * csr * sigma0, "saturation": sr,
                                     **settings},
                             **({"friction_prep": mp} if mp is not None else {}))
