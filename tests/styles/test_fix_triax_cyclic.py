@@ -154,22 +154,21 @@ def test_bm_full_saturation_is_near_cv(triax_plugin, dense):
 
 
 def test_bm_with_air_is_stable_and_nearer_drained_than_cv(triax_plugin, dense):
-    """S_r = 0.95 at P_atm: the pore fluid (K_f ~ 2 MPa) is far softer than the skeleton, so
-    the sample drains into its air. Eq. 6 solved with the skeleton's response: the volume
-    changes smoothly (no step reverses the last one's growth), and the excess pore pressure
-    (sigma'_3,0 - sigma'_3 for CV, u for BM) stays far below CV's."""
-    words = f"path bm erate {ERATE} cyclic {QCYC} {bm_cyclic_words(sr=0.95, dilatancy='inf', air='on')}"
+    """S_r = 0.5 at P_atm: the pore fluid (K_f ~ 0.2 MPa) is far softer than this scene's
+    skeleton (ctf n S / K_f of order 10^2), so the sample drains into its air.  The cyclic
+    rule (bm_law.h cyclic_step) changes the volume smoothly and the excess pore pressure
+    (sigma'_3,0 - sigma'_3 for CV, u for BM) stays far below CV's.  Applied at once (the
+    rule without the skeleton's response and the gain), the step's volume change reverses
+    sign on every step and u grows to 9x CV's: this test fails then (checked)."""
+    words = f"path bm erate {ERATE} cyclic {QCYC} {bm_cyclic_words(sr=0.5, dilatancy='inf', air='on')}"
     rows = cyclic_rows(triax_plugin, dense[0], words, 3000)
     ev = rows[:, EPS_V]
     assert np.all(np.isfinite(ev)) and np.max(np.abs(ev)) < rows[-1, 28]   # within the air
     dev = np.diff(ev)
-    # no oscillation: the step-to-step change of eps_v never reverses with growing size
-    flips = (dev[1:] * dev[:-1] < 0) & (np.abs(dev[1:]) > np.abs(dev[:-1]) * 1.5) \
-        & (np.abs(dev[1:]) > 1e-9)
-    assert flips.sum() < 5
+    assert np.sum(dev[1:] * dev[:-1] < 0) < 30     # no step-by-step oscillation (of 3,000)
     cv = cyclic_rows(triax_plugin, dense[0], f"path cv erate {ERATE} cyclic {QCYC}", 3000)
     du_bm, du_cv = np.max(np.abs(rows[:, DU_COL])), np.max(np.abs(cv[:, DU_COL]))
-    assert 0 < du_bm < 0.9 * du_cv
+    assert 0 < du_bm < 0.5 * du_cv
 
 
 def test_bm_with_air_contracts_within_the_air(triax_plugin, dense):
