@@ -27,8 +27,7 @@ struct Params {
   double decay_strain;   // axial strain over which the stored excess decays by 1/e
   double ctf;            // continuous-time factor on Eq. 6 (Appendix A: 1/2)
   double air;            // air volume fraction (1 - S_r) n_0; < 0: no air criterion
-  double final_strain;   // the run's final axial strain (the air criterion spreads to it);
-                         // < 0: cyclic loading, the criterion bounds |eps_v| itself
+  double final_strain;   // the run's final axial strain (the air criterion spreads to it)
 };
 
 struct State {
@@ -65,9 +64,7 @@ inline double fluid_pressure(const Params &p, double u)
 
 /* The bound of one step per unit axial strain: D, or with the air criterion the
    air volume still free on the side of `direction` (+1 contraction, -1 dilation;
-   eps_v compression positive) over the axial strain left, if that is smaller.  In
-   cyclic loading (final_strain < 0) the axial strain is not monotonic and has no
-   "left": the air still free may all be used in this step (|eps_v| <= air). */
+   eps_v compression positive) over the axial strain left, if that is smaller. */
 inline double rate_bound(const Params &p, double direction, double eps_a, double eps_v,
                          double d_eps_a, int *air_bound)
 {
@@ -76,8 +73,7 @@ inline double rate_bound(const Params &p, double direction, double eps_a, double
   double room = p.air - direction * eps_v;
   if (room < 0.0) room = 0.0;
   double left = p.final_strain - eps_a;
-  if (p.final_strain < 0.0) left = d_eps_a;
-  else if (left < d_eps_a) left = d_eps_a;    // at or past the final strain: what is left
+  if (left < d_eps_a) left = d_eps_a;    // at or past the final strain: what is left
   double air_rate = (left > 0.0) ? room / left : 0.0;
   if (air_rate < p.dilatancy) {
     *air_bound = 1;

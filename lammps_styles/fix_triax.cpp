@@ -25,7 +25,7 @@ using namespace FixConst;
 
 static constexpr double PI = 3.14159265358979323846;
 static constexpr int NVECTOR = 41;
-static constexpr int NRESTART = 37;
+static constexpr int NRESTART = 36;
 // the creep rate before its window is full: larger than any rate, and a number an input
 // script's if can compare
 static constexpr double NOT_YET = 1.0e300;
@@ -350,10 +350,7 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   if (q_cyc > 0.0 && (bm_given & (1 << 8)))
     error->all(FLERR, "Fix triax path bm with cyclic takes no 'final': its air criterion bounds "
                "|eps_v| itself");
-  if (q_cyc > 0.0) {
-    bm_given |= 1 << 8;
-    bm.final_strain = -1.0;    // (bm_law.h: the cyclic form of the air criterion)
-  }
+  if (q_cyc > 0.0) bm_given |= 1 << 8;    // (cyclic_step of bm_law.h reads no final strain)
   if (path == BM)
     for (int k = 0; k < n_bm_keywords; k++)
       if (!(bm_given & (1 << k)))
@@ -391,9 +388,8 @@ FixTriax::FixTriax(LAMMPS *lmp, int narg, char **arg) :
   vsolid_step = -1;
   cyc_time = cyc_n = 0.0;
   cyc_leg = 0;
-  cyc_dir = 1.0;
   leg_min[0] = leg_min[1] = leg_max[0] = leg_max[1] = 0.0;
-  p0_cyc = 0.0;
+  p_start = 0.0;
   n_liq_da = n_liq_ru = -1.0;
 
   id_press = utils::strdup(std::string(id) + "_press");
@@ -468,7 +464,7 @@ void FixTriax::setup(int)
     bm.p_max = sig3_0 + bm.patm;    // [choice] sigma_3 = sigma'_3,0 + P_atm
     bm_n0 = (vol0 - solid_volume()) / vol0;
     set_air();
-    p0_cyc = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+    p_start = mean_stress();
     ref_set = 1;
   }
   if (dt_safety > 0.0 && dt_now <= 0.0) dt_now = update->dt;    // the step grows from the script's
@@ -576,7 +572,7 @@ void FixTriax::estimate_stiffness()
   // the kinetic energy in units of p' sum(d^3): an unstable step raises it, a fine pinched
   // quasi-statically (or a stress too high for G) does not; p' no lower than at the start
   // of shearing, where a run has one (a liquefied sample at p' ~ 0 is not unstable)
-  const double ke_ref = fmax(stress_scale(), p0_cyc) * global[7];
+  const double ke_ref = fmax(stress_scale(), p_start) * global[7];
   const double ke_rel = ke_ref > 0.0 ? global[6] / ke_ref : HUGE_VAL;
   if (overlap_limit > 0.0 && ovl_max > overlap_limit)
     error->all(FLERR,
@@ -897,9 +893,9 @@ double FixTriax::compute_vector(int n)
     case 0: case 1: case 2: case 3: case 4: case 5:
       return sigma[n];
     case 6:
-      return (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+      return mean_stress();
     case 7:
-      return sigma[2] - sig3;
+      return deviator();
     case 8:
       return eps_a;
     case 9:
@@ -954,10 +950,9 @@ double FixTriax::compute_vector(int n)
     case 34: case 35: case 36: case 37: case 38: case 39: case 40: {
       if (q_cyc < 0.0) return std::nan("");
       if (n == 34) return cyc_n;
-      if (n == 35) return (wave == SINE) ? q_cyc * sin(2.0 * PI * cyc_n) : cyc_dir * q_cyc;
+      if (n == 35) return (wave == SINE) ? q_cyc * sin(2.0 * PI * cyc_n) : leg_sign() * q_cyc;
       if (n == 36) return double_amplitude();
-      if (n == 37) return (p0_cyc > 0.0) ? 1.0 - (sigma[0] + sigma[1] + sigma[2]) / 3.0 / p0_cyc
-                                         : std::nan("");
+      if (n == 37) return (p_start > 0.0) ? 1.0 - mean_stress() / p_start : std::nan("");
       if (n == 38) return n_liq_da;
       if (n == 39) return n_liq_ru;
       return (double) cyc_leg + 1.0;
@@ -986,9 +981,9 @@ void FixTriax::write_restart(FILE *fp)
   buf[23] = bms.bound;
   buf[24] = erate;
   buf[25] = dt_now;
-  const double cyc[11] = {cyc_time, cyc_n, (double) cyc_leg, cyc_dir, leg_min[0], leg_min[1],
-                          leg_max[0], leg_max[1], p0_cyc, n_liq_da, n_liq_ru};
-  for (int k = 0; k < 11; k++) buf[26 + k] = cyc[k];
+  const double cyc[10] = {cyc_time, cyc_n, (double) cyc_leg, leg_min[0], leg_min[1],
+                          leg_max[0], leg_max[1], p_start, n_liq_da, n_liq_ru};
+  for (int k = 0; k < 10; k++) buf[26 + k] = cyc[k];
   int size = sizeof(buf);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(buf, sizeof(double), NRESTART, fp);
@@ -1024,14 +1019,13 @@ void FixTriax::restart(char *buf)
   cyc_time = vals[26];
   cyc_n = vals[27];
   cyc_leg = (int) vals[28];
-  cyc_dir = vals[29];
-  leg_min[0] = vals[30];
-  leg_min[1] = vals[31];
-  leg_max[0] = vals[32];
-  leg_max[1] = vals[33];
-  p0_cyc = vals[34];
-  n_liq_da = vals[35];
-  n_liq_ru = vals[36];
+  leg_min[0] = vals[29];
+  leg_min[1] = vals[30];
+  leg_max[0] = vals[31];
+  leg_max[1] = vals[32];
+  p_start = vals[33];
+  n_liq_da = vals[34];
+  n_liq_ru = vals[35];
   bm.p_max = sig3_0 + bm.patm;
   set_air();
 }
@@ -1053,7 +1047,7 @@ void FixTriax::set_air()
 
 void FixTriax::track_cycles()
 {
-  const double q = sigma[2] - 0.5 * (sigma[0] + sigma[1]);
+  const double q = deviator();
   const double eps_a = axial_strain();
   cyc_time += update->dt;    // the time of this step's state
   int leg = cyc_leg;
@@ -1061,10 +1055,7 @@ void FixTriax::track_cycles()
     cyc_n = cyc_time / period;
     leg = (cyc_n < 0.25) ? 0 : (int) floor((cyc_n - 0.25) / 0.5) + 1;
   } else {
-    if ((cyc_dir > 0.0 && q >= q_cyc) || (cyc_dir < 0.0 && q <= -q_cyc)) {
-      cyc_dir = -cyc_dir;
-      leg = cyc_leg + 1;
-    }
+    if (leg_sign() * q >= q_cyc) leg = cyc_leg + 1;    // q reached the leg's amplitude
     // the progress of q along its leg: a quarter cycle from 0 to +Q, then half a cycle
     // from one amplitude to the other (never back: q fluctuates)
     double n;
@@ -1085,8 +1076,8 @@ void FixTriax::track_cycles()
   leg_min[0] = fmin(leg_min[0], eps_a);
   leg_max[0] = fmax(leg_max[0], eps_a);
   if (n_liq_da < 0.0 && double_amplitude() >= da_limit) n_liq_da = cyc_n;
-  const double p = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
-  if (n_liq_ru < 0.0 && p0_cyc > 0.0 && 1.0 - p / p0_cyc >= ru_limit) n_liq_ru = cyc_n;
+  if (n_liq_ru < 0.0 && p_start > 0.0 && 1.0 - mean_stress() / p_start >= ru_limit)
+    n_liq_ru = cyc_n;
 }
 
 /* the range of eps_a over the current and the previous leg (the first leg alone at first:
@@ -1107,8 +1098,8 @@ double FixTriax::double_amplitude() const
 double FixTriax::cyclic_axial_increment(const double k[3][3], double cap_rate)
 {
   const double dt = update->dt;
-  if (wave == TRIANGLE) return cyc_dir * cap_rate * dt;
-  const double q = sigma[2] - 0.5 * (sigma[0] + sigma[1]);
+  if (wave == TRIANGLE) return leg_sign() * cap_rate * dt;
+  const double q = deviator();
   const double target = q_cyc * sin(2.0 * PI * cyc_n);
   // d sigma for de = (-dz/2, -dz/2, dz): dq/dz
   const double kq = k[2][2] - 0.5 * (k[2][0] + k[2][1]) - 0.5 * (k[0][2] + k[1][2]) +

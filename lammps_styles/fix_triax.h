@@ -190,14 +190,17 @@ class FixTriax : public Fix {
   double cyc_time;        // time since the start of cyclic loading [s]
   double cyc_n;           // cycle number N
   int cyc_leg;            // legs begun - 1: 0 the first (q from 0 to +Q)
-  double cyc_dir;         // triangle: +1 loading (compression), -1 unloading
   double leg_min[2], leg_max[2];    // eps_a range of the current [0] and previous [1] leg
-  double p0_cyc;          // p' at the start of shearing (cyclic loading's r_u, the ke limit)
+  double p_start;         // p' at the start of shearing (cyclic loading's r_u, the ke limit)
   double n_liq_da, n_liq_ru;        // N at the first crossing of each threshold, -1 before
 
   void track_cycles();
   double cyclic_axial_increment(const double k[3][3], double cap_rate);
   double double_amplitude() const;
+  // the triangle's direction: +1 loading (q up to +Q) on the legs 0, 2, ..., -1 unloading
+  double leg_sign() const { return (cyc_leg % 2 == 0) ? 1.0 : -1.0; }
+  double mean_stress() const { return (sigma[0] + sigma[1] + sigma[2]) / 3.0; }
+  double deviator() const { return sigma[2] - 0.5 * (sigma[0] + sigma[1]); }
 
   void measure_stress();
   void check_servo();

@@ -181,4 +181,4 @@ def params(values: dict, p_max: float, porosity0: float) -> Params:
     return Params(kw=v["kw"], sr=v["sr"], patm=v["patm"], pmin_factor=v["pmin"], p_max=p_max,
                   dilatancy=float(v["dilatancy"]), decay_strain=v["decay"], ctf=v["ctf"],
                   air=air_volume(v["sr"], porosity0) if v["air"] == "on" else -1.0,
-                  final_strain=v.get("final", -1.0))
+                  final_strain=v.get("final", Params.final_strain))
