@@ -4,7 +4,7 @@ files, their place in study.nc and the cyclic resistance ratio.
 A cyclic run's series (demtriax.data.series COLUMNS and CYCLIC_COLUMNS) is not monotonic in
 axial strain, so it has its own run file (`write_run`: the series on `step`, the metadata
 and the measures of CYCLIC_MEASURES as attributes, `cyclic` = 1) and its own part of
-study.nc (`study_dataset`): dimension `cyclic_run` (coordinates stress_path, contact,
+study.nc (gathered by demtriax.data.gather from `on_study_axes`): dimension `cyclic_run` (coordinates stress_path, contact,
 shear_modulus, csr, saturation), series on (cyclic_run, replicate, cycle), a regular grid of
 cycle numbers, named `cyclic_<column>`, and the measures on (cyclic_run, replicate) with
 their ensemble statistics on (cyclic_run).
@@ -18,7 +18,6 @@ log N_L between the two CSRs that bracket 15 cycles.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -68,10 +67,9 @@ RUN_COORDS = {"stress_path": ("method", str), "contact": ("contact", str),
               "saturation": ("saturation", float), "friction_prep": ("friction_prep", float)}
 
 
-def is_cyclic_file(path) -> bool:
-    """Whether a run file is a cyclic run's (its attribute `cyclic` = 1)."""
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        return int(ds.attrs.get("cyclic", 0)) == 1
+def is_cyclic(ds: xr.Dataset) -> bool:
+    """Whether a run file (opened) is a cyclic run's (its attribute `cyclic` = 1)."""
+    return int(ds.attrs.get("cyclic", 0)) == 1
 
 
 def _first_at_or_past(cycle: np.ndarray, n: float) -> int | None:
@@ -130,10 +128,8 @@ def write_run(series_path, meta_path, out_path) -> dict:
     return measures
 
 
-def load_run(path) -> xr.Dataset:
-    """A cyclic run file, loaded and checked for what gather needs."""
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
+def check_run(ds: xr.Dataset, path) -> xr.Dataset:
+    """A cyclic run file (runfile.open_run) checked for what gather needs; returns it."""
     missing = [a for a in ("run_id", "method", "contact", "shear_modulus", "csr",
                            *CYCLIC_MEASURES) if a not in ds.attrs]
     if missing:
@@ -151,53 +147,36 @@ def cycle_grid(files: dict, per_cycle: int = 40) -> np.ndarray:
     return np.arange(n + 1) / per_cycle
 
 
-def _on_grid(ds: xr.Dataset, grid: np.ndarray) -> dict:
-    """A run's series against its cycle number, on the grid (linear; NaN past its end; of
-    the outputs of one cycle number, as where q no longer reaches its amplitude, the last)."""
+def on_study_axes(ds: xr.Dataset, grid: np.ndarray) -> xr.Dataset:
+    """One cyclic run file on study.nc's cyclic axes, for gather to stack: its series
+    against its cycle number on the grid (linear; NaN past its end; of the outputs of one
+    cycle number, as where q no longer reaches its amplitude, the last), and its measures."""
     n = ds["cycle"].values.astype(float)
     keep = np.r_[np.diff(n) > 0, True]          # the last output of each cycle number
-    out = {}
+    out = xr.Dataset(coords={"cycle": grid})
     for name in STUDY_SERIES:
-        y = ds[name].values.astype(float)[keep]
-        v = np.interp(grid, n[keep], y, left=np.nan, right=np.nan)
-        v[grid > n[-1] + 1e-12] = np.nan
-        out[name] = v
+        v = np.interp(grid, n[keep], ds[name].values.astype(float)[keep], left=np.nan,
+                      right=np.nan)
+        out[f"cyclic_{name}"] = ("cycle", np.where(grid > n[-1] + 1e-12, np.nan, v))
+    for name in CYCLIC_MEASURES:
+        out[f"cyclic_{name}"] = np.float64(ds.attrs[name])
     return out
 
 
-def study_dataset(files: dict, order: list[str], reps: list[int],
-                  confidence: float = DEFAULT_CONFIDENCE, per_cycle: int = 40) -> xr.Dataset:
-    """study.nc's cyclic part from the cyclic run files {(run, replicate): (path, ds)}."""
-    grid = cycle_grid(files, per_cycle)
-    nr, nk = len(order), len(reps)
+def run_coords(files: dict, order: list[str]) -> dict:
+    """The coordinates of the cyclic runs (RUN_COORDS), from each run's first file."""
     first = {r: next(ds for (rid, _), (_, ds) in files.items() if rid == r) for r in order}
-    coords = {"cyclic_run": ("cyclic_run", np.array(order, dtype=str)),
-              "cycle": ("cycle", grid)}
+    coords = {}
     for name, (attr, dtype) in RUN_COORDS.items():
         vals = [first[r].attrs.get(attr, math.nan) for r in order]
         if dtype is float:
             vals = [math.nan if isinstance(v, str) else v for v in vals]   # "null"
         coords[f"cyclic_{name}"] = ("cyclic_run", np.array(vals, dtype=dtype))
-    data = {f"cyclic_{name}": np.full((nr, nk, grid.size), np.nan) for name in STUDY_SERIES}
-    scalars = {name: np.full((nr, nk), np.nan) for name in CYCLIC_MEASURES}
-    for i, r in enumerate(order):
-        for j, k in enumerate(reps):
-            if (r, k) not in files:
-                continue
-            ds = files[(r, k)][1]
-            for name, v in _on_grid(ds, grid).items():
-                data[f"cyclic_{name}"][i, j] = v
-            for name in CYCLIC_MEASURES:
-                scalars[name][i, j] = float(ds.attrs[name])
-    dims = ("cyclic_run", "replicate", "cycle")
-    data_vars = {name: (dims, v) for name, v in data.items()}
-    for name, v in scalars.items():
-        data_vars[f"cyclic_{name}"] = (("cyclic_run", "replicate"), v)
-        stats = [mean_ci(v[i], confidence) for i in range(nr)]
-        for key in ("mean", "se", "ci_low", "ci_high", "n"):
-            data_vars[f"cyclic_{name}_{key}"] = ("cyclic_run",
-                                                 np.array([s[key] for s in stats], dtype=float))
-    out = xr.Dataset(data_vars, coords=coords)
+    return coords
+
+
+def describe(out: xr.Dataset) -> None:
+    """Units and long names of study.nc's cyclic variables."""
     for name in STUDY_SERIES:
         out[f"cyclic_{name}"].attrs.update(units=series.units(name),
                                            long_name=f"cyclic runs: {series.long_name(name)}")
@@ -207,7 +186,6 @@ def study_dataset(files: dict, order: list[str], reps: list[int],
     out["cyclic_csr"].attrs.update(units="1", long_name="cyclic stress ratio q_cyc/(2 sigma'_0)")
     out["cyclic_saturation"].attrs.update(
         units="1", long_name="degree of saturation S_r of a BM run (NaN for CV)")
-    return out
 
 
 def crr(csr, n_l, n_end, target: float = CRR_CYCLES) -> tuple[float, str]:
@@ -294,9 +272,3 @@ def crr_table(ds: xr.Dataset, confidence: float = DEFAULT_CONFIDENCE) -> list[di
     return rows
 
 
-def run_file_paths(paths) -> tuple[list[Path], list[Path]]:
-    """(monotonic, cyclic) run files of a study."""
-    mono, cyc = [], []
-    for p in map(Path, paths):
-        (cyc if is_cyclic_file(p) else mono).append(p)
-    return mono, cyc

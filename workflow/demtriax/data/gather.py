@@ -30,7 +30,14 @@ from demtriax.core.version import __version__
 from demtriax.data import cyclic, pairs, series
 from demtriax.data.measures import MEASURES
 from demtriax.data.results import RUN_COORD_DEFAULTS, RUN_COORDS
-from demtriax.data.runfile import INERTIAL_NUMBER, PSD_VARIABLES, attr_value, load_run, now
+from demtriax.data.runfile import (
+    INERTIAL_NUMBER,
+    PSD_VARIABLES,
+    attr_value,
+    check_run,
+    now,
+    open_run,
+)
 from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
 from demtriax.physics import distributions as dist
 from demtriax.plan.study import CYCLIC_PREFIX
@@ -293,6 +300,25 @@ def _stacked(files, order, reps, grid) -> xr.Dataset:
     return out
 
 
+def _cyclic_dataset(files, order, reps, confidence) -> xr.Dataset:
+    """study.nc's cyclic part: every cyclic run file on its axes (cyclic.on_study_axes),
+    concatenated over replicate and then run, its coordinates and the ensemble statistics
+    of its measures."""
+    grid = cyclic.cycle_grid(files)
+    runs = []
+    for r in order:
+        mine = [cyclic.on_study_axes(files[(r, k)][1], grid).expand_dims(replicate=[k])
+                for k in reps if (r, k) in files]
+        runs.append(_concat(mine, "replicate").reindex(replicate=reps)
+                    .expand_dims(cyclic_run=[r]))
+    out = _concat(runs, "cyclic_run").assign_coords(cyclic.run_coords(files, order))
+    for name in cyclic.CYCLIC_MEASURES:
+        out = out.assign(_ensemble_vars(out[f"cyclic_{name}"].values, f"cyclic_{name}",
+                                        "cyclic_run", confidence))
+    cyclic.describe(out)
+    return out
+
+
 def _concat(parts, dim):
     return xr.concat(parts, dim, data_vars="all", coords="minimal", join="outer",
                      compat="equals")
@@ -313,13 +339,11 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     if int(axial_grid_points) < 2:
         raise ValueError(f"axial_grid_points must be >= 2, got {axial_grid_points!r}")
     # the cyclic runs (runs.cyclic) have their own part of study.nc (demtriax.data.cyclic)
-    mono_paths, cyc_paths = cyclic.run_file_paths(run_nc_paths)
     cyc_expected = None if expected_runs is None else [
         r for r in expected_runs if str(r).startswith(CYCLIC_PREFIX)]
     if expected_runs is not None:
         expected_runs = [r for r in expected_runs if not str(r).startswith(CYCLIC_PREFIX)]
-    files = _read_run_files(mono_paths)
-    cyc_files = _read_run_files(cyc_paths, cyclic.load_run)
+    files, cyc_files = _read_run_files(run_nc_paths)
     order, reps, missing, unexpected = _run_order(files, expected_runs, replicates)
     if cyc_files or cyc_expected:
         c_order, c_reps, c_missing, c_unexpected = _run_order(
@@ -330,8 +354,8 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
         unexpected += c_unexpected
     final_strain, grid = _strain_grid(files, final_strain, study_attrs, axial_grid_points)
     out = _study_dataset(files, order, reps, grid, confidence)
-    if cyc_files or cyc_expected:
-        out = xr.merge([out, cyclic.study_dataset(cyc_files, c_order, reps, confidence)],
+    if cyc_files:
+        out = xr.merge([out, _cyclic_dataset(cyc_files, c_order, reps, confidence)],
                        combine_attrs="drop_conflicts", compat="no_conflicts", join="outer")
     out.attrs = {**_global_attrs(files, out, final_strain, int(axial_grid_points), confidence,
                                  missing, unexpected),
@@ -342,18 +366,23 @@ def gather(run_nc_paths, out_nc, out_csv, out_ensemble_csv=None, expected_runs=N
     return out
 
 
-def _read_run_files(run_nc_paths, load=load_run) -> dict:
-    """(run id, replicate) -> (path, the run file loaded); a run and replicate twice is an
-    error naming both files."""
+def _read_run_files(run_nc_paths) -> tuple[dict, dict]:
+    """(monotonic, cyclic) run files, each (run id, replicate) -> (path, the file loaded and
+    checked for its kind); each file is read once; a run and replicate twice is an error
+    naming both files."""
     files: dict[tuple[str, int], tuple[Path, xr.Dataset]] = {}
+    cyc: dict[tuple[str, int], tuple[Path, xr.Dataset]] = {}
     for path in map(Path, run_nc_paths):
-        ds = load(path)
+        ds = open_run(path)
+        kind = cyc if cyclic.is_cyclic(ds) else files
+        ds = (cyclic.check_run if kind is cyc else check_run)(ds, path)
         key = (str(ds.attrs["run_id"]), int(ds.attrs.get("replicate", 0)))
-        if key in files:
+        seen = files.get(key) or cyc.get(key)
+        if seen:
             raise ValueError(f"run {key[0]!r} replicate {key[1]} appears in both "
-                             f"{files[key][0]} and {path}")
-        files[key] = (path, ds)
-    return files
+                             f"{seen[0]} and {path}")
+        kind[key] = (path, ds)
+    return files, cyc
 
 
 def _run_order(files: dict, expected_runs, replicates):

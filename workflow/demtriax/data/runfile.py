@@ -247,6 +247,12 @@ def save(ds: xr.Dataset, head: dict, *records: dict, out_path) -> None:
 
 def load_run(path) -> xr.Dataset:
     """A run file, loaded and checked for what gather needs."""
+    return check_run(open_run(path), path)
+
+
+def open_run(path) -> xr.Dataset:
+    """A run file of either kind (monotonic or cyclic), loaded; a missing, truncated or
+    corrupt one is an error that names the run and how to redo it."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
@@ -262,6 +268,11 @@ def load_run(path) -> xr.Dataset:
             f"truncated or corrupt ({type(exc).__name__}: {exc}): delete it (rm {path}) and "
             "run the same study command again; it reruns that run and replicate alone"
         ) from None
+    return ds
+
+
+def check_run(ds: xr.Dataset, path) -> xr.Dataset:
+    """A monotonic run file checked for what gather needs; returns it."""
     for name in ("axial_strain", "p_eff", "q", "void_ratio"):
         if name not in ds.variables:
             raise ValueError(f"{path}: missing variable {name!r}")

@@ -47,15 +47,21 @@ class StressPath:
     keywords: Callable[[dict, dict, dict], list] | None = None   # extra fix triax words
 
 
-def _bm_keywords(cfg: dict, run: dict, scene: dict) -> list[str]:
+def bm_fix_values(cfg: dict, run: dict) -> dict:
+    """fix triax's bm keywords of a BM run (demtriax.physics.bm): a monotonic run's to its
+    final strain, a cyclic run's with its S_r and dilatancy bound."""
     from demtriax.physics import bm  # noqa: PLC0415
 
     cyc = run.get("cyclic")
     if cyc is None:
-        return _words(*bm.fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
-                                     cfg["shear"]["final_strain"]).items())
-    return _words(*bm.cyclic_fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
-                                        cyc["saturation"], cyc["dilatancy"]).items())
+        return bm.fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
+                             cfg["shear"]["final_strain"])
+    return bm.cyclic_fix_values(cfg["bm"], cfg["material"], run["shear_modulus"],
+                                cyc["saturation"], cyc["dilatancy"])
+
+
+def _bm_keywords(cfg: dict, run: dict, scene: dict) -> list[str]:
+    return _words(*bm_fix_values(cfg, run).items())
 
 
 def cyclic_words(run: dict) -> list[str]:

@@ -15,6 +15,7 @@ import numpy as np
 from demtriax.data import cyclic as cyc
 from demtriax.data.stats import DEFAULT_CONFIDENCE, mean_ci
 from demtriax.report import figures as figs
+from demtriax.report.tables import Table, fmt, fmt_ci
 
 # the isostatic Z_m of frictional spheres (physics.md section 11)
 ISOSTATIC_ZM = 4.0
@@ -176,30 +177,16 @@ def fig_csr_nl(ctx):
 
 
 # --------------------------------------------------------------------------- tables
-def _fmt(v, digits=3):
-    return "n/a" if v is None or not math.isfinite(float(v)) else f"{float(v):.{digits}g}"
-
-
-def _ci_text(mean, lo, hi):
-    if not math.isfinite(mean):
-        return "n/a"
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        return _fmt(mean)
-    return f"{_fmt(mean)} [{_fmt(lo)}, {_fmt(hi)}]"
-
-
 def _crr_text(value, status) -> str:
     if not math.isfinite(value):
         return "n/a"
-    return {"lower bound": "≥ ", "above": "> ", "below": "< "}.get(status, "") + _fmt(value)
+    return {"lower bound": "≥ ", "above": "> ", "below": "< "}.get(status, "") + fmt(value, digits=3)
 
 
 def cyclic_table(ds):
     """A row per cyclic run: N_L of each criterion (mean and 95 % interval over the
     replicates that liquefied, with how many did), Z_m at the start and at liquefaction."""
     import pandas as pd  # noqa: PLC0415
-
-    from demtriax.report.tables import Table  # noqa: PLC0415
 
     header = ["run", "CSR", "N_L, double amplitude", "liquefied", "N_L, r_u", "liquefied",
               "Z_m at the start", "Z_m at N_L (r_u)", "cycles at the end"]
@@ -212,18 +199,18 @@ def cyclic_table(ds):
         for i in idx:
             rec = {"run": str(ds["cyclic_run"].values[i]), "kind": label[i],
                    "csr": float(ds["cyclic_csr"].values[i])}
-            row = [label[i], _fmt(rec["csr"])]
+            row = [label[i], fmt(rec["csr"])]
             for crit, (col, _) in cyc.CRITERIA.items():
                 m, lo, hi = (float(ds[f"cyclic_{col}_{s}"].values[i])
                              for s in ("mean", "ci_low", "ci_high"))
                 done = int(np.nansum(ds[f"cyclic_liquefied_{crit}"].values[i]))
-                row += [_ci_text(m, lo, hi), f"{done} of {k}"]
+                row += [fmt_ci(m, lo, hi), f"{done} of {k}"]
                 rec.update({f"{col}_mean": m, f"{col}_ci_low": lo, f"{col}_ci_high": hi,
                             f"liquefied_{crit}": done})
             for name in ("mech_coordination_start", "mech_coordination_at_liq", "cycles_end"):
                 m, lo, hi = (float(ds[f"cyclic_{name}_{s}"].values[i])
                              for s in ("mean", "ci_low", "ci_high"))
-                row.append(_ci_text(m, lo, hi))
+                row.append(fmt_ci(m, lo, hi))
                 rec[f"{name}_mean"] = m
             rows.append(row)
             records.append(rec)
@@ -239,8 +226,6 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
     interval."""
     import pandas as pd  # noqa: PLC0415
 
-    from demtriax.report.tables import Table  # noqa: PLC0415
-
     header = ["runs", "criterion", "CSRs", "CRR per replicate", "CRR (mean, 95 % interval)",
               "CRR − CV's, paired"]
     rows, records = [], []
@@ -253,19 +238,19 @@ def crr_table(ds, confidence: float = DEFAULT_CONFIDENCE):
             bounds = [s for s in row["status"] if s in ("above", "below")]
             rows.append([kind_label(kind, groups), cyc.CRITERIA[row["criterion"]][1],
                          ", ".join(f"{c:g}" for c in row["csr"]), per,
-                         (f"{'>' if bounds[0] == 'above' else '<'} {_fmt(row['mean'])} "
+                         (f"{'>' if bounds[0] == 'above' else '<'} {fmt(row['mean'], digits=3)} "
                           "(every replicate)" if len(bounds) == len(row["crr"])
                           and len(set(bounds)) == 1 else
-                          _ci_text(row["mean"], row["ci_low"], row["ci_high"])
+                          fmt_ci(row["mean"], row["ci_low"], row["ci_high"])
                           + ("" if row["n"] == len(row["crr"]) else
                              f" ({row['n']} of {len(row['crr'])} replicates)")
                           + (f"; bounds in {len(bounds)}" if bounds else "")),
                          "—" if row["stress_path"] == "CV" else
-                         _ci_text(row["minus_cv_mean"], row["minus_cv_ci_low"],
+                         fmt_ci(row["minus_cv_mean"], row["minus_cv_ci_low"],
                                   row["minus_cv_ci_high"])])
             records.append({**{k: v for k, v in row.items() if k not in ("crr", "status", "csr")},
                             "kind": kind_label(kind, groups),
-                            "crr_replicates": ";".join(_fmt(v) for v in row["crr"]),
+                            "crr_replicates": ";".join(fmt(v, digits=3) for v in row["crr"]),
                             "status": ";".join(row["status"])})
     notes = [f"CRR: the CSR at N_L = {cyc.CRR_CYCLES:g}, per replicate by linear interpolation "
              "in log N_L between the two CSRs that bracket it (≥: the lower CSR of the bracket "

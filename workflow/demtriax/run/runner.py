@@ -27,7 +27,7 @@ from demtriax.core.files import atomic_output, write_json
 from demtriax.core.paths import LMPDIR, REPO
 from demtriax.core.version import __version__
 from demtriax.data import cyclic, gather, runfile, series
-from demtriax.physics import bm, crushing, distributions
+from demtriax.physics import crushing, distributions
 from demtriax.physics.preparation import preload_ratio
 from demtriax.physics.psd import grading_stats
 from demtriax.physics.sample import make_loose_sample, write_lammps_data
@@ -552,17 +552,11 @@ def run_metadata(s: dict, prep: dict, variables: dict, done: dict, start: dict, 
                      "stop_when": cyc["stop_when"], "max_strain": cyc["max_strain"],
                      "friction_prep": prep.get("friction_prep", s["material"]["friction_prep"]),
                      "cycles_end": done["cycles"]})
-    if run["method"] == "BM" and run.get("cyclic"):
-        values = bm.cyclic_fix_values(s["bm"], s["material"], run["shear_modulus"],
-                                      run["cyclic"]["saturation"], run["cyclic"]["dilatancy"])
+    if run["method"] == "BM":
+        values = registry.bm_fix_values(s, run)
         meta["bm_constants"] = json.dumps(values, sort_keys=True)
         meta["bm_air_criterion"] = int(values["air"] == "on")
-        meta["bm_dilatancy_bound"] = values["dilatancy"]
-    elif run["method"] == "BM":
-        values = bm.fix_values(s["bm"], s["material"], run["shear_modulus"], sh["final_strain"])
-        meta["bm_constants"] = json.dumps(values, sort_keys=True)
-        meta["bm_air_criterion"] = int(values["air"] == "on")
-        meta["bm_dilatancy_bound"] = values["dilatancy"]
+        meta["bm_dilatancy_bound"] = float(values["dilatancy"])     # ("inf": cyclic, none)
     if crush:
         meta["crushing_constants"] = json.dumps(
             {k: variables[k] for k in variables
